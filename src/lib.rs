@@ -1,0 +1,2 @@
+pub mod calib;
+pub mod robot;

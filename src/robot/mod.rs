@@ -1,0 +1,146 @@
+//! The robot, as uframe sees it: one object-safe async trait that every backend implements
+//! (the built-in simulator, ROS). Calibration, the wizard and the API reach robots only
+//! through [`RobotBackend`], so all of them run unchanged on the simulator and on real robots.
+//!
+//! Positions are in the robot base frame, in millimetres; orientations are unit quaternions.
+
+use std::time::SystemTime;
+
+use async_trait::async_trait;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+use tokio::sync::watch;
+
+/// What a backend can do; the UI and the API offer only what is possible.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Capabilities {
+    /// The backend can command linear moves and jogs.
+    pub can_move: bool,
+    /// A single-axis proximity probe along the tool axis is fitted.
+    pub has_probe: bool,
+    /// An external sensor reports the full 3-D position of the tip (for 3-D repeatability).
+    pub external_3d: bool,
+    /// This is the simulator: "guide to marker" and the sim truth view exist.
+    pub simulated: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "state", rename_all = "snake_case")]
+pub enum ConnectionState {
+    Connected,
+    Lost { reason: String },
+    Reconnecting { attempt: u32, reason: String },
+}
+
+/// One reading of the tool centre point.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TcpReading {
+    /// TCP position in the robot base frame, mm.
+    pub position_mm: Vector3<f64>,
+    /// TCP orientation in the robot base frame.
+    pub orientation: UnitQuaternion<f64>,
+    pub at: SystemTime,
+}
+
+/// The live state that the wizard shows (one value per update on [`RobotBackend::watch`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotState {
+    pub connection: ConnectionState,
+    /// Latest reading, if any arrived yet.
+    pub tcp: Option<TcpReading>,
+    /// True while the robot moves (commanded, jogged or hand guided).
+    pub moving: bool,
+}
+
+/// How a capture samples the robot: `samples` readings spread over `duration`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BurstSpec {
+    pub samples: usize,
+    pub duration: std::time::Duration,
+    /// A burst whose readings spread more than this (max distance from their mean) shows motion.
+    pub max_spread_mm: f64,
+}
+
+impl Default for BurstSpec {
+    fn default() -> Self {
+        Self {
+            samples: 10,
+            duration: std::time::Duration::from_millis(200),
+            max_spread_mm: 0.05,
+        }
+    }
+}
+
+/// An averaged burst of readings, taken while the robot stood still.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Capture {
+    /// Mean TCP position of the burst, mm, robot frame.
+    pub position_mm: Vector3<f64>,
+    /// Largest distance of a reading from the mean, mm.
+    pub spread_mm: f64,
+    /// Every reading of the burst, kept for the record.
+    pub readings: Vec<TcpReading>,
+}
+
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RobotError {
+    #[error("robot {robot} is not connected ({reason})")]
+    NotConnected { robot: String, reason: String },
+    #[error("robot {robot} is moving (the capture burst spread {spread_mm:.3} mm; limit {limit_mm:.3} mm): wait until it stands still, then capture again")]
+    Moving { robot: String, spread_mm: f64, limit_mm: f64 },
+    #[error("robot {robot} cannot {action}: {why}")]
+    Unsupported { robot: String, action: String, why: String },
+    #[error("the probe reads out of range ({reading}); its range is {min_mm:.1} to {max_mm:.1} mm")]
+    ProbeOutOfRange { reading: String, min_mm: f64, max_mm: f64 },
+    #[error("robot {robot}: {message}")]
+    Invalid { robot: String, message: String },
+    #[error("robot {robot} did not answer in time: {what}")]
+    Timeout { robot: String, what: String },
+}
+
+/// A robot as uframe uses it. Object safe: the server keeps `Arc<dyn RobotBackend>`.
+#[async_trait]
+pub trait RobotBackend: Send + Sync {
+    /// The robot's configured name, e.g. `sim-1`.
+    fn name(&self) -> &str;
+    fn capabilities(&self) -> Capabilities;
+    /// Live state updates (position, moving or still, connection), for server-sent events.
+    fn watch(&self) -> watch::Receiver<RobotState>;
+    /// The latest TCP reading.
+    async fn tcp(&self) -> Result<TcpReading, RobotError>;
+    /// Whether the robot stands still now.
+    async fn is_still(&self) -> Result<bool, RobotError>;
+    /// Takes a burst of readings and averages it; refuses with [`RobotError::Moving`] when
+    /// the burst shows motion.
+    async fn capture(&self, burst: BurstSpec) -> Result<Capture, RobotError>;
+    /// Moves the TCP linearly to `target_mm` (robot frame) at `speed_mm_s`, keeping the
+    /// orientation; returns when the robot has arrived and stands still.
+    async fn move_linear(&self, target_mm: Vector3<f64>, speed_mm_s: f64) -> Result<(), RobotError>;
+    /// Jogs the TCP by a small step `delta_mm` (robot frame).
+    async fn jog(&self, delta_mm: Vector3<f64>) -> Result<(), RobotError>;
+    /// Reads the single-axis proximity probe, mm.
+    async fn read_probe(&self) -> Result<f64, RobotError>;
+    /// The simulator's extra controls; `None` on real robots.
+    fn sim(&self) -> Option<&dyn SimControls> {
+        None
+    }
+}
+
+/// Controls only the simulator has. Ground truth is here; calibration code never calls
+/// [`SimControls::truth`], only `simulate`, tests and the labelled "sim truth" view do.
+#[async_trait]
+pub trait SimControls: Send + Sync {
+    /// Stands in for hand guiding with a centering tool: puts the tip on the marker at user
+    /// coordinates `marker_user_mm` (where the layout says it is), with a small centering error.
+    async fn guide_to_marker(&self, marker_user_mm: Vector3<f64>) -> Result<(), RobotError>;
+    /// Ground truth, for the sim truth view and for tests.
+    fn truth(&self) -> SimTruth;
+}
+
+/// The simulator's hidden truth.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimTruth {
+    /// The true user frame: p_robot = rotation · p_user + translation_mm.
+    pub rotation: nalgebra::Matrix3<f64>,
+    pub translation_mm: Vector3<f64>,
+}
