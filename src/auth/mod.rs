@@ -1,0 +1,17 @@
+//! Who may do what: roles, argon2 hashing of passwords and PINs, session tokens, the login
+//! rate limit and the `CurrentUser` extractor that every page and action goes through.
+
+mod bootstrap;
+mod current_user;
+mod rate_limit;
+mod role;
+mod secrets;
+
+pub use bootstrap::ensure_admin;
+pub use current_user::{CsrfForm, CurrentUser, HasCsrf, SESSION_COOKIE};
+pub use rate_limit::LoginLimiter;
+pub use role::Role;
+pub use secrets::{
+    hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash, verify_secret,
+    verify_secret_async,
+};

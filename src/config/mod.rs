@@ -1,0 +1,206 @@
+//! Settings: built-in defaults, then an optional TOML file, then environment variables, then
+//! command-line flags (the last two are merged by clap in `cli::serve`, which hands the
+//! result to [`Settings::with_overrides`]). With no file at all uframe runs one simulated robot
+//! `sim-1` and one station `station-1`, so `cargo run` is a working demo.
+//!
+//! Every table denies unknown keys: a typo fails at start with the key's name instead of being
+//! silently ignored on the line.
+
+mod robots;
+mod thresholds;
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+pub use robots::{BackendKind, Brand, RobotSettings};
+pub use thresholds::Thresholds;
+
+/// The commented example that `uframe print-config` prints; a test checks that it parses.
+pub const EXAMPLE_TOML: &str = include_str!("example.toml");
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Where the HTTP server listens; 0.0.0.0:8080 makes it reachable for tablets on the line.
+    pub bind: SocketAddr,
+    /// The SQLite file, created on first start. It is the only file uframe writes.
+    pub database: PathBuf,
+    /// Password for the `admin` user created on first start; generated and logged once if unset.
+    pub admin_password: Option<String>,
+    pub robots: Vec<RobotSettings>,
+    pub stations: Vec<StationSettings>,
+    pub thresholds: Thresholds,
+}
+
+/// A station is a place on the line (a table, a fixture) that owns user frames.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StationSettings {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read the settings file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("bad setting in {path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("bad setting `{key}`: {message}")]
+    Invalid { key: String, message: String },
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            database: PathBuf::from("uframe.db"),
+            admin_password: None,
+            robots: vec![RobotSettings::default_sim()],
+            stations: vec![StationSettings {
+                name: "station-1".into(),
+                description: "Default station".into(),
+            }],
+            thresholds: Thresholds::default(),
+        }
+    }
+}
+
+/// Values from the environment and the command line, which win over the file.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub bind: Option<SocketAddr>,
+    pub database: Option<PathBuf>,
+    pub admin_password: Option<String>,
+}
+
+impl Settings {
+    /// Defaults, then the optional file.
+    pub fn load(file: Option<&Path>) -> Result<Self, ConfigError> {
+        let settings = match file {
+            None => Self::default(),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                    path: path.to_owned(),
+                    source,
+                })?;
+                Self::from_toml(&text).map_err(|message| ConfigError::Parse {
+                    path: path.to_owned(),
+                    message,
+                })?
+            }
+        };
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// Parses TOML text; the error message names the offending key and line.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    pub fn with_overrides(mut self, overrides: Overrides) -> Self {
+        if let Some(bind) = overrides.bind {
+            self.bind = bind;
+        }
+        if let Some(database) = overrides.database {
+            self.database = database;
+        }
+        if overrides.admin_password.is_some() {
+            self.admin_password = overrides.admin_password;
+        }
+        self
+    }
+
+    /// Checks what types alone cannot: names present and unique, thresholds in order.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.robots.is_empty() {
+            return Err(invalid("robots", "at least one [[robots]] entry is needed"));
+        }
+        if self.stations.is_empty() {
+            return Err(invalid(
+                "stations",
+                "at least one [[stations]] entry is needed",
+            ));
+        }
+        unique_names("robots", self.robots.iter().map(|r| r.name.as_str()))?;
+        unique_names("stations", self.stations.iter().map(|s| s.name.as_str()))?;
+        for robot in &self.robots {
+            robot.validate()?;
+        }
+        self.thresholds.validate()
+    }
+
+    pub fn robot(&self, name: &str) -> Option<&RobotSettings> {
+        self.robots.iter().find(|r| r.name == name)
+    }
+
+    pub fn station(&self, name: &str) -> Option<&StationSettings> {
+        self.stations.iter().find(|s| s.name == name)
+    }
+}
+
+fn invalid(key: &str, message: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid {
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+fn unique_names<'a>(key: &str, names: impl Iterator<Item = &'a str>) -> Result<(), ConfigError> {
+    let mut seen = std::collections::HashSet::new();
+    for name in names {
+        if name.trim().is_empty() {
+            return Err(invalid(&format!("{key}.name"), "a name must not be empty"));
+        }
+        if !seen.insert(name) {
+            return Err(invalid(
+                &format!("{key}.name"),
+                format!("`{name}` appears twice"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_example_parses_and_validates() {
+        let settings = Settings::from_toml(EXAMPLE_TOML).expect("example parses");
+        settings.validate().expect("example is valid");
+        assert!(settings.robot("sim-1").is_some());
+    }
+
+    #[test]
+    fn defaults_have_one_sim_robot_and_one_station() {
+        let settings = Settings::default();
+        settings.validate().expect("defaults are valid");
+        assert_eq!(settings.robots.len(), 1);
+        assert_eq!(settings.robots[0].name, "sim-1");
+        assert_eq!(settings.stations[0].name, "station-1");
+    }
+
+    #[test]
+    fn an_unknown_key_is_named() {
+        let err = Settings::from_toml("bnid = \"0.0.0.0:1\"").unwrap_err();
+        assert!(err.contains("bnid"), "{err}");
+        let err = Settings::from_toml("[thresholds]\ngreen = 1.0").unwrap_err();
+        assert!(err.contains("green"), "{err}");
+    }
+
+    #[test]
+    fn duplicate_robots_are_refused() {
+        let text = "[[robots]]\nname = \"a\"\n[[robots]]\nname = \"a\"\n";
+        let err = Settings::from_toml(text).unwrap().validate().unwrap_err();
+        assert!(err.to_string().contains("robots.name"), "{err}");
+    }
+}

@@ -1,0 +1,446 @@
+//! Calibration sessions, as the wizard and the REST API drive them: start, placement,
+//! captures (with the distance check at capture time and predictions from three captures on),
+//! the fit and its verdict, accept (a new immutable frame version) or discard, and the time
+//! of each step. Everything is stored as it happens, so a session survives a reload, a lost
+//! tablet and a server restart. The web layer only parses input and renders what this returns.
+
+mod analysis;
+mod error;
+mod model;
+mod timing;
+mod verdict;
+
+use chrono::{DateTime, Utc};
+use nalgebra::Vector3;
+
+use crate::calib::{self, Method, Point, Solution};
+use crate::config::Settings;
+use crate::fleet::{Fleet, FleetRobot};
+use crate::layouts::{self, Layout, Marker};
+use crate::robot::BurstSpec;
+use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
+
+pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
+pub use error::SessionError;
+pub use model::{CaptureSource, SessionStatus, Step};
+pub use timing::{StepDuration, StepTimes};
+pub use verdict::{Level, Verdict};
+
+/// How far above a predicted marker "Move near marker" stops, along the user +Z axis, so the
+/// operator does the last millimetres by hand guiding.
+pub const APPROACH_HEIGHT_MM: f64 = 20.0;
+/// Speed of "Move near marker".
+const APPROACH_SPEED_MM_S: f64 = 100.0;
+/// A start time older than this is not believed (a stale Start form).
+const MAX_START_STEP: chrono::Duration = chrono::Duration::hours(2);
+
+/// What the session functions work with; borrowed from the server's state.
+#[derive(Clone, Copy)]
+pub struct Context<'a> {
+    pub store: &'a Store,
+    pub settings: &'a Settings,
+    pub fleet: &'a Fleet,
+}
+
+pub struct StartRequest<'a> {
+    pub robot: &'a str,
+    pub station: &'a str,
+    pub frame_name: &'a str,
+    pub layout: &'a str,
+    /// When the Start screen was opened, for the Start step's time.
+    pub start_opened_at: Option<DateTime<Utc>>,
+}
+
+/// A session with its active captures and what they show so far.
+pub struct SessionState {
+    pub session: CalibSession,
+    pub captures: Vec<CaptureRow>,
+    pub analysis: CaptureAnalysis,
+}
+
+impl SessionState {
+    pub fn capture_of(&self, marker: &str) -> Option<&CaptureRow> {
+        self.captures.iter().find(|c| c.marker == marker)
+    }
+
+    /// The first marker of the layout that has no capture yet.
+    pub fn next_marker(&self) -> Option<&Marker> {
+        self.session
+            .markers
+            .iter()
+            .find(|m| self.capture_of(&m.name).is_none())
+    }
+
+    pub fn marker(&self, name: &str) -> Result<&Marker, SessionError> {
+        find_marker(&self.session, name)
+    }
+}
+
+/// The result screen's content.
+pub struct SessionResult {
+    pub state: SessionState,
+    pub solution: Solution,
+    pub verdict: Verdict,
+    /// The active frame for the same robot, station and frame name, and how far the new fit
+    /// moved from it.
+    pub previous: Option<(FrameVersion, calib::FrameDelta)>,
+    pub times: StepTimes,
+    pub reference_rp_mm: f64,
+}
+
+impl<'a> Context<'a> {
+    /// A layout by name: the built-ins, then supervisors' custom layouts.
+    pub async fn layout(&self, name: &str) -> Result<Layout, SessionError> {
+        if let Some(layout) = layouts::builtin_named(name) {
+            return Ok(layout);
+        }
+        self.store
+            .custom_layout(name)
+            .await?
+            .ok_or_else(|| SessionError::UnknownLayout(name.into()))
+    }
+
+    pub async fn layouts(&self) -> Result<Vec<Layout>, SessionError> {
+        let mut all = layouts::builtin();
+        all.extend(self.store.custom_layouts().await?);
+        Ok(all)
+    }
+
+    pub fn robot(&self, name: &str) -> Result<&'a FleetRobot, SessionError> {
+        self.fleet
+            .get(name)
+            .ok_or_else(|| SessionError::UnknownRobot(name.into()))
+    }
+
+    /// Starts a session; it stands at Placement.
+    pub async fn start(&self, user_id: i64, req: StartRequest<'_>) -> Result<i64, SessionError> {
+        self.robot(req.robot)?;
+        if self.settings.station(req.station).is_none() {
+            return Err(SessionError::UnknownStation(req.station.into()));
+        }
+        let frame_name = req.frame_name.trim();
+        if !is_valid_frame_name(frame_name) {
+            return Err(SessionError::BadFrameName(req.frame_name.into()));
+        }
+        let layout = self.layout(req.layout).await?;
+        let method = method_for(&layout);
+        let now = Utc::now();
+        let opened = req
+            .start_opened_at
+            .filter(|t| *t <= now && now - *t <= MAX_START_STEP)
+            .unwrap_or(now);
+        let id = self
+            .store
+            .create_calib_session(NewCalibSession {
+                robot: req.robot,
+                station: req.station,
+                frame_name,
+                layout_name: &layout.name,
+                markers: &layout.markers,
+                method: method.name(),
+                operator_id: user_id,
+                start_opened_at: &crate::store::format_time(opened),
+            })
+            .await?;
+        tracing::info!(session = id, robot = req.robot, layout = %layout.name, "session started");
+        Ok(id)
+    }
+
+    pub async fn session(&self, id: i64) -> Result<CalibSession, SessionError> {
+        self.store
+            .calib_session(id)
+            .await?
+            .ok_or(SessionError::NotFound(id))
+    }
+
+    /// The session with its active captures, distance check and predictions.
+    pub async fn state(&self, id: i64) -> Result<SessionState, SessionError> {
+        let session = self.session(id).await?;
+        let captures = self.store.active_captures(id).await?;
+        let analysis = CaptureAnalysis::new(
+            &session.markers,
+            &captures,
+            &self.limits(),
+            self.settings.thresholds.distance_tolerance_mm,
+        );
+        Ok(SessionState {
+            session,
+            captures,
+            analysis,
+        })
+    }
+
+    /// The operator confirmed that the markers are placed as drawn.
+    pub async fn confirm_placement(&self, id: i64) -> Result<(), SessionError> {
+        self.step_change(id, Step::Placement, Step::Capture).await
+    }
+
+    /// Captures `marker` from the robot: a burst, refused while the robot moves.
+    pub async fn capture_from_robot(
+        &self,
+        user_id: i64,
+        id: i64,
+        marker: &str,
+    ) -> Result<SessionState, SessionError> {
+        let session = self.open_at(id, Step::Capture).await?;
+        find_marker(&session, marker)?;
+        let robot = self.robot(&session.robot)?;
+        let capture = robot.backend.capture(BurstSpec::default()).await?;
+        let burst_json = serde_json::to_string(&capture.readings).ok();
+        let p = capture.position_mm;
+        self.store
+            .insert_capture(NewCapture {
+                session_id: id,
+                marker,
+                robot_mm: [p.x, p.y, p.z],
+                spread_mm: Some(capture.spread_mm),
+                burst_json,
+                source: CaptureSource::Backend,
+                captured_by: user_id,
+            })
+            .await?;
+        tracing::info!(session = id, marker, "captured from the robot");
+        self.state(id).await
+    }
+
+    /// Records a robot position measured elsewhere (typed in, or sent by the API), mm.
+    pub async fn capture_manual(
+        &self,
+        user_id: i64,
+        id: i64,
+        marker: &str,
+        robot_mm: [f64; 3],
+    ) -> Result<SessionState, SessionError> {
+        if robot_mm.iter().any(|v| !v.is_finite()) {
+            return Err(SessionError::BadCoordinates(format!(
+                "{marker}: every coordinate must be a finite number of mm, got {robot_mm:?}"
+            )));
+        }
+        let session = self.open_at(id, Step::Capture).await?;
+        find_marker(&session, marker)?;
+        self.store
+            .insert_capture(NewCapture {
+                session_id: id,
+                marker,
+                robot_mm,
+                spread_mm: None,
+                burst_json: None,
+                source: CaptureSource::Manual,
+                captured_by: user_id,
+            })
+            .await?;
+        self.state(id).await
+    }
+
+    /// Simulator only: stands in for hand guiding the tip onto the marker.
+    pub async fn guide_to_marker(&self, id: i64, marker: &str) -> Result<(), SessionError> {
+        let session = self.open_at(id, Step::Capture).await?;
+        let user = find_marker(&session, marker)?.user_mm();
+        let robot = self.robot(&session.robot)?;
+        let sim = robot
+            .backend
+            .sim()
+            .ok_or_else(|| SessionError::NotSimulated(session.robot.clone()))?;
+        sim.guide_to_marker(user).await?;
+        Ok(())
+    }
+
+    /// Sends the robot to a point [`APPROACH_HEIGHT_MM`] above the predicted marker position.
+    pub async fn move_near_marker(&self, id: i64, marker: &str) -> Result<(), SessionError> {
+        let state = self.state(id).await?;
+        if state.session.status != SessionStatus::Open || state.session.step != Step::Capture {
+            return Err(wrong_step(&state.session, Step::Capture));
+        }
+        let user = state.marker(marker)?.user_mm();
+        let robot = self.robot(&state.session.robot)?;
+        if !robot.backend.capabilities().can_move {
+            return Err(SessionError::CannotMove(state.session.robot.clone()));
+        }
+        let fit = state
+            .analysis
+            .fit
+            .as_ref()
+            .ok_or(SessionError::NeedsPrediction)?;
+        let target = fit.to_robot(&(user + Vector3::new(0.0, 0.0, APPROACH_HEIGHT_MM)));
+        robot
+            .backend
+            .move_linear(target, APPROACH_SPEED_MM_S)
+            .await?;
+        Ok(())
+    }
+
+    /// Every marker captured: fit, store the fit, go to the Result step.
+    pub async fn finish_capture(&self, id: i64) -> Result<(), SessionError> {
+        let state = self.state(id).await?;
+        let solution = self.solve(&state)?;
+        let json = serde_json::json!({
+            "method": solution.method,
+            "frame": solution.frame,
+            "quality": solution.quality,
+        });
+        self.store
+            .insert_solution(id, solution.method.name(), &json.to_string())
+            .await?;
+        self.step_change(id, Step::Capture, Step::Result).await
+    }
+
+    /// From the result back to capturing (to recapture an outlier).
+    pub async fn back_to_capture(&self, id: i64) -> Result<(), SessionError> {
+        self.step_change(id, Step::Result, Step::Capture).await
+    }
+
+    pub async fn result(&self, id: i64) -> Result<SessionResult, SessionError> {
+        let state = self.state(id).await?;
+        let solution = self.solve(&state)?;
+        let session = &state.session;
+        let robot = self.robot(&session.robot)?;
+        let reference_rp_mm = robot.settings.reference_rp_mm;
+        let verdict = Verdict::new(
+            &solution,
+            &state.analysis,
+            reference_rp_mm,
+            &self.settings.thresholds,
+        );
+        let previous = self
+            .store
+            .active_frame(&session.robot, &session.station, &session.frame_name)
+            .await?
+            .filter(|frame| Some(frame.id) != session.frame_version_id)
+            .and_then(|frame| {
+                let stored = nalgebra::Matrix4::from_fn(|r, c| frame.matrix[r][c]);
+                let old = calib::Frame::from_matrix(&stored).ok()?;
+                let delta = old.difference(&solution.frame);
+                Some((frame, delta))
+            });
+        let times = StepTimes::new(&self.store.step_times(id).await?, Utc::now());
+        Ok(SessionResult {
+            state,
+            solution,
+            verdict,
+            previous,
+            times,
+            reference_rp_mm,
+        })
+    }
+
+    /// Accepts the fit: a new immutable frame version, active for its robot, station and name.
+    pub async fn accept(&self, user_id: i64, id: i64) -> Result<i64, SessionError> {
+        let state = self.state(id).await?;
+        if state.session.step != Step::Result {
+            return Err(wrong_step(&state.session, Step::Result));
+        }
+        let solution = self.solve(&state)?;
+        let quality_json = serde_json::to_string(&solution.quality)
+            .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))?;
+        let frame_id = self
+            .store
+            .accept_calib_session(crate::store::NewFrameVersion {
+                session_id: id,
+                matrix: solution.frame.rows(),
+                method: solution.method.name(),
+                points: state.captures.len() as i64,
+                rms_mm: Some(solution.quality.rms_mm),
+                quality_json: &quality_json,
+                accepted_by: user_id,
+            })
+            .await?;
+        tracing::info!(session = id, frame_version = frame_id, "frame accepted");
+        Ok(frame_id)
+    }
+
+    pub async fn discard(&self, id: i64) -> Result<(), SessionError> {
+        self.store.discard_calib_session(id).await?;
+        tracing::info!(session = id, "session discarded");
+        Ok(())
+    }
+
+    fn limits(&self) -> calib::Limits {
+        calib::Limits {
+            distance_tolerance_mm: self.settings.thresholds.distance_tolerance_mm,
+            ..calib::Limits::default()
+        }
+    }
+
+    /// Fits the session's method to its active captures; every marker must be captured.
+    fn solve(&self, state: &SessionState) -> Result<Solution, SessionError> {
+        let missing: Vec<String> = state
+            .session
+            .markers
+            .iter()
+            .filter(|m| state.capture_of(&m.name).is_none())
+            .map(|m| m.name.clone())
+            .collect();
+        if !missing.is_empty() {
+            return Err(SessionError::Incomplete { missing });
+        }
+        let method = parse_method(&state.session.method)
+            .ok_or_else(|| crate::store::StoreError::Corrupt(state.session.method.clone()))?;
+        let points = analysis::points(&state.session.markers, &state.captures);
+        Ok(calib::solve(method, &points, &self.limits())?)
+    }
+
+    async fn open_at(&self, id: i64, step: Step) -> Result<CalibSession, SessionError> {
+        let session = self.session(id).await?;
+        if session.status != SessionStatus::Open || session.step != step {
+            return Err(wrong_step(&session, step));
+        }
+        Ok(session)
+    }
+
+    async fn step_change(&self, id: i64, from: Step, to: Step) -> Result<(), SessionError> {
+        let session = self.open_at(id, from).await?;
+        self.store.change_step(session.id, from, to).await?;
+        Ok(())
+    }
+}
+
+/// A method as stored (its serde name).
+fn parse_method(name: &str) -> Option<Method> {
+    serde_json::from_value(serde_json::Value::String(name.to_owned())).ok()
+}
+
+/// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.
+fn method_for(layout: &Layout) -> Method {
+    if layout.markers.len() == 3 {
+        Method::ThreePoint
+    } else {
+        Method::BestFit
+    }
+}
+
+fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, SessionError> {
+    session
+        .markers
+        .iter()
+        .find(|m| m.name == name)
+        .ok_or_else(|| SessionError::UnknownMarker {
+            marker: name.into(),
+            layout: session.layout_name.clone(),
+            known: session.markers.iter().map(|m| m.name.clone()).collect(),
+        })
+}
+
+fn wrong_step(session: &CalibSession, wanted: Step) -> SessionError {
+    if session.status != SessionStatus::Open {
+        SessionError::Closed(session.id)
+    } else {
+        SessionError::WrongStep {
+            id: session.id,
+            at: session.step,
+            wanted,
+        }
+    }
+}
+
+/// Frame names appear in exports and vendor programs: 1–40 letters, digits, `-`, `_`, `.`.
+fn is_valid_frame_name(name: &str) -> bool {
+    (1..=40).contains(&name.len())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+/// The fitted points of a session, for callers that show them (result drawing).
+pub fn fitted_points(state: &SessionState) -> Vec<Point> {
+    analysis::points(&state.session.markers, &state.captures)
+}

@@ -1,0 +1,117 @@
+//! The states a calibration session moves through, as stored.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::Serialize;
+
+/// Wizard steps, in order. Accept and discard end the session; they are outcomes, not steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Step {
+    Start,
+    Placement,
+    Capture,
+    Result,
+}
+
+impl Step {
+    pub const ALL: [Step; 4] = [Step::Start, Step::Placement, Step::Capture, Step::Result];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Step::Start => "start",
+            Step::Placement => "placement",
+            Step::Capture => "capture",
+            Step::Result => "result",
+        }
+    }
+
+    /// The heading the step indicator shows.
+    pub fn title(self) -> &'static str {
+        match self {
+            Step::Start => "Start",
+            Step::Placement => "Placement",
+            Step::Capture => "Capture",
+            Step::Result => "Result",
+        }
+    }
+}
+
+impl fmt::Display for Step {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for Step {
+    type Err = ();
+    fn from_str(s: &str) -> Result<Self, ()> {
+        Step::ALL
+            .into_iter()
+            .find(|step| step.as_str() == s)
+            .ok_or(())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SessionStatus {
+    Open,
+    Accepted,
+    Discarded,
+}
+
+impl SessionStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SessionStatus::Open => "open",
+            SessionStatus::Accepted => "accepted",
+            SessionStatus::Discarded => "discarded",
+        }
+    }
+}
+
+impl FromStr for SessionStatus {
+    type Err = ();
+    fn from_str(s: &str) -> Result<Self, ()> {
+        [
+            SessionStatus::Open,
+            SessionStatus::Accepted,
+            SessionStatus::Discarded,
+        ]
+        .into_iter()
+        .find(|status| status.as_str() == s)
+        .ok_or(())
+    }
+}
+
+/// Where a captured robot position came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaptureSource {
+    /// A burst read from the robot backend.
+    Backend,
+    /// Typed in or submitted by an external measurement.
+    Manual,
+}
+
+impl CaptureSource {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CaptureSource::Backend => "backend",
+            CaptureSource::Manual => "manual",
+        }
+    }
+}
+
+impl FromStr for CaptureSource {
+    type Err = ();
+    fn from_str(s: &str) -> Result<Self, ()> {
+        match s {
+            "backend" => Ok(CaptureSource::Backend),
+            "manual" => Ok(CaptureSource::Manual),
+            _ => Err(()),
+        }
+    }
+}

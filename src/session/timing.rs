@@ -1,0 +1,89 @@
+//! Time per step and in total, from the stored step visits.
+
+use chrono::{DateTime, Utc};
+
+use super::Step;
+use crate::store::{StepTime, parse_time};
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StepDuration {
+    pub step: Step,
+    pub seconds: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StepTimes {
+    /// One entry per step, in wizard order, visits of the same step added up.
+    pub steps: Vec<StepDuration>,
+    pub total_seconds: f64,
+}
+
+impl StepTimes {
+    /// A step still running counts up to `now`.
+    pub fn new(visits: &[StepTime], now: DateTime<Utc>) -> Self {
+        let steps: Vec<StepDuration> = Step::ALL
+            .into_iter()
+            .map(|step| StepDuration {
+                step,
+                seconds: visits
+                    .iter()
+                    .filter(|v| v.step == step)
+                    .map(|v| seconds(v, now))
+                    .sum(),
+            })
+            .collect();
+        let total_seconds = steps.iter().map(|s| s.seconds).sum();
+        Self {
+            steps,
+            total_seconds,
+        }
+    }
+}
+
+fn seconds(visit: &StepTime, now: DateTime<Utc>) -> f64 {
+    let Ok(start) = parse_time(&visit.started_at) else {
+        return 0.0;
+    };
+    let end = visit
+        .ended_at
+        .as_deref()
+        .and_then(|t| parse_time(t).ok())
+        .unwrap_or(now);
+    ((end - start).num_milliseconds().max(0) as f64) / 1000.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn visits_of_a_step_add_up_and_an_open_one_runs_to_now() {
+        let visit = |step, started: &str, ended: Option<&str>| StepTime {
+            step,
+            started_at: started.into(),
+            ended_at: ended.map(str::to_owned),
+        };
+        let visits = [
+            visit(
+                Step::Capture,
+                "2025-01-01T10:00:00.000Z",
+                Some("2025-01-01T10:01:00.000Z"),
+            ),
+            visit(
+                Step::Result,
+                "2025-01-01T10:01:00.000Z",
+                Some("2025-01-01T10:01:30.000Z"),
+            ),
+            visit(Step::Capture, "2025-01-01T10:01:30.000Z", None),
+        ];
+        let now = parse_time("2025-01-01T10:02:00.000Z").unwrap();
+        let times = StepTimes::new(&visits, now);
+        let capture = times
+            .steps
+            .iter()
+            .find(|s| s.step == Step::Capture)
+            .unwrap();
+        assert_eq!(capture.seconds, 90.0);
+        assert_eq!(times.total_seconds, 120.0);
+    }
+}

@@ -1,0 +1,118 @@
+//! The verdict in plain words. The figure is the expected positioning error (leave-one-out RMS
+//! where there are four points or more, the residual RMS otherwise) relative to the robot's
+//! reference repeatability: the frame cannot do better than the robot repeats.
+
+use serde::Serialize;
+
+use super::CaptureAnalysis;
+use crate::calib::{self, Solution};
+use crate::config::Thresholds;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Level {
+    Green,
+    Amber,
+    Red,
+}
+
+impl Level {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Level::Green => "green",
+            Level::Amber => "amber",
+            Level::Red => "red",
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Verdict {
+    pub level: Level,
+    pub headline: String,
+    pub explanation: String,
+    /// Expected positioning error, mm.
+    pub expected_error_mm: Option<f64>,
+    /// `expected_error_mm` / reference RP.
+    pub ratio: Option<f64>,
+}
+
+impl Verdict {
+    pub fn new(
+        solution: &Solution,
+        analysis: &CaptureAnalysis,
+        reference_rp_mm: f64,
+        thresholds: &Thresholds,
+    ) -> Self {
+        let quality = &solution.quality;
+        if let Some(wrong) = &analysis.wrong {
+            let pair = &wrong.failing[0];
+            let redo = wrong
+                .suspect
+                .as_ref()
+                .map_or(format!("{} or {}", pair.a, pair.b), Clone::clone);
+            return Self {
+                level: Level::Red,
+                headline: "Do not use: a marker was probably touched wrong".into(),
+                explanation: format!(
+                    "The distance {}–{} is {:.2} mm on the table but {:.2} mm at the robot \
+                     ({:.2} mm off). Recapture {redo}.",
+                    pair.a, pair.b, pair.user_mm, pair.robot_mm, pair.error_mm
+                ),
+                expected_error_mm: None,
+                ratio: None,
+            };
+        }
+        let expected = quality
+            .loo_mm
+            .as_ref()
+            .map(|loo| loo.iter().flatten().copied().collect::<Vec<f64>>())
+            .filter(|loo| !loo.is_empty())
+            .map(|loo| calib::rms(&loo))
+            .or((quality.residuals_mm.len() > 3).then_some(quality.rms_mm));
+        let Some(expected) = expected else {
+            return Self {
+                level: Level::Amber,
+                headline: "Usable, but nothing checks this frame".into(),
+                explanation: "Three points define a frame exactly, so there is no residual to \
+                    judge it by (the study measured 0.33 mm with three points against 0.12 mm \
+                    with five). Use a five-point layout, or verify the frame with an extra \
+                    marker."
+                    .into(),
+                expected_error_mm: None,
+                ratio: None,
+            };
+        };
+        let ratio = expected / reference_rp_mm;
+        let figures = format!(
+            "Expected positioning error {expected:.2} mm, {ratio:.1} × the robot's own \
+             repeatability ({reference_rp_mm:.2} mm)."
+        );
+        let outlier = quality.outlier.as_ref().map(|o| o.name.clone());
+        let (level, headline, advice) = if ratio > thresholds.amber_ratio {
+            (
+                Level::Red,
+                "Do not use: the frame is not accurate enough",
+                "Check that the markers are fixed and clean, then recapture the worst points.",
+            )
+        } else if ratio > thresholds.green_ratio || outlier.is_some() {
+            (
+                Level::Amber,
+                "Usable, with care",
+                "Recapturing the outlier may improve it.",
+            )
+        } else {
+            (Level::Green, "Good frame", "Accept it.")
+        };
+        let outlier_note = outlier
+            .map(|name| format!(" {name} stands out from the others."))
+            .unwrap_or_default();
+        Self {
+            level,
+            headline: headline.into(),
+            explanation: format!("{figures}{outlier_note} {advice}"),
+            expected_error_mm: Some(expected),
+            ratio: Some(ratio),
+        }
+    }
+}

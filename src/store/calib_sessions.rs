@@ -1,0 +1,274 @@
+use sqlx::{FromRow, Sqlite, Transaction};
+
+use super::{Store, StoreError, StoreResult, from_json, now, parse_enum, to_json};
+use crate::layouts::Marker;
+use crate::session::{SessionStatus, Step};
+
+/// A calibration session as stored (the layout's markers snapshotted at start).
+#[derive(Clone, Debug)]
+pub struct CalibSession {
+    pub id: i64,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub layout_name: String,
+    pub markers: Vec<Marker>,
+    pub method: String,
+    pub status: SessionStatus,
+    pub step: Step,
+    pub operator_id: i64,
+    pub operator_name: String,
+    pub created_at: String,
+    pub updated_at: String,
+    pub frame_version_id: Option<i64>,
+}
+
+pub struct NewCalibSession<'a> {
+    pub robot: &'a str,
+    pub station: &'a str,
+    pub frame_name: &'a str,
+    pub layout_name: &'a str,
+    pub markers: &'a [Marker],
+    pub method: &'a str,
+    pub operator_id: i64,
+    /// When the operator opened the Start screen, so the Start step has a duration too.
+    pub start_opened_at: &'a str,
+}
+
+/// One visit of a step; `ended_at` is `None` while it lasts.
+#[derive(Clone, Debug)]
+pub struct StepTime {
+    pub step: Step,
+    pub started_at: String,
+    pub ended_at: Option<String>,
+}
+
+#[derive(FromRow)]
+struct CalibSessionRow {
+    id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+    layout_name: String,
+    layout_markers_json: String,
+    method: String,
+    status: String,
+    step: String,
+    operator_id: i64,
+    operator_name: String,
+    created_at: String,
+    updated_at: String,
+    frame_version_id: Option<i64>,
+}
+
+impl TryFrom<CalibSessionRow> for CalibSession {
+    type Error = StoreError;
+    fn try_from(r: CalibSessionRow) -> StoreResult<Self> {
+        Ok(CalibSession {
+            id: r.id,
+            robot: r.robot,
+            station: r.station,
+            frame_name: r.frame_name,
+            layout_name: r.layout_name,
+            markers: from_json("calib_sessions.layout_markers_json", &r.layout_markers_json)?,
+            method: r.method,
+            status: parse_enum("calib_sessions.status", &r.status)?,
+            step: parse_enum("calib_sessions.step", &r.step)?,
+            operator_id: r.operator_id,
+            operator_name: r.operator_name,
+            created_at: r.created_at,
+            updated_at: r.updated_at,
+            frame_version_id: r.frame_version_id,
+        })
+    }
+}
+
+const SESSION_SELECT: &str = "SELECT s.id, s.robot, s.station, s.frame_name, s.layout_name,
+        s.layout_markers_json, s.method, s.status, s.step, s.operator_id,
+        u.name AS operator_name, s.created_at, s.updated_at, s.frame_version_id
+    FROM calib_sessions s JOIN users u ON u.id = s.operator_id";
+
+impl Store {
+    /// Creates a session that has finished its Start step and stands at Placement.
+    pub async fn create_calib_session(&self, new: NewCalibSession<'_>) -> StoreResult<i64> {
+        let at = now();
+        let mut tx = self.pool.begin().await?;
+        let id = sqlx::query(
+            "INSERT INTO calib_sessions (robot, station, frame_name, layout_name,
+                layout_markers_json, method, status, step, operator_id, created_at, updated_at)
+             VALUES (?, ?, ?, ?, ?, ?, 'open', ?, ?, ?, ?)",
+        )
+        .bind(new.robot)
+        .bind(new.station)
+        .bind(new.frame_name)
+        .bind(new.layout_name)
+        .bind(to_json(&new.markers)?)
+        .bind(new.method)
+        .bind(Step::Placement.as_str())
+        .bind(new.operator_id)
+        .bind(&at)
+        .bind(&at)
+        .execute(&mut *tx)
+        .await?
+        .last_insert_rowid();
+        sqlx::query(
+            "INSERT INTO session_steps (session_id, step, started_at, ended_at)
+             VALUES (?, 'start', ?, ?)",
+        )
+        .bind(id)
+        .bind(new.start_opened_at)
+        .bind(&at)
+        .execute(&mut *tx)
+        .await?;
+        begin_step(&mut tx, id, Step::Placement, &at).await?;
+        tx.commit().await?;
+        Ok(id)
+    }
+
+    pub async fn calib_session(&self, id: i64) -> StoreResult<Option<CalibSession>> {
+        let row: Option<CalibSessionRow> =
+            sqlx::query_as(&format!("{SESSION_SELECT} WHERE s.id = ?"))
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await?;
+        row.map(CalibSession::try_from).transpose()
+    }
+
+    /// Open sessions, newest first, for the home screen's "resume" list.
+    pub async fn open_calib_sessions(&self, limit: i64) -> StoreResult<Vec<CalibSession>> {
+        let rows: Vec<CalibSessionRow> = sqlx::query_as(&format!(
+            "{SESSION_SELECT} WHERE s.status = 'open' ORDER BY s.created_at DESC LIMIT ?"
+        ))
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(CalibSession::try_from).collect()
+    }
+
+    /// Moves an open session from step `from` to `to`, closing the one and opening the other
+    /// visit. Refused when the session is no longer open or stands elsewhere (a second tab).
+    pub async fn change_step(&self, id: i64, from: Step, to: Step) -> StoreResult<()> {
+        let at = now();
+        let mut tx = self.pool.begin().await?;
+        let changed = sqlx::query(
+            "UPDATE calib_sessions SET step = ?, updated_at = ?
+             WHERE id = ? AND status = 'open' AND step = ?",
+        )
+        .bind(to.as_str())
+        .bind(&at)
+        .bind(id)
+        .bind(from.as_str())
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        if changed == 0 {
+            return Err(StoreError::Conflict(format!(
+                "session {id} is not open at step {from} any more; reload the page"
+            )));
+        }
+        end_step(&mut tx, id, &at).await?;
+        begin_step(&mut tx, id, to, &at).await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    /// Ends an open session without a frame.
+    pub async fn discard_calib_session(&self, id: i64) -> StoreResult<()> {
+        let at = now();
+        let mut tx = self.pool.begin().await?;
+        close_session(&mut tx, id, SessionStatus::Discarded, None, &at).await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    pub async fn step_times(&self, id: i64) -> StoreResult<Vec<StepTime>> {
+        let rows: Vec<(String, String, Option<String>)> = sqlx::query_as(
+            "SELECT step, started_at, ended_at FROM session_steps
+             WHERE session_id = ? ORDER BY id",
+        )
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter()
+            .map(|(step, started_at, ended_at)| {
+                Ok(StepTime {
+                    step: parse_enum("session_steps.step", &step)?,
+                    started_at,
+                    ended_at,
+                })
+            })
+            .collect()
+    }
+
+    /// Stores a computed fit for the session (every solve is kept, the newest is shown).
+    pub async fn insert_solution(
+        &self,
+        session_id: i64,
+        method: &str,
+        result_json: &str,
+    ) -> StoreResult<i64> {
+        let id = sqlx::query(
+            "INSERT INTO solutions (session_id, method, result_json, created_at)
+             VALUES (?, ?, ?, ?)",
+        )
+        .bind(session_id)
+        .bind(method)
+        .bind(result_json)
+        .bind(now())
+        .execute(&self.pool)
+        .await?
+        .last_insert_rowid();
+        Ok(id)
+    }
+}
+
+async fn begin_step(
+    tx: &mut Transaction<'_, Sqlite>,
+    id: i64,
+    step: Step,
+    at: &str,
+) -> StoreResult<()> {
+    sqlx::query("INSERT INTO session_steps (session_id, step, started_at) VALUES (?, ?, ?)")
+        .bind(id)
+        .bind(step.as_str())
+        .bind(at)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
+}
+
+async fn end_step(tx: &mut Transaction<'_, Sqlite>, id: i64, at: &str) -> StoreResult<()> {
+    sqlx::query("UPDATE session_steps SET ended_at = ? WHERE session_id = ? AND ended_at IS NULL")
+        .bind(at)
+        .bind(id)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
+}
+
+/// Sets the final status of an open session and ends its running step.
+pub(super) async fn close_session(
+    tx: &mut Transaction<'_, Sqlite>,
+    id: i64,
+    status: SessionStatus,
+    frame_version_id: Option<i64>,
+    at: &str,
+) -> StoreResult<()> {
+    let changed = sqlx::query(
+        "UPDATE calib_sessions SET status = ?, frame_version_id = ?, updated_at = ?
+         WHERE id = ? AND status = 'open'",
+    )
+    .bind(status.as_str())
+    .bind(frame_version_id)
+    .bind(at)
+    .bind(id)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected();
+    if changed == 0 {
+        return Err(StoreError::Conflict(format!(
+            "session {id} was already accepted or discarded"
+        )));
+    }
+    end_step(tx, id, at).await
+}

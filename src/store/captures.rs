@@ -1,0 +1,112 @@
+use sqlx::FromRow;
+
+use super::{Store, StoreError, StoreResult, now, parse_enum};
+use crate::session::CaptureSource;
+
+/// A stored capture: the robot position (mm, robot frame) taken for a marker.
+#[derive(Clone, Debug)]
+pub struct CaptureRow {
+    pub id: i64,
+    pub marker: String,
+    pub robot_mm: [f64; 3],
+    pub spread_mm: Option<f64>,
+    pub source: CaptureSource,
+    pub captured_by: i64,
+    pub captured_at: String,
+}
+
+pub struct NewCapture<'a> {
+    pub session_id: i64,
+    pub marker: &'a str,
+    pub robot_mm: [f64; 3],
+    pub spread_mm: Option<f64>,
+    /// Every reading of the burst, for the session's detail page.
+    pub burst_json: Option<String>,
+    pub source: CaptureSource,
+    pub captured_by: i64,
+}
+
+#[derive(FromRow)]
+struct CaptureDbRow {
+    id: i64,
+    marker: String,
+    x: f64,
+    y: f64,
+    z: f64,
+    spread_mm: Option<f64>,
+    source: String,
+    captured_by: i64,
+    captured_at: String,
+}
+
+impl Store {
+    /// Commits a capture at once, so a lost tablet or a restart keeps it. Only for an open
+    /// session.
+    pub async fn insert_capture(&self, new: NewCapture<'_>) -> StoreResult<i64> {
+        let at = now();
+        let mut tx = self.pool.begin().await?;
+        let open = sqlx::query(
+            "UPDATE calib_sessions SET updated_at = ? WHERE id = ? AND status = 'open'",
+        )
+        .bind(&at)
+        .bind(new.session_id)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        if open == 0 {
+            return Err(StoreError::Conflict(format!(
+                "session {} is closed: no more captures",
+                new.session_id
+            )));
+        }
+        let [x, y, z] = new.robot_mm;
+        let id = sqlx::query(
+            "INSERT INTO captures (session_id, marker, x, y, z, spread_mm, burst_json, source,
+                captured_by, captured_at)
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(new.session_id)
+        .bind(new.marker)
+        .bind(x)
+        .bind(y)
+        .bind(z)
+        .bind(new.spread_mm)
+        .bind(new.burst_json)
+        .bind(new.source.as_str())
+        .bind(new.captured_by)
+        .bind(&at)
+        .execute(&mut *tx)
+        .await?
+        .last_insert_rowid();
+        tx.commit().await?;
+        Ok(id)
+    }
+
+    /// The active capture of each marker: the newest row per marker.
+    pub async fn active_captures(&self, session_id: i64) -> StoreResult<Vec<CaptureRow>> {
+        let rows: Vec<CaptureDbRow> = sqlx::query_as(
+            "SELECT c.id, c.marker, c.x, c.y, c.z, c.spread_mm, c.source, c.captured_by,
+                    c.captured_at
+             FROM captures c
+             WHERE c.session_id = ? AND c.id = (
+                SELECT MAX(id) FROM captures WHERE session_id = c.session_id AND marker = c.marker)
+             ORDER BY c.id",
+        )
+        .bind(session_id)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter()
+            .map(|r| {
+                Ok(CaptureRow {
+                    id: r.id,
+                    marker: r.marker,
+                    robot_mm: [r.x, r.y, r.z],
+                    spread_mm: r.spread_mm,
+                    source: parse_enum("captures.source", &r.source)?,
+                    captured_by: r.captured_by,
+                    captured_at: r.captured_at,
+                })
+            })
+            .collect()
+    }
+}

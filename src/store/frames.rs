@@ -1,0 +1,143 @@
+use sqlx::FromRow;
+
+use super::calib_sessions::close_session;
+use super::{Store, StoreResult, from_json, now};
+use crate::session::SessionStatus;
+
+/// An immutable frame version; the newest one of (robot, station, frame_name) is active.
+#[derive(Clone, Debug)]
+pub struct FrameVersion {
+    pub id: i64,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub version: i64,
+    /// P_robot = M · P_user, mm; row-major 4 × 4.
+    pub matrix: [[f64; 4]; 4],
+    pub method: String,
+    pub points: i64,
+    pub rms_mm: Option<f64>,
+    pub quality_json: String,
+    pub session_id: Option<i64>,
+    pub accepted_by: i64,
+    pub accepted_at: String,
+}
+
+pub struct NewFrameVersion<'a> {
+    pub session_id: i64,
+    pub matrix: [[f64; 4]; 4],
+    pub method: &'a str,
+    pub points: i64,
+    pub rms_mm: Option<f64>,
+    pub quality_json: &'a str,
+    pub accepted_by: i64,
+}
+
+#[derive(FromRow)]
+struct FrameRow {
+    id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+    version: i64,
+    matrix_json: String,
+    method: String,
+    points: i64,
+    rms_mm: Option<f64>,
+    quality_json: String,
+    session_id: Option<i64>,
+    accepted_by: i64,
+    accepted_at: String,
+}
+
+impl TryFrom<FrameRow> for FrameVersion {
+    type Error = super::StoreError;
+    fn try_from(r: FrameRow) -> StoreResult<Self> {
+        Ok(FrameVersion {
+            matrix: from_json("frame_versions.matrix_json", &r.matrix_json)?,
+            id: r.id,
+            robot: r.robot,
+            station: r.station,
+            frame_name: r.frame_name,
+            version: r.version,
+            method: r.method,
+            points: r.points,
+            rms_mm: r.rms_mm,
+            quality_json: r.quality_json,
+            session_id: r.session_id,
+            accepted_by: r.accepted_by,
+            accepted_at: r.accepted_at,
+        })
+    }
+}
+
+const FRAME_SELECT: &str = "SELECT id, robot, station, frame_name, version, matrix_json, method,
+        points, rms_mm, quality_json, session_id, accepted_by, accepted_at
+    FROM frame_versions";
+
+impl Store {
+    /// The active frame: the newest version for the robot, station and frame name.
+    pub async fn active_frame(
+        &self,
+        robot: &str,
+        station: &str,
+        frame_name: &str,
+    ) -> StoreResult<Option<FrameVersion>> {
+        let row: Option<FrameRow> = sqlx::query_as(&format!(
+            "{FRAME_SELECT} WHERE robot = ? AND station = ? AND frame_name = ?
+             ORDER BY version DESC LIMIT 1"
+        ))
+        .bind(robot)
+        .bind(station)
+        .bind(frame_name)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(FrameVersion::try_from).transpose()
+    }
+
+    pub async fn frame_version(&self, id: i64) -> StoreResult<Option<FrameVersion>> {
+        let row: Option<FrameRow> = sqlx::query_as(&format!("{FRAME_SELECT} WHERE id = ?"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        row.map(FrameVersion::try_from).transpose()
+    }
+
+    /// Accepts an open session: in one transaction, the next version number of its frame is
+    /// inserted and the session is closed as accepted, pointing at it.
+    pub async fn accept_calib_session(&self, new: NewFrameVersion<'_>) -> StoreResult<i64> {
+        let at = now();
+        let mut tx = self.pool.begin().await?;
+        let id = sqlx::query(
+            "INSERT INTO frame_versions (robot, station, frame_name, version, matrix_json, method,
+                points, rms_mm, quality_json, session_id, accepted_by, accepted_at)
+             SELECT s.robot, s.station, s.frame_name,
+                COALESCE((SELECT MAX(f.version) FROM frame_versions f
+                          WHERE f.robot = s.robot AND f.station = s.station
+                            AND f.frame_name = s.frame_name), 0) + 1,
+                ?, ?, ?, ?, ?, s.id, ?, ?
+             FROM calib_sessions s WHERE s.id = ? AND s.status = 'open'",
+        )
+        .bind(super::to_json(&new.matrix)?)
+        .bind(new.method)
+        .bind(new.points)
+        .bind(new.rms_mm)
+        .bind(new.quality_json)
+        .bind(new.accepted_by)
+        .bind(&at)
+        .bind(new.session_id)
+        .execute(&mut *tx)
+        .await?
+        .last_insert_rowid();
+        close_session(
+            &mut tx,
+            new.session_id,
+            SessionStatus::Accepted,
+            Some(id),
+            &at,
+        )
+        .await?;
+        tx.commit().await?;
+        Ok(id)
+    }
+}

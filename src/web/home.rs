@@ -1,0 +1,27 @@
+use askama::Template;
+use axum::extract::State;
+use axum::response::Html;
+
+use super::pages::Chrome;
+use super::{AppState, WebResult};
+use crate::auth::CurrentUser;
+use crate::store::CalibSession;
+
+#[derive(Template)]
+#[template(path = "home.html")]
+struct HomePage {
+    chrome: Chrome,
+    open: Vec<CalibSession>,
+}
+
+/// The operator's start: a new calibration, or resume one that is still open.
+pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
+    let open = state.store.open_calib_sessions(20).await?;
+    Ok(Html(
+        HomePage {
+            chrome: Chrome::from(&user),
+            open,
+        }
+        .render()?,
+    ))
+}

@@ -1,0 +1,161 @@
+//! Sign in with a password, or (for users who have one) a 4–8 digit PIN; sign out.
+//! The login form is protected by a double-submit token: a random cookie that the form must
+//! repeat, since there is no session yet to hold a CSRF token.
+
+use std::net::SocketAddr;
+
+use askama::Template;
+use axum::Form;
+use axum::extract::{ConnectInfo, State};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
+use serde::Deserialize;
+
+use super::{AppState, WebError, WebResult};
+use crate::auth::{
+    CsrfForm, HasCsrf, SESSION_COOKIE, is_valid_pin, random_token, token_hash, verify_secret_async,
+};
+
+const LOGIN_COOKIE: &str = "uframe_login";
+/// A shift and a bit: operators sign in once per shift.
+const SESSION_HOURS: i64 = 12;
+
+#[derive(Template)]
+#[template(path = "login.html")]
+struct LoginPage {
+    login_token: String,
+    name: String,
+    error: Option<String>,
+}
+
+fn cookie(name: &'static str, value: String) -> Cookie<'static> {
+    Cookie::build((name, value))
+        .http_only(true)
+        .same_site(SameSite::Strict)
+        .path("/")
+        .build()
+}
+
+fn render(
+    jar: CookieJar,
+    name: String,
+    error: Option<String>,
+    status: axum::http::StatusCode,
+) -> WebResult<Response> {
+    let login_token = random_token();
+    let page = LoginPage {
+        login_token: login_token.clone(),
+        name,
+        error,
+    };
+    let html = page.render()?;
+    Ok((
+        status,
+        jar.add(cookie(LOGIN_COOKIE, login_token)),
+        Html(html),
+    )
+        .into_response())
+}
+
+pub async fn page(jar: CookieJar) -> WebResult<Response> {
+    render(jar, String::new(), None, axum::http::StatusCode::OK)
+}
+
+#[derive(Deserialize)]
+pub struct LoginForm {
+    login_token: String,
+    name: String,
+    /// The password, or the PIN.
+    secret: String,
+}
+
+pub async fn submit(
+    State(state): State<AppState>,
+    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    jar: CookieJar,
+    Form(form): Form<LoginForm>,
+) -> WebResult<Response> {
+    let expected = jar.get(LOGIN_COOKIE).map(|c| token_hash(c.value()));
+    if expected != Some(token_hash(&form.login_token)) {
+        return render(
+            jar,
+            form.name,
+            Some("The sign-in form expired; please try again.".into()),
+            axum::http::StatusCode::FORBIDDEN,
+        );
+    }
+    let name = form.name.trim().to_owned();
+    if !state.login_limiter.allow(&name, peer.ip()) {
+        return render(
+            jar,
+            name,
+            Some("Too many sign-in attempts: wait a minute, then try again.".into()),
+            axum::http::StatusCode::TOO_MANY_REQUESTS,
+        );
+    }
+    let user = state.store.user_by_name(&name).await?;
+    let verified = match &user {
+        None => false,
+        Some(user) => {
+            let by_pin = match (&user.pin_hash, is_valid_pin(&form.secret)) {
+                (Some(pin_hash), true) => {
+                    verify_secret_async(pin_hash.clone(), form.secret.clone()).await
+                }
+                _ => false,
+            };
+            by_pin || verify_secret_async(user.password_hash.clone(), form.secret.clone()).await
+        }
+    };
+    let Some(user) = user.filter(|_| verified) else {
+        return render(
+            jar,
+            name,
+            Some("Name or password is wrong.".into()),
+            axum::http::StatusCode::UNAUTHORIZED,
+        );
+    };
+    let token = random_token();
+    state
+        .store
+        .create_auth_session(
+            &token_hash(&token),
+            user.id,
+            &random_token(),
+            chrono::Duration::hours(SESSION_HOURS),
+        )
+        .await?;
+    tracing::info!(user = %user.name, "signed in");
+    let jar = jar
+        .remove(Cookie::build(LOGIN_COOKIE).path("/"))
+        .add(cookie(SESSION_COOKIE, token));
+    Ok((jar, Redirect::to("/")).into_response())
+}
+
+#[derive(Deserialize)]
+pub struct PlainForm {
+    pub csrf: String,
+}
+
+impl HasCsrf for PlainForm {
+    fn csrf(&self) -> &str {
+        &self.csrf
+    }
+}
+
+pub async fn logout(
+    State(state): State<AppState>,
+    jar: CookieJar,
+    CsrfForm { user, .. }: CsrfForm<PlainForm>,
+) -> Result<impl IntoResponse, WebError> {
+    if let Some(token) = jar.get(SESSION_COOKIE) {
+        state
+            .store
+            .delete_auth_session(&token_hash(token.value()))
+            .await?;
+    }
+    tracing::info!(user = %user.name, "signed out");
+    Ok((
+        jar.remove(Cookie::build(SESSION_COOKIE).path("/")),
+        Redirect::to("/login"),
+    ))
+}

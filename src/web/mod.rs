@@ -1,0 +1,177 @@
+//! HTTP: the axum router, the server's shared state, and starting and stopping the server.
+//! Handlers stay thin: they parse the request, call `session` (the domain), and render.
+
+mod drawing;
+mod error;
+mod health;
+mod home;
+mod live;
+mod login;
+mod pages;
+mod static_files;
+mod wizard;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::Router;
+use axum::routing::{get, post};
+use tokio::net::TcpListener;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+
+use crate::auth::{LoginLimiter, ensure_admin};
+use crate::config::Settings;
+use crate::fleet::Fleet;
+use crate::session;
+use crate::store::{Store, StoreError};
+
+pub use error::{WebError, WebResult};
+
+/// Forms are small; anything bigger is refused before it is read.
+const BODY_LIMIT_BYTES: usize = 64 * 1024;
+/// Long enough for "Move near marker" to finish its motion.
+const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// What every handler shares; cheap to clone.
+#[derive(Clone)]
+pub struct AppState {
+    pub store: Store,
+    pub settings: Arc<Settings>,
+    pub fleet: Arc<Fleet>,
+    pub login_limiter: Arc<LoginLimiter>,
+}
+
+impl AppState {
+    pub fn sessions(&self) -> session::Context<'_> {
+        session::Context {
+            store: &self.store,
+            settings: &self.settings,
+            fleet: &self.fleet,
+        }
+    }
+}
+
+pub fn router(state: AppState) -> Router {
+    // Server-sent events stay open for as long as the page does: no request timeout there.
+    let live = Router::new().route("/robots/{name}/live", get(live::tcp_events));
+    let pages = Router::new()
+        .route("/", get(home::page))
+        .route("/login", get(login::page).post(login::submit))
+        .route("/logout", post(login::logout))
+        .route("/wizard/new", get(wizard::start::page))
+        .route("/wizard", post(wizard::start::submit))
+        .route("/wizard/{id}", get(wizard::resume))
+        .route(
+            "/wizard/{id}/placement",
+            get(wizard::placement::page).post(wizard::placement::confirm),
+        )
+        .route(
+            "/wizard/{id}/capture",
+            get(wizard::capture::page).post(wizard::capture::capture),
+        )
+        .route("/wizard/{id}/guide", post(wizard::capture::guide))
+        .route("/wizard/{id}/move", post(wizard::capture::move_near))
+        .route("/wizard/{id}/finish", post(wizard::capture::finish))
+        .route("/wizard/{id}/result", get(wizard::result::page))
+        .route("/wizard/{id}/recapture", post(wizard::result::recapture))
+        .route("/wizard/{id}/accept", post(wizard::result::accept))
+        .route("/wizard/{id}/discard", post(wizard::result::discard))
+        .route("/wizard/{id}/done", get(wizard::result::done))
+        .route("/healthz", get(health::healthz))
+        .route("/static/{*file}", get(static_files::serve))
+        .layer(TimeoutLayer::with_status_code(
+            axum::http::StatusCode::REQUEST_TIMEOUT,
+            REQUEST_TIMEOUT,
+        ));
+    pages
+        .merge(live)
+        .fallback(|| async { WebError::NotFound("there is no such page".into()) })
+        .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
+        .layer(TraceLayer::new_for_http())
+        .with_state(state)
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error("cannot listen on {addr}: {source}")]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("cannot open the database {path}: {source}")]
+    Database {
+        path: std::path::PathBuf,
+        source: StoreError,
+    },
+    #[error("server: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A running server: where it listens, and how to stop it.
+pub struct RunningServer {
+    pub addr: SocketAddr,
+    shutdown: oneshot::Sender<()>,
+    task: JoinHandle<std::io::Result<()>>,
+    store: Store,
+}
+
+impl RunningServer {
+    /// Stops accepting, lets requests in flight finish, then closes the database.
+    pub async fn stop(self) -> Result<(), ServeError> {
+        let _ = self.shutdown.send(());
+        let served = self.task.await.map_err(std::io::Error::other)?;
+        self.store.close().await;
+        Ok(served?)
+    }
+}
+
+/// Opens the database (migrating it), creates the first admin if there is no user, binds
+/// `settings.bind` (port 0 picks a free one, for tests) and serves in the background.
+pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, ServeError> {
+    let store = Store::open(&settings.database)
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
+    ensure_admin(&store, settings.admin_password.as_deref())
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
+    let listener = TcpListener::bind(settings.bind)
+        .await
+        .map_err(|source| ServeError::Bind {
+            addr: settings.bind,
+            source,
+        })?;
+    let addr = listener.local_addr()?;
+    let state = AppState {
+        store: store.clone(),
+        settings: Arc::new(settings),
+        fleet: Arc::new(fleet),
+        login_limiter: Arc::new(LoginLimiter::default()),
+    };
+    let app = router(state).into_make_service_with_connect_info::<SocketAddr>();
+    let (shutdown, stopped) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async {
+                let _ = stopped.await;
+            })
+            .await
+    });
+    tracing::info!(%addr, "uframe listening");
+    Ok(RunningServer {
+        addr,
+        shutdown,
+        task,
+        store,
+    })
+}

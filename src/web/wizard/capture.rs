@@ -1,0 +1,316 @@
+//! The capture screen: one marker at a time, the live TCP, one big Capture button, the
+//! distance check right after each capture and, from three captures on, the predicted
+//! position of the next marker.
+
+use askama::Template;
+use axum::extract::{Path, Query, State};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use serde::Deserialize;
+
+use super::super::drawing::{Drawing, MarkerLook};
+use super::super::pages::{Chrome, StepMark, mm, step_marks};
+use super::super::{AppState, WebError, WebResult};
+use super::{ActionForm, MarkerForm, at_step};
+use crate::auth::{CsrfForm, CurrentUser, HasCsrf};
+use crate::session::{APPROACH_HEIGHT_MM, SessionState, Step};
+
+/// One row of the marker list.
+struct MarkerRow {
+    name: String,
+    user: String,
+    robot: Option<String>,
+    current: bool,
+}
+
+/// The failed distance check, in words.
+struct WrongMarkerNote {
+    pairs: Vec<String>,
+    redo: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "capture.html")]
+struct CapturePage {
+    chrome: Chrome,
+    steps: Vec<StepMark>,
+    session_id: i64,
+    robot: String,
+    frame_name: String,
+    drawing: Drawing,
+    rows: Vec<MarkerRow>,
+    /// The marker to capture now; `None` when every marker is captured.
+    current: Option<CurrentMarker>,
+    captured: usize,
+    total: usize,
+    wrong: Option<WrongMarkerNote>,
+    can_move: bool,
+    simulated: bool,
+    error: Option<String>,
+    approach_mm: String,
+}
+
+struct CurrentMarker {
+    name: String,
+    user: String,
+    recapture: bool,
+    /// Predicted robot position, mm, as text and as numbers for the live distance in JS.
+    predicted: Option<(String, [f64; 3])>,
+}
+
+#[derive(Deserialize)]
+pub struct MarkerQuery {
+    marker: Option<String>,
+}
+
+fn build(
+    user: &CurrentUser,
+    state: &AppState,
+    s: &SessionState,
+    chosen: Option<&str>,
+    error: Option<String>,
+) -> WebResult<CapturePage> {
+    let session = &s.session;
+    let current_name = match chosen {
+        Some(name) => Some(s.marker(name)?.name.clone()),
+        None => s.next_marker().map(|m| m.name.clone()),
+    };
+    let suspects: Vec<String> = s
+        .analysis
+        .wrong
+        .as_ref()
+        .map(|w| match &w.suspect {
+            Some(one) => vec![one.clone()],
+            None => w
+                .failing
+                .iter()
+                .flat_map(|p| [p.a.clone(), p.b.clone()])
+                .collect(),
+        })
+        .unwrap_or_default();
+    let drawing = Drawing::new(
+        &session.markers,
+        |m| {
+            if Some(&m.name) == current_name.as_ref() {
+                MarkerLook::Current
+            } else if suspects.contains(&m.name) {
+                MarkerLook::Suspect
+            } else if s.capture_of(&m.name).is_some() {
+                MarkerLook::Captured
+            } else {
+                MarkerLook::Todo
+            }
+        },
+        |_| None,
+    );
+    let rows = session
+        .markers
+        .iter()
+        .map(|m| MarkerRow {
+            name: m.name.clone(),
+            user: format!("{}, {}, {}", mm(m.x), mm(m.y), mm(m.z)),
+            robot: s.capture_of(&m.name).map(|c| {
+                let [x, y, z] = c.robot_mm;
+                format!("{}, {}, {}", mm(x), mm(y), mm(z))
+            }),
+            current: Some(&m.name) == current_name.as_ref(),
+        })
+        .collect();
+    let current = current_name
+        .as_deref()
+        .map(|name| -> WebResult<CurrentMarker> {
+            let marker = s.marker(name)?;
+            let predicted = s.analysis.prediction(name).map(|p| {
+                let r = p.robot_mm;
+                (
+                    format!("X {} · Y {} · Z {} mm", mm(r.x), mm(r.y), mm(r.z)),
+                    [r.x, r.y, r.z],
+                )
+            });
+            Ok(CurrentMarker {
+                name: name.to_owned(),
+                user: format!("X {} · Y {} mm", mm(marker.x), mm(marker.y)),
+                recapture: s.capture_of(name).is_some(),
+                predicted,
+            })
+        })
+        .transpose()?;
+    let wrong = s.analysis.wrong.as_ref().map(|w| WrongMarkerNote {
+        pairs: w
+            .failing
+            .iter()
+            .map(|p| {
+                format!(
+                    "{}–{}: {} mm on the table, {} mm at the robot ({} mm off)",
+                    p.a,
+                    p.b,
+                    mm(p.user_mm),
+                    mm(p.robot_mm),
+                    mm(p.error_mm)
+                )
+            })
+            .collect(),
+        redo: suspects.clone(),
+    });
+    let robot = state.sessions().robot(&session.robot)?;
+    let capabilities = robot.backend.capabilities();
+    Ok(CapturePage {
+        chrome: Chrome::from(user),
+        steps: step_marks(Step::Capture),
+        session_id: session.id,
+        robot: session.robot.clone(),
+        frame_name: session.frame_name.clone(),
+        drawing,
+        rows,
+        current,
+        captured: s.captures.len(),
+        total: session.markers.len(),
+        wrong,
+        can_move: capabilities.can_move,
+        simulated: capabilities.simulated && robot.backend.sim().is_some(),
+        error,
+        approach_mm: mm(APPROACH_HEIGHT_MM),
+    })
+}
+
+pub async fn page(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+    Query(query): Query<MarkerQuery>,
+) -> WebResult<Response> {
+    if let Err(redirect) = at_step(&state, id, Step::Capture).await? {
+        return Ok(redirect.into_response());
+    }
+    let s = state.sessions().state(id).await?;
+    let page = build(&user, &state, &s, query.marker.as_deref(), None)?;
+    Ok(Html(page.render()?).into_response())
+}
+
+/// Renders the capture screen with the reason an action was refused, and the error's status:
+/// the operator stays where they are and reads what to do.
+async fn refused(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    marker: Option<&str>,
+    error: WebError,
+) -> WebResult<Response> {
+    let s = state.sessions().state(id).await?;
+    let known = marker.filter(|m| s.marker(m).is_ok());
+    let page = build(user, state, &s, known, Some(error.reason()))?;
+    Ok((error.status(), Html(page.render()?)).into_response())
+}
+
+/// Done: back to the screen, on the next marker (or the one given).
+fn back_to(id: i64, marker: Option<&str>) -> Redirect {
+    match marker {
+        Some(m) => Redirect::to(&format!("/wizard/{id}/capture?marker={}", urlencode(m))),
+        None => Redirect::to(&format!("/wizard/{id}/capture")),
+    }
+}
+
+/// Marker names are user-defined; keep only what is safe in a query string.
+pub(super) fn urlencode(text: &str) -> String {
+    text.bytes()
+        .map(|b| match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' => (b as char).to_string(),
+            other => format!("%{other:02X}"),
+        })
+        .collect()
+}
+
+#[derive(Deserialize)]
+pub struct CaptureForm {
+    csrf: String,
+    marker: String,
+    /// A position measured elsewhere, mm (all three, or none for a capture from the robot).
+    #[serde(default)]
+    x: String,
+    #[serde(default)]
+    y: String,
+    #[serde(default)]
+    z: String,
+}
+
+impl HasCsrf for CaptureForm {
+    fn csrf(&self) -> &str {
+        &self.csrf
+    }
+}
+
+impl CaptureForm {
+    fn manual(&self) -> Result<Option<[f64; 3]>, WebError> {
+        let fields = [&self.x, &self.y, &self.z];
+        if fields.iter().all(|f| f.trim().is_empty()) {
+            return Ok(None);
+        }
+        let mut values = [0.0; 3];
+        for ((value, text), axis) in values.iter_mut().zip(fields).zip(["X", "Y", "Z"]) {
+            *value = text.trim().parse().map_err(|_| {
+                WebError::BadRequest(format!(
+                    "{axis} = {:?} is not a number of mm: enter all three coordinates",
+                    text.trim()
+                ))
+            })?;
+        }
+        Ok(Some(values))
+    }
+}
+
+pub async fn capture(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { user, form }: CsrfForm<CaptureForm>,
+) -> WebResult<Response> {
+    let sessions = state.sessions();
+    let outcome = match form.manual() {
+        Err(e) => Err(e),
+        Ok(Some(robot_mm)) => sessions
+            .capture_manual(user.id, id, &form.marker, robot_mm)
+            .await
+            .map_err(WebError::from),
+        Ok(None) => sessions
+            .capture_from_robot(user.id, id, &form.marker)
+            .await
+            .map_err(WebError::from),
+    };
+    match outcome {
+        // A failed distance check keeps the screen on the capture just taken, with the pair named.
+        Ok(s) if s.analysis.wrong.is_some() => Ok(back_to(id, Some(&form.marker)).into_response()),
+        Ok(_) => Ok(back_to(id, None).into_response()),
+        Err(e) => refused(&state, &user, id, Some(&form.marker), e).await,
+    }
+}
+
+pub async fn guide(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { user, form }: CsrfForm<MarkerForm>,
+) -> WebResult<Response> {
+    match state.sessions().guide_to_marker(id, &form.marker).await {
+        Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
+        Err(e) => refused(&state, &user, id, Some(&form.marker), e.into()).await,
+    }
+}
+
+pub async fn move_near(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { user, form }: CsrfForm<MarkerForm>,
+) -> WebResult<Response> {
+    match state.sessions().move_near_marker(id, &form.marker).await {
+        Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
+        Err(e) => refused(&state, &user, id, Some(&form.marker), e.into()).await,
+    }
+}
+
+pub async fn finish(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { user, .. }: CsrfForm<ActionForm>,
+) -> WebResult<Response> {
+    match state.sessions().finish_capture(id).await {
+        Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response()),
+        Err(e) => refused(&state, &user, id, None, e.into()).await,
+    }
+}

@@ -1,0 +1,248 @@
+//! The result screen (the frame, its quality, the verdict, the move against the active frame,
+//! the time per step), accept or discard, and the closing screen.
+
+use askama::Template;
+use axum::extract::{Path, State};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+
+use super::super::drawing::{Drawing, MarkerLook};
+use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
+use super::super::{AppState, WebResult};
+use super::{ActionForm, MarkerForm, at_step};
+use crate::auth::{CsrfForm, CurrentUser};
+use crate::calib::{Formats, Vendor};
+use crate::config::Brand;
+use crate::session::{SessionStatus, Step};
+
+struct PointRow {
+    name: String,
+    residual: String,
+    loo: String,
+}
+
+struct VendorView {
+    name: &'static str,
+    fields: Vec<(&'static str, String)>,
+}
+
+#[derive(Template)]
+#[template(path = "result.html")]
+struct ResultPage {
+    chrome: Chrome,
+    steps: Vec<StepMark>,
+    session_id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+    method: &'static str,
+    level: &'static str,
+    headline: String,
+    explanation: String,
+    matrix: Vec<Vec<String>>,
+    vendor: VendorView,
+    drawing: Drawing,
+    points: Vec<PointRow>,
+    rms: String,
+    max: String,
+    flatness: String,
+    reference_rp: String,
+    outlier: Option<String>,
+    notes: Vec<String>,
+    moved: Option<(i64, String, String)>,
+    times: Vec<(&'static str, String)>,
+    total_time: String,
+}
+
+/// The vendor format of the robot's brand; generic robots get the ROS transform.
+fn vendor_for(brand: Brand) -> Vendor {
+    match brand {
+        Brand::Ur => Vendor::Ur,
+        Brand::Abb => Vendor::Abb,
+        Brand::Kuka => Vendor::Kuka,
+        Brand::Fanuc => Vendor::Fanuc,
+        Brand::Generic => Vendor::Ros,
+    }
+}
+
+/// Vendor values: metres and radians to 6 decimals, mm and degrees to 3, quaternions to 6.
+fn vendor_value(field: &str, value: f64) -> String {
+    if field.contains("(mm)") || field.contains('°') {
+        format!("{value:.3}")
+    } else {
+        format!("{value:.6}")
+    }
+}
+
+pub async fn page(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+) -> WebResult<Response> {
+    if let Err(redirect) = at_step(&state, id, Step::Result).await? {
+        return Ok(redirect.into_response());
+    }
+    let sessions = state.sessions();
+    let result = sessions.result(id).await?;
+    let session = &result.state.session;
+    let quality = &result.solution.quality;
+    let residual_of = |name: &str| {
+        session
+            .markers
+            .iter()
+            .position(|m| m.name == name)
+            .and_then(|i| quality.residuals_mm.get(i).copied())
+    };
+    let loo_of = |i: usize| {
+        quality
+            .loo_mm
+            .as_ref()
+            .and_then(|loo| loo.get(i).copied().flatten())
+    };
+    let outlier = quality.outlier.as_ref().map(|o| o.name.clone());
+    let drawing = Drawing::new(
+        &session.markers,
+        |m| {
+            if Some(&m.name) == outlier.as_ref() {
+                MarkerLook::Suspect
+            } else {
+                MarkerLook::Captured
+            }
+        },
+        |m| residual_of(&m.name),
+    );
+    let rows = result.solution.frame.rows();
+    let brand = sessions.robot(&session.robot)?.settings.brand;
+    let vendor = vendor_for(brand);
+    let values = Formats::from_frame(&result.solution.frame).values(vendor);
+    let page = ResultPage {
+        chrome: Chrome::from(&user),
+        steps: step_marks(Step::Result),
+        session_id: id,
+        robot: session.robot.clone(),
+        station: session.station.clone(),
+        frame_name: session.frame_name.clone(),
+        method: result.solution.method.name(),
+        level: result.verdict.level.as_str(),
+        headline: result.verdict.headline.clone(),
+        explanation: result.verdict.explanation.clone(),
+        matrix: rows
+            .iter()
+            .map(|row| row.iter().map(|v| format!("{v:.6}")).collect())
+            .collect(),
+        vendor: VendorView {
+            name: vendor.name(),
+            fields: vendor
+                .fields()
+                .iter()
+                .zip(values)
+                .map(|(field, value)| (*field, vendor_value(field, value)))
+                .collect(),
+        },
+        drawing,
+        points: session
+            .markers
+            .iter()
+            .enumerate()
+            .map(|(i, m)| PointRow {
+                name: m.name.clone(),
+                residual: residual_of(&m.name).map_or("—".into(), mm),
+                loo: loo_of(i).map_or("—".into(), mm),
+            })
+            .collect(),
+        rms: mm(quality.rms_mm),
+        max: mm(quality.max_mm),
+        flatness: mm(quality.flatness_mm),
+        reference_rp: mm(result.reference_rp_mm),
+        outlier,
+        notes: quality.notes.clone(),
+        moved: result.previous.as_ref().map(|(frame, delta)| {
+            (
+                frame.version,
+                mm(delta.translation_mm),
+                format!("{:.3}", delta.rotation_deg),
+            )
+        }),
+        times: result
+            .times
+            .steps
+            .iter()
+            .map(|s| (s.step.title(), duration(s.seconds)))
+            .collect(),
+        total_time: duration(result.times.total_seconds),
+    };
+    Ok(Html(page.render()?).into_response())
+}
+
+/// "Recapture Pn": back to the capture screen on that marker.
+pub async fn recapture(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { form, .. }: CsrfForm<MarkerForm>,
+) -> WebResult<Redirect> {
+    let sessions = state.sessions();
+    let marker = sessions.state(id).await?.marker(&form.marker)?.name.clone();
+    sessions.back_to_capture(id).await?;
+    Ok(Redirect::to(&format!(
+        "/wizard/{id}/capture?marker={}",
+        super::capture::urlencode(&marker)
+    )))
+}
+
+pub async fn accept(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { user, .. }: CsrfForm<ActionForm>,
+) -> WebResult<Redirect> {
+    state.sessions().accept(user.id, id).await?;
+    Ok(Redirect::to(&format!("/wizard/{id}/done")))
+}
+
+pub async fn discard(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    CsrfForm { .. }: CsrfForm<ActionForm>,
+) -> WebResult<Redirect> {
+    state.sessions().discard(id).await?;
+    Ok(Redirect::to(&format!("/wizard/{id}/done")))
+}
+
+#[derive(Template)]
+#[template(path = "done.html")]
+struct DonePage {
+    chrome: Chrome,
+    session_id: i64,
+    accepted: bool,
+    robot: String,
+    station: String,
+    frame_name: String,
+    version: Option<i64>,
+}
+
+pub async fn done(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+) -> WebResult<Response> {
+    let session = state.sessions().session(id).await?;
+    if session.status == SessionStatus::Open {
+        return Ok(Redirect::to(&super::location(&session)).into_response());
+    }
+    let version = match session.frame_version_id {
+        Some(frame_id) => state
+            .store
+            .frame_version(frame_id)
+            .await?
+            .map(|f| f.version),
+        None => None,
+    };
+    let page = DonePage {
+        chrome: Chrome::from(&user),
+        session_id: id,
+        accepted: session.status == SessionStatus::Accepted,
+        robot: session.robot,
+        station: session.station,
+        frame_name: session.frame_name,
+        version,
+    };
+    Ok(Html(page.render()?).into_response())
+}

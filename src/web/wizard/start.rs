@@ -1,0 +1,85 @@
+use askama::Template;
+use axum::extract::State;
+use axum::response::{Html, Redirect};
+use serde::Deserialize;
+
+use super::super::pages::{Chrome, StepMark, step_marks};
+use super::super::{AppState, WebResult};
+use crate::auth::{CsrfForm, CurrentUser, HasCsrf, Role};
+use crate::layouts::{Layout, RECOMMENDED};
+use crate::session::{StartRequest, Step};
+use crate::store::{format_time, parse_time};
+
+#[derive(Template)]
+#[template(path = "start.html")]
+struct StartPage {
+    chrome: Chrome,
+    steps: Vec<StepMark>,
+    robots: Vec<String>,
+    stations: Vec<String>,
+    layouts: Vec<Layout>,
+    recommended: &'static str,
+    opened_at: String,
+}
+
+pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
+    user.require(Role::Operator)?;
+    let page = StartPage {
+        chrome: Chrome::from(&user),
+        steps: step_marks(Step::Start),
+        robots: state
+            .fleet
+            .iter()
+            .map(|r| r.settings.name.clone())
+            .collect(),
+        stations: state
+            .settings
+            .stations
+            .iter()
+            .map(|s| s.name.clone())
+            .collect(),
+        layouts: state.sessions().layouts().await?,
+        recommended: RECOMMENDED,
+        opened_at: format_time(chrono::Utc::now()),
+    };
+    Ok(Html(page.render()?))
+}
+
+#[derive(Deserialize)]
+pub struct StartForm {
+    csrf: String,
+    robot: String,
+    station: String,
+    frame_name: String,
+    layout: String,
+    /// When the Start screen was rendered, for the Start step's time.
+    #[serde(default)]
+    opened_at: String,
+}
+
+impl HasCsrf for StartForm {
+    fn csrf(&self) -> &str {
+        &self.csrf
+    }
+}
+
+pub async fn submit(
+    State(state): State<AppState>,
+    CsrfForm { user, form }: CsrfForm<StartForm>,
+) -> WebResult<Redirect> {
+    user.require(Role::Operator)?;
+    let id = state
+        .sessions()
+        .start(
+            user.id,
+            StartRequest {
+                robot: &form.robot,
+                station: &form.station,
+                frame_name: &form.frame_name,
+                layout: &form.layout,
+                start_opened_at: parse_time(&form.opened_at).ok(),
+            },
+        )
+        .await?;
+    Ok(Redirect::to(&format!("/wizard/{id}/placement")))
+}

@@ -1,0 +1,39 @@
+// uframe: small live updates on top of plain form pages.
+// - live TCP position and still/moving state over server-sent events (capture screen)
+// - the live distance from the TCP to the predicted position of the current marker
+// - no double submission of a form while a capture or a move runs
+(function () {
+  "use strict";
+  document.querySelectorAll("form").forEach(function (form) {
+    form.addEventListener("submit", function () {
+      form.querySelectorAll("button").forEach(function (b) { b.disabled = true; });
+    });
+  });
+
+  var live = document.getElementById("live");
+  if (!live || !window.EventSource) { return; }
+  var motion = document.getElementById("motion");
+  var distance = document.getElementById("distance-to");
+  var predicted = live.dataset.px === undefined ? null :
+    [parseFloat(live.dataset.px), parseFloat(live.dataset.py), parseFloat(live.dataset.pz)];
+  var fmt = function (v) { return v === null || v === undefined ? "—" : v.toFixed(2); };
+  var source = new EventSource("/robots/" + encodeURIComponent(live.dataset.robot) + "/live");
+  source.addEventListener("tcp", function (event) {
+    var s = JSON.parse(event.data);
+    document.getElementById("tcp-x").textContent = fmt(s.x);
+    document.getElementById("tcp-y").textContent = fmt(s.y);
+    document.getElementById("tcp-z").textContent = fmt(s.z);
+    if (!s.connected) {
+      motion.textContent = "Robot not connected"; motion.className = "motion lost";
+    } else if (s.moving) {
+      motion.textContent = "Moving: wait"; motion.className = "motion moving";
+    } else {
+      motion.textContent = "Still: ready to capture"; motion.className = "motion still";
+    }
+    if (distance && predicted && s.x !== null) {
+      var dx = s.x - predicted[0], dy = s.y - predicted[1], dz = s.z - predicted[2];
+      distance.textContent = Math.sqrt(dx * dx + dy * dy + dz * dz).toFixed(2);
+    }
+  });
+  source.onerror = function () { motion.textContent = "Connection lost: retrying…"; motion.className = "motion lost"; };
+})();
