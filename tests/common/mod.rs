@@ -1,0 +1,182 @@
+//! Starts the real server on port 0 with a fresh SQLite file and drives it like a browser:
+//! a cookie store, forms posted with the CSRF token parsed out of the page.
+#![allow(dead_code)]
+
+pub mod fake_robot;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use reqwest::{Client, StatusCode};
+use uframe::config::{RobotSettings, Settings};
+use uframe::fleet::{Fleet, FleetRobot};
+use uframe::web::{self, RunningServer};
+
+pub use fake_robot::FakeRobot;
+
+pub const ADMIN_PASSWORD: &str = "admin-test-password";
+
+pub struct TestServer {
+    pub server: RunningServer,
+    pub base: String,
+    pub robot: Arc<FakeRobot>,
+}
+
+pub fn settings(database: &Path) -> Settings {
+    Settings {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        database: database.to_owned(),
+        admin_password: Some(ADMIN_PASSWORD.into()),
+        ..Settings::default()
+    }
+}
+
+pub async fn start(database: &Path, robot: Arc<FakeRobot>) -> TestServer {
+    let fleet = Fleet::new([FleetRobot {
+        settings: RobotSettings::default_sim(),
+        backend: robot.clone(),
+    }]);
+    let server = web::start(settings(database), fleet)
+        .await
+        .expect("server starts");
+    let base = format!("http://{}", server.addr);
+    TestServer {
+        server,
+        base,
+        robot,
+    }
+}
+
+pub fn db_path(dir: &tempfile::TempDir) -> PathBuf {
+    dir.path().join("uframe.db")
+}
+
+/// The value of the first `<input name=NAME value=...>` in a page.
+pub fn field(html: &str, name: &str) -> String {
+    let key = format!("name=\"{name}\" value=\"");
+    let start = html
+        .find(&key)
+        .unwrap_or_else(|| panic!("no field {name} in\n{html}"))
+        + key.len();
+    let end = html[start..].find('"').unwrap() + start;
+    html[start..end].to_owned()
+}
+
+/// A browser: cookie store, follows redirects.
+pub struct Browser {
+    pub client: Client,
+    pub base: String,
+}
+
+pub struct Page {
+    pub status: StatusCode,
+    pub url: String,
+    pub html: String,
+}
+
+impl Browser {
+    pub fn new(base: &str) -> Self {
+        Self {
+            client: Client::builder().cookie_store(true).build().unwrap(),
+            base: base.to_owned(),
+        }
+    }
+
+    pub async fn get(&self, path: &str) -> Page {
+        let response = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .unwrap();
+        page(response).await
+    }
+
+    pub async fn post(&self, path: &str, form: &[(&str, &str)]) -> Page {
+        let response = self
+            .client
+            .post(format!("{}{path}", self.base))
+            .form(form)
+            .send()
+            .await
+            .unwrap();
+        page(response).await
+    }
+
+    pub async fn login(&self, name: &str, secret: &str) -> Page {
+        let login = self.get("/login").await;
+        let token = field(&login.html, "login_token");
+        self.post(
+            "/login",
+            &[("login_token", &token), ("name", name), ("secret", secret)],
+        )
+        .await
+    }
+
+    /// The CSRF token of the signed-in session, read from the home page.
+    pub async fn csrf(&self) -> String {
+        field(&self.get("/").await.html, "csrf")
+    }
+
+    /// Starts a session and returns its id (the page lands on Placement).
+    pub async fn start_session(&self, layout: &str, frame_name: &str) -> i64 {
+        let start = self.get("/wizard/new").await;
+        assert_eq!(start.status, StatusCode::OK, "{}", start.html);
+        let csrf = field(&start.html, "csrf");
+        let opened = field(&start.html, "opened_at");
+        let placed = self
+            .post(
+                "/wizard",
+                &[
+                    ("csrf", &csrf),
+                    ("opened_at", &opened),
+                    ("robot", "sim-1"),
+                    ("station", "station-1"),
+                    ("frame_name", frame_name),
+                    ("layout", layout),
+                ],
+            )
+            .await;
+        assert_eq!(placed.status, StatusCode::OK, "{}", placed.html);
+        assert!(placed.url.ends_with("/placement"), "{}", placed.url);
+        placed
+            .url
+            .trim_end_matches("/placement")
+            .rsplit('/')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    }
+
+    /// Guides the simulated robot to `guide_to` and captures it as `capture_as`.
+    pub async fn guide_and_capture(&self, id: i64, guide_to: &str, capture_as: &str) -> Page {
+        let csrf = self.csrf().await;
+        let guided = self
+            .post(
+                &format!("/wizard/{id}/guide"),
+                &[("csrf", &csrf), ("marker", guide_to)],
+            )
+            .await;
+        assert_eq!(guided.status, StatusCode::OK, "{}", guided.html);
+        self.post(
+            &format!("/wizard/{id}/capture"),
+            &[("csrf", &csrf), ("marker", capture_as)],
+        )
+        .await
+    }
+
+    pub async fn action(&self, id: i64, action: &str) -> Page {
+        let csrf = self.csrf().await;
+        self.post(&format!("/wizard/{id}/{action}"), &[("csrf", &csrf)])
+            .await
+    }
+}
+
+async fn page(response: reqwest::Response) -> Page {
+    Page {
+        status: response.status(),
+        url: response.url().to_string(),
+        html: response.text().await.unwrap(),
+    }
+}
