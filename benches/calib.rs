@@ -1,1 +1,83 @@
-fn main() {}
+//! Calibration core timings. Targets on the CI machine: best fit N = 5 under 2 µs, the N = 9
+//! quality report (with leave-one-out) under 30 µs.
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use nalgebra::{Rotation3, Vector3};
+use uframe::calib::{Frame, Limits, Method, Point, best_fit, repeatability, solve};
+
+fn points(n: usize) -> Vec<Point> {
+    let truth = Frame::new(
+        Rotation3::from_euler_angles(0.01, -0.02, 0.8).into_inner(),
+        Vector3::new(450.0, -150.0, 20.0),
+    )
+    .unwrap();
+    let side = (n as f64).sqrt().ceil() as usize;
+    (0..n)
+        .map(|i| {
+            let u = Vector3::new(
+                (i % side) as f64 * 600.0 / side as f64,
+                (i / side) as f64 * 400.0 / side as f64,
+                0.0,
+            );
+            // Deterministic small "noise" so the fit is not exact.
+            let wobble = Vector3::new(
+                (i as f64 * 1.3).sin(),
+                (i as f64 * 2.1).cos(),
+                (i as f64 * 0.7).sin(),
+            ) * 0.02;
+            Point {
+                name: format!("P{}", i + 1),
+                user: u,
+                robot: truth.to_robot(&u) + wobble,
+            }
+        })
+        .collect()
+}
+
+fn bench_best_fit(c: &mut Criterion) {
+    let limits = Limits::default();
+    let mut group = c.benchmark_group("best_fit");
+    for n in [3, 5, 9, 100] {
+        let pts = points(n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &pts, |b, pts| {
+            b.iter(|| best_fit(black_box(pts), &limits).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn bench_quality(c: &mut Criterion) {
+    let limits = Limits::default();
+    let pts = points(9);
+    c.bench_function("solve_best_fit_with_quality/9", |b| {
+        b.iter(|| solve(Method::BestFit, black_box(&pts), &limits).unwrap())
+    });
+}
+
+fn bench_repeatability(c: &mut Criterion) {
+    let poses: Vec<Vec<f64>> = (0..5)
+        .map(|p| {
+            (0..30)
+                .map(|k| 1.2 + ((p * 30 + k) as f64 * 0.37).sin() * 0.03)
+                .collect()
+        })
+        .collect();
+    c.bench_function("repeatability_1d/5x30", |b| {
+        b.iter(|| {
+            let rps: Vec<f64> = poses
+                .iter()
+                .map(|s| {
+                    repeatability::rp_1d("P", black_box(s), Some(1.2))
+                        .unwrap()
+                        .rp_mm
+                })
+                .collect();
+            repeatability::rp_all(&rps)
+        })
+    });
+}
+
+criterion_group!(benches, bench_best_fit, bench_quality, bench_repeatability);
+criterion_main!(benches);

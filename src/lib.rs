@@ -1,2 +1,4 @@
 pub mod calib;
+pub mod cli;
+pub mod contract;
 pub mod robot;

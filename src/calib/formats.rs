@@ -124,6 +124,36 @@ impl Formats {
     }
 }
 
+impl Formats {
+    /// The pose as the vendor's controller writes it: a URScript pose, a RAPID pose, a KRL
+    /// FRAME aggregate, FANUC user frame values, or the ROS arguments x y z qx qy qz qw.
+    pub fn vendor_line(&self, vendor: Vendor) -> String {
+        match vendor {
+            Vendor::Ur => {
+                let [x, y, z, rx, ry, rz] = self.ur;
+                format!("p[{x:.6}, {y:.6}, {z:.6}, {rx:.6}, {ry:.6}, {rz:.6}]")
+            }
+            Vendor::Abb => {
+                let [x, y, z, q1, q2, q3, q4] = self.abb;
+                format!("[[{x:.3},{y:.3},{z:.3}],[{q1:.8},{q2:.8},{q3:.8},{q4:.8}]]")
+            }
+            Vendor::Kuka => {
+                let [x, y, z, a, b, c] = self.kuka;
+                format!("{{X {x:.3},Y {y:.3},Z {z:.3},A {a:.4},B {b:.4},C {c:.4}}}")
+            }
+            Vendor::Fanuc => {
+                let [x, y, z, w, p, r] = self.fanuc;
+                format!("X {x:.3}  Y {y:.3}  Z {z:.3}  W {w:.4}  P {p:.4}  R {r:.4}")
+            }
+            Vendor::Ros => {
+                let [x, y, z] = self.ros.translation_m;
+                let [qx, qy, qz, qw] = self.ros.rotation_xyzw;
+                format!("{x:.6} {y:.6} {z:.6} {qx:.9} {qy:.9} {qz:.9} {qw:.9}")
+            }
+        }
+    }
+}
+
 /// Reads a vendor pose (values in the order of [`Vendor::fields`]) into a frame.
 pub fn frame_from_vendor(vendor: Vendor, pose: &[f64]) -> Result<Frame, CalibError> {
     let fields = vendor.fields();

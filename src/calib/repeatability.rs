@@ -11,8 +11,7 @@ use super::{CalibError, point::check_number, stats::BoxStats};
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PoseRepeatability {
     pub n: usize,
-    /// Mean reading: one value (1-D, mm) or x, y, z (3-D, mm).
-    pub mean: Vec<f64>,
+    pub mean: Mean,
     /// RP = D̄ + 3σ (1-D) or l̄ + 3 S_l (3-D), mm.
     pub rp_mm: f64,
     /// |mean − commanded|, mm, when the commanded value is known.
@@ -20,6 +19,14 @@ pub struct PoseRepeatability {
     /// Box plot of the readings (1-D) or of the distances l_k from the mean (3-D), mm.
     #[serde(rename = "box")]
     pub box_stats: BoxStats,
+}
+
+/// The mean reading: one value (1-D, mm) or x, y, z (3-D, mm).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Mean {
+    Reading(f64),
+    Position([f64; 3]),
 }
 
 /// 1-D: readings d_k; D_k = |d_k − d̄|; RP = D̄ + 3 σ(D); AP = |d̄ − expected|.
@@ -39,7 +46,7 @@ pub fn rp_1d(
     let deviations: Vec<f64> = samples.iter().map(|d| (d - mean).abs()).collect();
     Ok(PoseRepeatability {
         n: samples.len(),
-        mean: vec![mean],
+        mean: Mean::Reading(mean),
         rp_mm: mean_plus_three_sigma(&deviations),
         ap_mm: expected.map(|e| (mean - e).abs()),
         box_stats: BoxStats::of(samples),
@@ -63,7 +70,7 @@ pub fn rp_3d(
     let distances: Vec<f64> = samples.iter().map(|p| (p - mean).norm()).collect();
     Ok(PoseRepeatability {
         n: samples.len(),
-        mean: mean.iter().copied().collect(),
+        mean: Mean::Position(mean.into()),
         rp_mm: mean_plus_three_sigma(&distances),
         ap_mm: commanded.map(|c| (mean - c).norm()),
         box_stats: BoxStats::of(&distances),
@@ -114,7 +121,7 @@ mod tests {
         let p = rp_3d("P1", &s, Some(Vector3::new(10.0, 0.0, 3.0))).unwrap();
         assert!((p.rp_mm - 1.0).abs() < 1e-12);
         assert!((p.ap_mm.unwrap() - 3.0).abs() < 1e-12);
-        assert_eq!(p.mean, vec![10.0, 0.0, 0.0]);
+        assert_eq!(p.mean, Mean::Position([10.0, 0.0, 0.0]));
     }
 
     #[test]

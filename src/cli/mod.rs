@@ -1,0 +1,49 @@
+//! The `uframe` command line (clap). Each subcommand lives in its own file; the JSON it reads
+//! and prints is the contract in [`crate::contract`].
+
+mod compute;
+mod convert;
+mod output;
+mod repeatability;
+mod solve;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "uframe",
+    version,
+    about = "Guided user-frame calibration for cobots (P_robot = M · P_user, mm)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Computes a frame and its quality from captured points (a solve document, FILE or stdin).
+    Solve(solve::SolveArgs),
+    /// Converts a vendor pose (UR, ABB, KUKA, FANUC, ROS) to the frame matrix and every format.
+    Convert(convert::ConvertArgs),
+    /// ISO 9283 repeatability RP and accuracy AP from samples per pose (FILE or stdin).
+    Repeatability(repeatability::RepeatabilityArgs),
+}
+
+/// Runs the command line; bad input exits with code 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Solve(args)) => solve::run(args),
+        Some(Command::Convert(args)) => convert::run(args),
+        Some(Command::Repeatability(args)) => repeatability::run(args),
+        None => {
+            use clap::CommandFactory;
+            // Until the server exists, no subcommand shows the help.
+            let _ = Cli::command().print_help();
+            ExitCode::SUCCESS
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! The public JSON shapes of uframe's computations. The CLI (`solve`, `convert`,
+//! `repeatability`) and the REST API speak exactly these documents, so a file that works on
+//! the command line works against the server.
+
+mod convert;
+mod error;
+mod repeatability;
+mod solve;
+
+pub use convert::{ConvertRequest, FrameFormats, convert};
+pub use error::{ErrorBody, ErrorDetail};
+pub use repeatability::{
+    Kind, PoseInput, PoseResult, RepeatabilityRequest, RepeatabilityResponse, Sample, repeatability,
+};
+pub use solve::{AffineReport, PointInput, SolveRequest, SolveResponse, solve};
