@@ -31,6 +31,34 @@ pub fn spread(points: &[Vector3<f64>]) -> Spread {
     }
 }
 
+/// Singular values of the centred points (descending, mm), from the closed-form eigenvalues
+/// of their 3 × 3 scatter matrix: the numbers of [`spread`] without an iterative decomposition,
+/// for the collinearity test every fit runs. Near-repeated values lose precision (about ε^¼
+/// relative), so reports use [`spread`].
+pub fn singular_values(points: &[Vector3<f64>]) -> [f64; 3] {
+    let c = centroid(points.iter());
+    let a = points.iter().fold(Matrix3::zeros(), |acc, p| {
+        let d = p - c;
+        acc + d * d.transpose()
+    });
+    let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let p2 =
+        (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * off;
+    let p = (p2 / 6.0).sqrt();
+    let eig = if p <= f64::EPSILON * q.abs().max(f64::MIN_POSITIVE) {
+        [q, q, q]
+    } else {
+        // Smith (1961): eigenvalues of a symmetric 3 × 3 matrix by the trigonometric method.
+        let b = (a - Matrix3::identity() * q) / p;
+        let phi = (b.determinant() / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+        let e1 = q + 2.0 * p * phi.cos();
+        let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+        [e1, 3.0 * q - e1 - e3, e3]
+    };
+    eig.map(|e| e.max(0.0).sqrt())
+}
+
 /// Largest distance of a point from the best-fit plane through the set, mm (0 for < 4 points).
 pub fn flatness(points: &[Vector3<f64>]) -> f64 {
     if points.len() < 4 {
@@ -61,6 +89,31 @@ mod tests {
         assert!((s.singular_values[0] - 200.0).abs() < 1e-9);
         assert!((s.singular_values[1] - 100.0).abs() < 1e-9);
         assert!(s.singular_values[2].abs() < 1e-9);
+    }
+
+    #[test]
+    fn closed_form_singular_values_match_the_decomposition() {
+        let pts: Vec<Vector3<f64>> = (0..9)
+            .map(|i| {
+                let f = i as f64;
+                Vector3::new(f * 37.0 % 200.0, (f * 53.0) % 150.0, (f * 0.7).sin() * 3.0)
+            })
+            .collect();
+        let fast = singular_values(&pts);
+        let slow = spread(&pts).singular_values;
+        for (a, b) in fast.iter().zip(slow) {
+            assert!((a - b).abs() < 1e-6 * slow[0], "{fast:?} vs {slow:?}");
+        }
+        let line = [
+            Vector3::zeros(),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+        ];
+        // A repeated eigenvalue costs the trigonometric method precision (about ε^¼ relative
+        // on the singular values): ample for a 5 % collinearity test, not for a report.
+        let sv = singular_values(&line);
+        assert!(sv[1] < 1e-3 * sv[0], "{sv:?}");
+        assert_eq!(singular_values(&[Vector3::zeros(); 3]), [0.0; 3]);
     }
 
     #[test]

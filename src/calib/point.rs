@@ -31,6 +31,9 @@ const MAX_COORDINATE_MM: f64 = 100_000.0;
 
 /// Rejects NaN, infinities and absurd magnitudes, naming the point and the axis.
 pub fn check_vector(what: &str, v: &Vector3<f64>) -> Result<(), CalibError> {
+    if v.iter().all(|c| is_plausible(*c)) {
+        return Ok(());
+    }
     for (axis, value) in ["x", "y", "z"].iter().zip(v.iter()) {
         check_number(&format!("{what} {axis}"), *value)?;
     }
@@ -55,12 +58,24 @@ pub fn check_number(what: &str, value: f64) -> Result<(), CalibError> {
     Ok(())
 }
 
+pub(crate) fn is_plausible(value: f64) -> bool {
+    value.is_finite() && value.abs() <= MAX_COORDINATE_MM
+}
+
 /// The checks every fit starts with: finite numbers, unique names, markers far enough apart
 /// (in user and in robot coordinates).
 pub fn check_points(points: &[Point], limits: &Limits) -> Result<(), CalibError> {
     for p in points {
-        check_vector(&format!("{} user", p.name), &p.user)?;
-        check_vector(&format!("{} robot", p.name), &p.robot)?;
+        // Names are formatted only on the error path: this runs on every fit.
+        if !p
+            .user
+            .iter()
+            .chain(p.robot.iter())
+            .all(|c| is_plausible(*c))
+        {
+            check_vector(&format!("{} user", p.name), &p.user)?;
+            check_vector(&format!("{} robot", p.name), &p.robot)?;
+        }
     }
     for (i, a) in points.iter().enumerate() {
         for b in &points[i + 1..] {

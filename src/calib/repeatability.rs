@@ -5,7 +5,11 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use super::{CalibError, point::check_number, stats::BoxStats};
+use super::{
+    CalibError,
+    point::{check_number, is_plausible},
+    stats::BoxStats,
+};
 
 /// The repeatability of one pose.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -36,8 +40,8 @@ pub fn rp_1d(
     expected: Option<f64>,
 ) -> Result<PoseRepeatability, CalibError> {
     check_samples(pose, samples.len())?;
-    for (k, d) in samples.iter().enumerate() {
-        check_number(&format!("{pose} sample {}", k + 1), *d)?;
+    if let Some(k) = samples.iter().position(|d| !is_plausible(*d)) {
+        check_number(&format!("{pose} sample {}", k + 1), samples[k])?;
     }
     if let Some(e) = expected {
         check_number(&format!("{pose} commanded value"), e)?;
@@ -60,8 +64,11 @@ pub fn rp_3d(
     commanded: Option<Vector3<f64>>,
 ) -> Result<PoseRepeatability, CalibError> {
     check_samples(pose, samples.len())?;
-    for (k, p) in samples.iter().enumerate() {
-        super::point::check_vector(&format!("{pose} sample {}", k + 1), p)?;
+    if let Some(k) = samples
+        .iter()
+        .position(|p| !p.iter().all(|c| is_plausible(*c)))
+    {
+        super::point::check_vector(&format!("{pose} sample {}", k + 1), &samples[k])?;
     }
     if let Some(c) = commanded {
         super::point::check_vector(&format!("{pose} commanded position"), &c)?;
