@@ -4,6 +4,8 @@
 //!
 //! Positions are in the robot base frame, in millimetres; orientations are unit quaternions.
 
+pub mod sim;
+
 use std::time::SystemTime;
 
 use async_trait::async_trait;
@@ -86,12 +88,26 @@ pub struct Capture {
 pub enum RobotError {
     #[error("robot {robot} is not connected ({reason})")]
     NotConnected { robot: String, reason: String },
-    #[error("robot {robot} is moving (the capture burst spread {spread_mm:.3} mm; limit {limit_mm:.3} mm): wait until it stands still, then capture again")]
-    Moving { robot: String, spread_mm: f64, limit_mm: f64 },
+    #[error(
+        "robot {robot} is moving (the capture burst spread {spread_mm:.3} mm; limit {limit_mm:.3} mm): wait until it stands still, then capture again"
+    )]
+    Moving {
+        robot: String,
+        spread_mm: f64,
+        limit_mm: f64,
+    },
     #[error("robot {robot} cannot {action}: {why}")]
-    Unsupported { robot: String, action: String, why: String },
+    Unsupported {
+        robot: String,
+        action: String,
+        why: String,
+    },
     #[error("the probe reads out of range ({reading}); its range is {min_mm:.1} to {max_mm:.1} mm")]
-    ProbeOutOfRange { reading: String, min_mm: f64, max_mm: f64 },
+    ProbeOutOfRange {
+        reading: String,
+        min_mm: f64,
+        max_mm: f64,
+    },
     #[error("robot {robot}: {message}")]
     Invalid { robot: String, message: String },
     #[error("robot {robot} did not answer in time: {what}")]
@@ -115,7 +131,8 @@ pub trait RobotBackend: Send + Sync {
     async fn capture(&self, burst: BurstSpec) -> Result<Capture, RobotError>;
     /// Moves the TCP linearly to `target_mm` (robot frame) at `speed_mm_s`, keeping the
     /// orientation; returns when the robot has arrived and stands still.
-    async fn move_linear(&self, target_mm: Vector3<f64>, speed_mm_s: f64) -> Result<(), RobotError>;
+    async fn move_linear(&self, target_mm: Vector3<f64>, speed_mm_s: f64)
+    -> Result<(), RobotError>;
     /// Jogs the TCP by a small step `delta_mm` (robot frame).
     async fn jog(&self, delta_mm: Vector3<f64>) -> Result<(), RobotError>;
     /// Reads the single-axis proximity probe, mm.

@@ -1,0 +1,162 @@
+//! The physical world of the simulator: where the user frame truly is, the shape of the table,
+//! the markers on it, and how the arm's kinematics err. Everything here is deterministic; the
+//! random parts of the simulation live in [`super::noise`].
+
+use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
+
+use super::config::SimConfig;
+use super::noise;
+
+/// A marker block glued on the table (user coordinates of its centre, mm).
+#[derive(Clone, Debug, PartialEq)]
+struct Marker {
+    centre_user: Vector2<f64>,
+    /// Height of its top above the nominal marker-top plane (user z = 0), mm: the table's bow
+    /// under its centre plus its own height difference.
+    top_z: f64,
+}
+
+/// The hidden truth of the set-up.
+#[derive(Clone, Debug)]
+pub struct World {
+    rotation: Matrix3<f64>,
+    translation: Vector3<f64>,
+    /// The arm's absolute-accuracy error: reached = kinematics · commanded (about the base).
+    kinematics: Matrix3<f64>,
+    kinematics_inv: Matrix3<f64>,
+    markers: Vec<Marker>,
+    seed: u64,
+    bow_mm: f64,
+    table_centre: Vector2<f64>,
+    table_half: Vector2<f64>,
+    marker_height_sigma_mm: f64,
+    marker_block_height_mm: f64,
+    marker_half: Vector2<f64>,
+    sigma0: f64,
+    sweet_spot: Vector2<f64>,
+    growth: f64,
+}
+
+impl World {
+    pub fn new(config: &SimConfig) -> Self {
+        let rotation =
+            Rotation3::from_axis_angle(&Vector3::z_axis(), config.frame_yaw_deg.to_radians())
+                * Rotation3::from_axis_angle(
+                    &Vector3::y_axis(),
+                    config.frame_tilt_y_deg.to_radians(),
+                )
+                * Rotation3::from_axis_angle(
+                    &Vector3::x_axis(),
+                    config.frame_tilt_x_deg.to_radians(),
+                );
+        let kinematics = Rotation3::from_axis_angle(
+            &Vector3::z_axis(),
+            config.kinematic_yaw_error_deg.to_radians(),
+        )
+        .into_inner()
+            * (1.0 + config.kinematic_scale_error);
+        // A rotation times a positive scale is always invertible; the fallback is never taken.
+        let kinematics_inv = kinematics.try_inverse().unwrap_or_else(Matrix3::identity);
+        Self {
+            rotation: rotation.into_inner(),
+            translation: Vector3::from(config.frame_origin_mm),
+            kinematics,
+            kinematics_inv,
+            markers: Vec::new(),
+            seed: config.seed,
+            bow_mm: config.table_bow_mm,
+            table_centre: Vector2::from(config.table_centre_user_mm),
+            table_half: Vector2::from(config.table_size_mm) / 2.0,
+            marker_height_sigma_mm: config.marker_height_sigma_mm,
+            marker_block_height_mm: config.marker_block_height_mm,
+            marker_half: Vector2::from(config.marker_size_mm) / 2.0,
+            sigma0: config.repeatability_sigma_mm,
+            sweet_spot: Vector2::from(config.sweet_spot_mm),
+            growth: config.repeatability_growth_per_100mm2,
+        }
+    }
+
+    /// The true user frame: p_robot = rotation · p_user + translation.
+    pub fn frame(&self) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.rotation, self.translation)
+    }
+
+    pub fn user_to_robot(&self, user: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * user + self.translation
+    }
+
+    pub fn robot_to_user(&self, robot: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation.transpose() * (robot - self.translation)
+    }
+
+    /// Where the tip physically goes when the controller is commanded to `commanded` (no noise).
+    pub fn reached(&self, commanded: &Vector3<f64>) -> Vector3<f64> {
+        self.kinematics * commanded
+    }
+
+    /// What the controller reports for a tip physically at `physical` (no noise).
+    pub fn reported(&self, physical: &Vector3<f64>) -> Vector3<f64> {
+        self.kinematics_inv * physical
+    }
+
+    /// Per-axis repeatability σ of the arm at robot position `p`, mm.
+    pub fn repeatability_sigma(&self, p: &Vector3<f64>) -> f64 {
+        let d = (p.xy() - self.sweet_spot).norm() / 100.0;
+        self.sigma0 * (1.0 + self.growth * d * d)
+    }
+
+    /// Height of the bowed table (as seen at marker-top level) above user z = 0, mm: a
+    /// paraboloid, `bow` at the table centre, 0 at the edge midpoints, −`bow` at the corners.
+    pub fn table_bow(&self, user_xy: &Vector2<f64>) -> f64 {
+        let n = (user_xy - self.table_centre).component_div(&self.table_half);
+        self.bow_mm * (1.0 - n.norm_squared())
+    }
+
+    /// The marker whose centre is at `user_xy`, placing it there on first use. Its height
+    /// difference is drawn from its position and the seed, so it is the same on every visit.
+    pub fn marker_top(&mut self, user_xy: &Vector2<f64>) -> f64 {
+        if let Some(m) = self
+            .markers
+            .iter()
+            .find(|m| (m.centre_user - user_xy).norm() < 1e-6)
+        {
+            return m.top_z;
+        }
+        let top_z = self.table_bow(user_xy)
+            + self.marker_height_sigma_mm * noise::standard_normal_at(self.seed, user_xy);
+        self.markers.push(Marker {
+            centre_user: *user_xy,
+            top_z,
+        });
+        top_z
+    }
+
+    /// Height of the surface under `user_xy` (user z, mm): a marker's top inside its footprint,
+    /// otherwise the bare table one block height lower.
+    fn surface_z(&self, user_xy: &Vector2<f64>) -> f64 {
+        self.markers
+            .iter()
+            .find(|m| {
+                let d = user_xy - m.centre_user;
+                d.x.abs() <= self.marker_half.x && d.y.abs() <= self.marker_half.y
+            })
+            .map_or_else(
+                || self.table_bow(user_xy) - self.marker_block_height_mm,
+                |m| m.top_z,
+            )
+    }
+
+    /// Distance from the tip at robot position `tip` along the tool axis (robot −z) to the
+    /// surface below it, mm; negative when the tip is inside it.
+    pub fn distance_down(&self, tip: &Vector3<f64>) -> f64 {
+        let u = self.robot_to_user(tip);
+        let dir = self.rotation.transpose() * -Vector3::z();
+        // The surface is nearly level, so a few fixed-point steps find the intersection.
+        let mut s = 0.0;
+        for _ in 0..4 {
+            let at = u + dir * s;
+            s = (self.surface_z(&at.xy()) - u.z) / dir.z;
+        }
+        s
+    }
+}
