@@ -1,2 +1,3 @@
 pub mod calib;
 pub mod robot;
+pub mod study;

@@ -1,0 +1,127 @@
+//! What `uframe simulate` reports: the study's Tables 4 and 5 (RP per pose, RP_all, ratio to
+//! the reference) plus accuracy against ground truth, as JSON or as a text table.
+
+use std::fmt;
+
+use serde::Serialize;
+
+use super::Layout;
+use crate::calib::Method;
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyReport {
+    pub layout: Layout,
+    pub cycles: usize,
+    pub seed: u64,
+    /// Names of the check poses, in the order of every `rp_mm` list.
+    pub poses: Vec<String>,
+    pub methods: Vec<MethodReport>,
+    pub reference: ReferenceReport,
+}
+
+/// The robot's own repeatability, commanded to known robot coordinates.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReferenceReport {
+    /// 1-D RP per check pose, mm.
+    pub rp_mm: Vec<f64>,
+    /// RMS of the per-pose RP, mm.
+    pub rp_all_mm: f64,
+}
+
+/// One calibration method's figures; all `None` (JSON null) when the method is unavailable.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MethodReport {
+    pub method: Method,
+    /// Number of markers taught.
+    pub points: usize,
+    /// 1-D RP per check pose with the frame re-taught every cycle, mm.
+    pub rp_mm: Option<Vec<f64>>,
+    pub rp_all_mm: Option<f64>,
+    /// RP_all over the reference RP_all: 1.0 is the physical limit.
+    pub ratio_to_reference: Option<f64>,
+    /// Mean distance between where the tip goes and where it should be on the real table, over
+    /// a grid covering the layout, frame taught once, mm.
+    pub accuracy_mean_mm: Option<f64>,
+    /// Largest such distance, mm.
+    pub accuracy_max_mm: Option<f64>,
+    /// Why the method could not be used with this layout.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unavailable: Option<String>,
+}
+
+impl MethodReport {
+    pub fn unavailable(method: Method, points: usize, why: String) -> Self {
+        Self {
+            method,
+            points,
+            rp_mm: None,
+            rp_all_mm: None,
+            ratio_to_reference: None,
+            accuracy_mean_mm: None,
+            accuracy_max_mm: None,
+            unavailable: Some(why),
+        }
+    }
+
+    fn label(&self) -> String {
+        match self.method {
+            Method::ThreePoint => "three-point".to_string(),
+            Method::BestFit => format!("{}-point best fit", self.points),
+            Method::Affine => format!("{}-point affine", self.points),
+        }
+    }
+}
+
+impl fmt::Display for StudyReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [w, h] = self.layout.size_mm();
+        writeln!(
+            f,
+            "Positioning repeatability RP, \"{}\" layout ({w:.0} × {h:.0} mm), {} cycles, seed {} (mm)",
+            self.layout.name(),
+            self.cycles,
+            self.seed
+        )?;
+        write!(f, "{:<24}", "Experiment")?;
+        for p in &self.poses {
+            write!(f, " {:>6}", format!("RP_{}", p.trim_start_matches('P')))?;
+        }
+        writeln!(
+            f,
+            " {:>7} {:>6} {:>9} {:>8}",
+            "RP_all", "ratio", "acc mean", "acc max"
+        )?;
+        for m in &self.methods {
+            write!(f, "{:<24}", m.label())?;
+            match (
+                &m.rp_mm,
+                m.rp_all_mm,
+                m.ratio_to_reference,
+                m.accuracy_mean_mm,
+                m.accuracy_max_mm,
+            ) {
+                (Some(rp), Some(all), Some(ratio), Some(mean), Some(max)) => {
+                    for v in rp {
+                        write!(f, " {v:>6.2}")?;
+                    }
+                    writeln!(f, " {all:>7.2} {ratio:>6.2} {mean:>9.2} {max:>8.2}")?;
+                }
+                _ => writeln!(
+                    f,
+                    " not available: {}",
+                    m.unavailable.as_deref().unwrap_or("no figures")
+                )?,
+            }
+        }
+        write!(f, "{:<24}", "reference repeatability")?;
+        for v in &self.reference.rp_mm {
+            write!(f, " {v:>6.2}")?;
+        }
+        writeln!(f, " {:>7.2} {:>6.2}", self.reference.rp_all_mm, 1.0)?;
+        writeln!(
+            f,
+            "ratio = RP_all / reference RP_all (1.0 is the robot's physical limit); accuracy: frame \
+             taught once, tip vs the real table over an 11 × 11 grid, against the simulator's truth."
+        )
+    }
+}
