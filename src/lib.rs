@@ -1,3 +1,5 @@
 pub mod calib;
+pub mod cli;
+pub mod contract;
 pub mod robot;
 pub mod study;
