@@ -1,7 +1,8 @@
 //! `uframe simulate`'s procedure: the study's ordering must come out for several seeds.
 
+use uframe::calib::Method;
 use uframe::robot::sim::{SimConfig, SimRobot};
-use uframe::study::{self, Layout, StudyReport};
+use uframe::study::{self, Layout, MethodReport, StudyReport};
 
 async fn run(layout: Layout, seed: u64, cycles: usize) -> StudyReport {
     let robot = SimRobot::new(SimConfig {
@@ -13,11 +14,82 @@ async fn run(layout: Layout, seed: u64, cycles: usize) -> StudyReport {
     study::run(&robot, layout, cycles).await.unwrap()
 }
 
+fn method(r: &StudyReport, m: Method, points: usize) -> &MethodReport {
+    r.methods
+        .iter()
+        .find(|x| x.method == m && x.points == points)
+        .unwrap()
+}
+
 #[tokio::test]
-async fn print_figures() {
+async fn the_studys_ordering_comes_out_for_several_seeds() {
     for layout in [Layout::Close, Layout::Wide] {
-        for seed in 1..=3 {
-            println!("{}", run(layout, seed, 30).await);
+        for seed in 1..=4 {
+            let r = run(layout, seed, 30).await;
+            let three = method(&r, Method::ThreePoint, 3);
+            let five = method(&r, Method::BestFit, 5);
+            let nine = method(&r, Method::BestFit, 9);
+            let (t, f, n) = (
+                three.rp_all_mm.unwrap(),
+                five.rp_all_mm.unwrap(),
+                nine.rp_all_mm.unwrap(),
+            );
+            let reference = r.reference.rp_all_mm;
+            let ctx = format!(
+                "{layout:?} seed {seed}: 3-pt {t:.3}, 5-pt {f:.3}, 9-pt {n:.3}, ref {reference:.3}"
+            );
+            assert!(t > f && f > reference, "{ctx}");
+            // More points plateau near the reference instead of improving without end.
+            assert!(n < t && n > reference * 0.9, "{ctx}");
+            // Taught once, the best fit also sits closer to the truth than three points.
+            assert!(
+                five.accuracy_mean_mm.unwrap() < three.accuracy_mean_mm.unwrap(),
+                "{ctx}"
+            );
         }
     }
+}
+
+#[tokio::test]
+async fn figures_are_in_the_studys_neighbourhood() {
+    // Study: close 0.33 / 0.12 / 0.08 mm, wide 0.53 / 0.36 / 0.24 mm (3-point / 5-point / ref).
+    let close = run(Layout::Close, 11, 30).await;
+    assert!((0.06..0.11).contains(&close.reference.rp_all_mm), "{close}");
+    assert!(
+        (0.09..0.16).contains(&method(&close, Method::BestFit, 5).rp_all_mm.unwrap()),
+        "{close}"
+    );
+    let wide = run(Layout::Wide, 11, 30).await;
+    assert!((0.18..0.33).contains(&wide.reference.rp_all_mm), "{wide}");
+    assert!(
+        (0.30..0.60).contains(&method(&wide, Method::ThreePoint, 3).rp_all_mm.unwrap()),
+        "{wide}"
+    );
+}
+
+#[tokio::test]
+async fn same_seed_same_report() {
+    assert_eq!(
+        run(Layout::Close, 5, 5).await,
+        run(Layout::Close, 5, 5).await
+    );
+    assert_ne!(
+        run(Layout::Close, 5, 5).await,
+        run(Layout::Close, 6, 5).await
+    );
+}
+
+#[tokio::test]
+async fn affine_on_a_table_is_unavailable_and_says_why() {
+    let r = run(Layout::Wide, 1, 3).await;
+    let affine = method(&r, Method::Affine, 5);
+    assert!(affine.rp_all_mm.is_none() && affine.accuracy_mean_mm.is_none());
+    let why = affine.unavailable.as_deref().unwrap();
+    assert!(why.contains("plane"), "{why}");
+    let text = r.to_string();
+    assert!(
+        text.contains("5-point affine") && text.contains("not available"),
+        "{text}"
+    );
+    assert!(text.contains("reference repeatability"), "{text}");
 }

@@ -5,6 +5,7 @@ mod compute;
 mod convert;
 mod output;
 mod repeatability;
+mod simulate;
 mod solve;
 
 use std::process::ExitCode;
@@ -30,6 +31,8 @@ enum Command {
     Convert(convert::ConvertArgs),
     /// ISO 9283 repeatability RP and accuracy AP from samples per pose (FILE or stdin).
     Repeatability(repeatability::RepeatabilityArgs),
+    /// Reruns the study's experiment on the simulator: RP of each calibration method.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Runs the command line; bad input exits with code 2.
@@ -39,6 +42,7 @@ pub fn main() -> ExitCode {
         Some(Command::Solve(args)) => solve::run(args),
         Some(Command::Convert(args)) => convert::run(args),
         Some(Command::Repeatability(args)) => repeatability::run(args),
+        Some(Command::Simulate(args)) => simulate::run(args),
         None => {
             use clap::CommandFactory;
             // Until the server exists, no subcommand shows the help.

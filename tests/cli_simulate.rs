@@ -1,0 +1,84 @@
+//! `uframe simulate` from the command line.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+#[test]
+fn simulate_json_has_the_documented_shape() {
+    let out = Command::cargo_bin("uframe")
+        .unwrap()
+        .args([
+            "simulate", "--layout", "wide", "--cycles", "10", "--seed", "4", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (
+            v["layout"].as_str(),
+            v["cycles"].as_u64(),
+            v["seed"].as_u64()
+        ),
+        (Some("wide"), Some(10), Some(4))
+    );
+    let methods = v["methods"].as_array().unwrap();
+    let names: Vec<(&str, u64)> = methods
+        .iter()
+        .map(|m| (m["method"].as_str().unwrap(), m["points"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("three_point", 3),
+            ("best_fit", 5),
+            ("affine", 5),
+            ("best_fit", 9)
+        ]
+    );
+    for m in methods {
+        let available = m["unavailable"].is_null();
+        assert_eq!(available, m["method"] != "affine", "{m}");
+        for key in [
+            "rp_all_mm",
+            "ratio_to_reference",
+            "accuracy_mean_mm",
+            "accuracy_max_mm",
+        ] {
+            assert_eq!(m[key].is_f64(), available, "{key} in {m}");
+        }
+        assert_eq!(
+            m["rp_mm"].as_array().map(Vec::len),
+            available.then_some(5),
+            "{m}"
+        );
+    }
+    assert_eq!(v["reference"]["rp_mm"].as_array().unwrap().len(), 5);
+    assert!(v["reference"]["rp_all_mm"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn simulate_prints_the_table_and_refuses_too_few_cycles() {
+    let out = Command::cargo_bin("uframe")
+        .unwrap()
+        .args(["simulate", "--cycles", "5"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(out.status.success());
+    assert!(
+        text.contains("\"close\" layout")
+            && text.contains("RP_all")
+            && text.contains("three-point"),
+        "{text}"
+    );
+    Command::cargo_bin("uframe")
+        .unwrap()
+        .args(["simulate", "--cycles", "1"])
+        .assert()
+        .code(2);
+}
