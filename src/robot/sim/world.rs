@@ -160,3 +160,73 @@ impl World {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world(config: SimConfig) -> World {
+        World::new(&config)
+    }
+
+    #[test]
+    fn the_table_bows_up_in_the_middle_and_down_at_the_corners() {
+        let w = world(SimConfig::default());
+        assert!((w.table_bow(&Vector2::new(300.0, 200.0)) - 0.3).abs() < 1e-12);
+        assert!(w.table_bow(&Vector2::new(650.0, 200.0)).abs() < 1e-12);
+        assert!((w.table_bow(&Vector2::new(-50.0, -50.0)) + 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn marker_heights_belong_to_the_marker_and_the_seed() {
+        let xy = Vector2::new(100.0, 75.0);
+        let mut a = world(SimConfig::default());
+        let first = a.marker_top(&xy);
+        assert_eq!(first, a.marker_top(&xy));
+        assert_eq!(first, world(SimConfig::default()).marker_top(&xy));
+        assert_ne!(
+            first,
+            world(SimConfig {
+                seed: 2,
+                ..SimConfig::default()
+            })
+            .marker_top(&xy)
+        );
+        assert!(
+            (first - a.table_bow(&xy)).abs() < 0.1,
+            "offset σ is 0.02 mm"
+        );
+    }
+
+    #[test]
+    fn the_probe_distance_follows_the_tilted_surface() {
+        let mut w = world(SimConfig {
+            table_bow_mm: 0.0,
+            marker_height_sigma_mm: 0.0,
+            ..SimConfig::default()
+        });
+        let xy = Vector2::new(200.0, 100.0);
+        w.marker_top(&xy);
+        let above = w.user_to_robot(&Vector3::new(xy.x, xy.y, 1.5));
+        // A tilt of a few tenths of a degree changes the vertical distance by far below 1 µm.
+        assert!((w.distance_down(&above) - 1.5).abs() < 1e-4);
+        // Beside the marker, the bare table is one block height further down.
+        let beside = w.user_to_robot(&Vector3::new(xy.x + 40.0, xy.y, 1.5));
+        assert!((w.distance_down(&beside) - 21.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn reported_undoes_reached_and_the_error_grows_with_reach() {
+        let w = world(SimConfig::default());
+        let p = Vector3::new(800.0, 300.0, 50.0);
+        assert!((w.reported(&w.reached(&p)) - p).norm() < 1e-9);
+        let err = (w.reached(&p) - p).norm();
+        assert!(
+            (0.1..0.3).contains(&err),
+            "0.2 mm per metre at 0.86 m: {err}"
+        );
+        let near = w.repeatability_sigma(&Vector3::new(600.0, 0.0, 0.0));
+        let far = w.repeatability_sigma(&Vector3::new(900.0, 200.0, 0.0));
+        assert!((near - 0.022).abs() < 1e-12 && far > 3.0 * near);
+    }
+}
