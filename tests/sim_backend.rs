@@ -188,7 +188,10 @@ async fn guiding_puts_the_tip_on_the_marker() {
 
 #[tokio::test]
 async fn disconnect_is_reported_in_operator_language() {
-    let robot = sim(1, 0.0);
+    let robot = std::sync::Arc::new(sim(1, 0.0));
+    // The server keeps robots as trait objects; the simulator's extras stay reachable.
+    let backend: std::sync::Arc<dyn RobotBackend> = robot.clone();
+    assert!(backend.capabilities().simulated && backend.sim().is_some());
     robot.set_connected(false);
     let e = robot.tcp().await.unwrap_err();
     assert_eq!(
@@ -234,4 +237,21 @@ async fn jog_steps_are_small() {
             .to_string()
             .contains("at most 50 mm")
     );
+}
+
+#[tokio::test(start_paused = true)]
+async fn a_cancelled_move_still_ends_for_watchers() {
+    let robot = sim(1, 1.0);
+    let mut rx = robot.watch();
+    let start = robot.tcp().await.unwrap().position_mm;
+    let target = start + Vector3::new(0.0, 0.0, 50.0);
+    // The caller gives up waiting after 0.1 s of a 1 s move.
+    let gave_up =
+        tokio::time::timeout(Duration::from_millis(100), robot.move_linear(target, 50.0)).await;
+    assert!(gave_up.is_err());
+    assert!(rx.borrow_and_update().moving);
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let last = rx.borrow_and_update().clone();
+    assert!(!last.moving);
+    assert!((last.tcp.unwrap().position_mm - target).norm() < 1e-9);
 }

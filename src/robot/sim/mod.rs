@@ -11,7 +11,7 @@ mod config;
 mod noise;
 mod world;
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, SystemTime};
 
 use async_trait::async_trait;
@@ -91,8 +91,45 @@ impl Inner {
 /// The simulated cobot. Cheap to share: keep it in an `Arc` and hand out `Arc<dyn RobotBackend>`.
 pub struct SimRobot {
     config: SimConfig,
+    shared: Arc<Shared>,
+}
+
+/// The part that a motion's state ticker shares with the robot.
+struct Shared {
     inner: Mutex<Inner>,
     state: watch::Sender<RobotState>,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Inner> {
+        // A panic while holding the lock leaves plain numbers behind, which are still usable.
+        self.inner
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    fn publish(&self) {
+        let now = Instant::now();
+        let state = {
+            let mut inner = self.lock();
+            inner.settle(now);
+            RobotState {
+                connection: match &inner.disconnected {
+                    None => ConnectionState::Connected,
+                    Some(reason) => ConnectionState::Lost {
+                        reason: reason.clone(),
+                    },
+                },
+                tcp: Some(reading(inner.live_reported(now))),
+                moving: inner.motion.is_some(),
+            }
+        };
+        self.state.send_if_modified(|old| {
+            let changed = *old != state;
+            *old = state;
+            changed
+        });
+    }
 }
 
 /// The tool points straight down: its z axis is the robot's −z (a half turn about x).
@@ -125,8 +162,10 @@ impl SimRobot {
         });
         Ok(Self {
             config,
-            inner: Mutex::new(inner),
-            state,
+            shared: Arc::new(Shared {
+                inner: Mutex::new(inner),
+                state,
+            }),
         })
     }
 
@@ -174,33 +213,11 @@ impl SimRobot {
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
-        // A panic while holding the lock leaves plain numbers behind, which are still usable.
-        self.inner
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.shared.lock()
     }
 
     fn publish(&self) {
-        let now = Instant::now();
-        let state = {
-            let mut inner = self.lock();
-            inner.settle(now);
-            RobotState {
-                connection: match &inner.disconnected {
-                    None => ConnectionState::Connected,
-                    Some(reason) => ConnectionState::Lost {
-                        reason: reason.clone(),
-                    },
-                },
-                tcp: Some(reading(inner.live_reported(now))),
-                moving: inner.motion.is_some(),
-            }
-        };
-        self.state.send_if_modified(|old| {
-            let changed = *old != state;
-            *old = state;
-            changed
-        });
+        self.shared.publish();
     }
 
     fn check_connected(&self, inner: &Inner) -> Result<(), RobotError> {
@@ -249,16 +266,27 @@ impl SimRobot {
 
     /// Lets a started motion run, publishing the live position at the configured rate.
     async fn run_motion(&self, duration: Duration) {
+        self.publish();
+        if duration.is_zero() {
+            return;
+        }
         let end = Instant::now() + duration;
         let interval = Duration::from_secs_f64(self.config.state_interval_s);
-        loop {
-            self.publish();
-            let now = Instant::now();
-            if now >= end {
-                break;
+        let shared = Arc::clone(&self.shared);
+        // The ticker is a task of its own: when the caller stops waiting (a cancelled request)
+        // the arm still completes its motion, and watchers still see it move and stop.
+        let ticker = tokio::spawn(async move {
+            loop {
+                let now = Instant::now();
+                if now >= end {
+                    break;
+                }
+                tokio::time::sleep_until(end.min(now + interval)).await;
+                shared.publish();
             }
-            tokio::time::sleep_until(end.min(now + interval)).await;
-        }
+        });
+        // It fails only when the runtime shuts down, and then nobody is left to tell.
+        let _ = ticker.await;
     }
 
     fn invalid(&self, message: String) -> RobotError {
@@ -293,7 +321,7 @@ impl RobotBackend for SimRobot {
     }
 
     fn watch(&self) -> watch::Receiver<RobotState> {
-        self.state.subscribe()
+        self.shared.state.subscribe()
     }
 
     async fn tcp(&self) -> Result<TcpReading, RobotError> {
