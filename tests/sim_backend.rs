@@ -255,3 +255,36 @@ async fn a_cancelled_move_still_ends_for_watchers() {
     assert!(!last.moving);
     assert!((last.tcp.unwrap().position_mm - target).norm() < 1e-9);
 }
+
+#[tokio::test]
+async fn hand_guiding_scatter_matches_centering_and_backlash() {
+    // At the sweet spot: centering 0.03 mm and backlash 0.022 mm per axis, so σ ≈ 0.037 mm.
+    let robot = sim(9, 0.0);
+    let t = robot.sim().unwrap().truth();
+    let u = t.rotation.transpose() * (Vector3::new(600.0, 0.0, 20.0) - t.translation_mm);
+    let marker = Vector3::new(u.x, u.y, 0.0);
+    let mut captures = Vec::new();
+    for _ in 0..400 {
+        robot.sim().unwrap().guide_to_marker(marker).await.unwrap();
+        captures.push(
+            robot
+                .capture(BurstSpec::default())
+                .await
+                .unwrap()
+                .position_mm,
+        );
+    }
+    let mean = captures.iter().sum::<Vector3<f64>>() / captures.len() as f64;
+    for axis in 0..3 {
+        let var = captures
+            .iter()
+            .map(|c| (c[axis] - mean[axis]).powi(2))
+            .sum::<f64>()
+            / (captures.len() - 1) as f64;
+        let sigma = var.sqrt();
+        assert!(
+            (0.032..0.043).contains(&sigma),
+            "axis {axis}: σ {sigma:.4} mm"
+        );
+    }
+}

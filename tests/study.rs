@@ -93,3 +93,29 @@ async fn affine_on_a_table_is_unavailable_and_says_why() {
     );
     assert!(text.contains("reference repeatability"), "{text}");
 }
+
+#[tokio::test]
+async fn out_of_range_check_poses_are_offset_as_in_eq_15() {
+    // A strongly bowed table puts the centre pose of the corner-taught frames too close to
+    // the marker for the probe; the study's offset FF still gets a reading there.
+    let config = SimConfig {
+        table_bow_mm: 0.8,
+        time_scale: 0.0,
+        ..SimConfig::default()
+    };
+    let robot = SimRobot::new(config).unwrap();
+    let r = study::run(&robot, Layout::Wide, 4).await.unwrap();
+    assert!(
+        method(&r, Method::ThreePoint, 3).rp_all_mm.unwrap() < 1.0,
+        "{r}"
+    );
+    let strong = SimConfig {
+        table_bow_mm: 3.0,
+        time_scale: 0.0,
+        ..SimConfig::default()
+    };
+    let e = study::run(&SimRobot::new(strong).unwrap(), Layout::Wide, 2)
+        .await
+        .unwrap_err();
+    assert!(e.to_string().contains("out of range"), "{e}");
+}

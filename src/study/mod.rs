@@ -23,6 +23,8 @@ pub const PROBE_STANDOFF_MM: f64 = 1.2;
 /// Every check pose is approached from this far straight above, mm, so backlash is taken up
 /// in the same direction every time (ISO 9283).
 const APPROACH_MM: f64 = 10.0;
+/// The study's offset FF (Eq. 15) for a check pose whose reading is out of range, mm.
+const FF_MM: f64 = 0.8;
 const TRAVEL_SPEED_MM_S: f64 = 250.0;
 const APPROACH_SPEED_MM_S: f64 = 20.0;
 
@@ -205,7 +207,9 @@ async fn teach(
     Ok(calib::solve(procedure.method, &points, limits))
 }
 
-/// Approaches `target` from straight above, as every cycle does, and reads the probe.
+/// Approaches `target` from straight above, as every cycle does, and reads the probe. When the
+/// reading is out of range, the study's Eq. 15 applies: the pose is shifted by an offset FF
+/// along z and the reading corrected by it, so it still reports the distance at `target`.
 async fn probe_at(robot: &SimRobot, target: &Vector3<f64>) -> Result<f64, StudyError> {
     robot
         .move_linear(
@@ -214,7 +218,23 @@ async fn probe_at(robot: &SimRobot, target: &Vector3<f64>) -> Result<f64, StudyE
         )
         .await?;
     robot.move_linear(*target, APPROACH_SPEED_MM_S).await?;
-    Ok(robot.read_probe().await?)
+    let first = match robot.read_probe().await {
+        Err(e @ RobotError::ProbeOutOfRange { .. }) => e,
+        other => return Ok(other?),
+    };
+    // Up first: that is safe whichever end of the range was left; down only when the probe was
+    // too far away, which up then shows, so the tip never moves into the marker.
+    for ff in [FF_MM, -FF_MM] {
+        robot
+            .move_linear(target + Vector3::new(0.0, 0.0, ff), APPROACH_SPEED_MM_S)
+            .await?;
+        match robot.read_probe().await {
+            Ok(d) => return Ok(d - ff),
+            Err(RobotError::ProbeOutOfRange { .. }) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Err(first.into())
 }
 
 fn rp_per_pose(checks: &[Marker], readings: &[Vec<f64>]) -> Result<Vec<f64>, StudyError> {
