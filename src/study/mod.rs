@@ -4,6 +4,16 @@
 //! own reference repeatability; plus each method's accuracy against the simulator's ground
 //! truth. Everything goes through [`RobotBackend`] and the calibration core, as an operator's
 //! session would; only the reference targets and the accuracy judgement read the sim truth.
+//!
+//! Why three points do worse: the probe reads z, so what varies from cycle to cycle is the
+//! height error of each capture (contact, backlash while hand guided) plus the arm's scatter at
+//! the check pose. Three points have no redundancy: their errors go straight into the plane,
+//! and at the corner opposite the origin (P3) they add up, e_X + e_Y − e_O, three times the
+//! variance of one capture. A five-point best fit averages them (at most 0.7 of one capture's
+//! variance at a corner, 0.2 at the centre) and nine points plateau near the reference. With
+//! independent capture errors this geometry bounds the three-point / five-point RP ratio at
+//! about sqrt(1.3 / 0.6) ≈ 1.5; the study's close layout shows 2.75, so its three-point
+//! captures were likely worse than its five-point ones, which the simulator does not model.
 
 mod layout;
 mod report;
