@@ -2,3 +2,4 @@ pub mod calib;
 pub mod cli;
 pub mod contract;
 pub mod robot;
+pub mod study;

@@ -4,6 +4,8 @@
 //!
 //! Positions are in the robot base frame, in millimetres; orientations are unit quaternions.
 
+pub mod sim;
+
 use std::time::SystemTime;
 
 use async_trait::async_trait;
