@@ -3,8 +3,9 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use crate::config::RobotSettings;
-use crate::robot::RobotBackend;
+use crate::config::{BackendKind, RobotSettings, Settings};
+use crate::robot::sim::{SimConfig, SimRobot};
+use crate::robot::{RobotBackend, RobotError};
 
 /// A configured robot.
 #[derive(Clone)]
@@ -27,6 +28,27 @@ impl Fleet {
                 .map(|r| (r.settings.name.clone(), r))
                 .collect(),
         }
+    }
+
+    /// Builds every configured robot's backend.
+    pub fn from_settings(settings: &Settings) -> Result<Self, RobotError> {
+        let robots = settings
+            .robots
+            .iter()
+            .map(|robot| {
+                let backend: Arc<dyn RobotBackend> = match robot.backend {
+                    BackendKind::Sim => Arc::new(SimRobot::new(SimConfig {
+                        name: robot.name.clone(),
+                        ..robot.sim.clone()
+                    })?),
+                };
+                Ok(FleetRobot {
+                    settings: robot.clone(),
+                    backend,
+                })
+            })
+            .collect::<Result<Vec<_>, RobotError>>()?;
+        Ok(Self::new(robots))
     }
 
     pub fn get(&self, name: &str) -> Option<&FleetRobot> {

@@ -2,10 +2,13 @@
 
 pub mod auth;
 pub mod calib;
+pub mod cli;
 pub mod config;
+pub mod contract;
 pub mod fleet;
 pub mod layouts;
 pub mod robot;
 pub mod session;
 pub mod store;
+pub mod study;
 pub mod web;

@@ -5,14 +5,17 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use super::{CalibError, point::check_number, stats::BoxStats};
+use super::{
+    CalibError,
+    point::{check_number, is_plausible},
+    stats::BoxStats,
+};
 
 /// The repeatability of one pose.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PoseRepeatability {
     pub n: usize,
-    /// Mean reading: one value (1-D, mm) or x, y, z (3-D, mm).
-    pub mean: Vec<f64>,
+    pub mean: Mean,
     /// RP = D̄ + 3σ (1-D) or l̄ + 3 S_l (3-D), mm.
     pub rp_mm: f64,
     /// |mean − commanded|, mm, when the commanded value is known.
@@ -22,6 +25,14 @@ pub struct PoseRepeatability {
     pub box_stats: BoxStats,
 }
 
+/// The mean reading: one value (1-D, mm) or x, y, z (3-D, mm).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Mean {
+    Reading(f64),
+    Position([f64; 3]),
+}
+
 /// 1-D: readings d_k; D_k = |d_k − d̄|; RP = D̄ + 3 σ(D); AP = |d̄ − expected|.
 pub fn rp_1d(
     pose: &str,
@@ -29,8 +40,8 @@ pub fn rp_1d(
     expected: Option<f64>,
 ) -> Result<PoseRepeatability, CalibError> {
     check_samples(pose, samples.len())?;
-    for (k, d) in samples.iter().enumerate() {
-        check_number(&format!("{pose} sample {}", k + 1), *d)?;
+    if let Some(k) = samples.iter().position(|d| !is_plausible(*d)) {
+        check_number(&format!("{pose} sample {}", k + 1), samples[k])?;
     }
     if let Some(e) = expected {
         check_number(&format!("{pose} commanded value"), e)?;
@@ -39,7 +50,7 @@ pub fn rp_1d(
     let deviations: Vec<f64> = samples.iter().map(|d| (d - mean).abs()).collect();
     Ok(PoseRepeatability {
         n: samples.len(),
-        mean: vec![mean],
+        mean: Mean::Reading(mean),
         rp_mm: mean_plus_three_sigma(&deviations),
         ap_mm: expected.map(|e| (mean - e).abs()),
         box_stats: BoxStats::of(samples),
@@ -53,8 +64,11 @@ pub fn rp_3d(
     commanded: Option<Vector3<f64>>,
 ) -> Result<PoseRepeatability, CalibError> {
     check_samples(pose, samples.len())?;
-    for (k, p) in samples.iter().enumerate() {
-        super::point::check_vector(&format!("{pose} sample {}", k + 1), p)?;
+    if let Some(k) = samples
+        .iter()
+        .position(|p| !p.iter().all(|c| is_plausible(*c)))
+    {
+        super::point::check_vector(&format!("{pose} sample {}", k + 1), &samples[k])?;
     }
     if let Some(c) = commanded {
         super::point::check_vector(&format!("{pose} commanded position"), &c)?;
@@ -63,7 +77,7 @@ pub fn rp_3d(
     let distances: Vec<f64> = samples.iter().map(|p| (p - mean).norm()).collect();
     Ok(PoseRepeatability {
         n: samples.len(),
-        mean: mean.iter().copied().collect(),
+        mean: Mean::Position(mean.into()),
         rp_mm: mean_plus_three_sigma(&distances),
         ap_mm: commanded.map(|c| (mean - c).norm()),
         box_stats: BoxStats::of(&distances),
@@ -114,7 +128,7 @@ mod tests {
         let p = rp_3d("P1", &s, Some(Vector3::new(10.0, 0.0, 3.0))).unwrap();
         assert!((p.rp_mm - 1.0).abs() < 1e-12);
         assert!((p.ap_mm.unwrap() - 3.0).abs() < 1e-12);
-        assert_eq!(p.mean, vec![10.0, 0.0, 0.0]);
+        assert_eq!(p.mean, Mean::Position([10.0, 0.0, 0.0]));
     }
 
     #[test]

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ConfigError, invalid};
+use crate::robot::sim::SimConfig;
 
 /// The vendor whose frame format the result screen shows for this robot.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -31,9 +32,10 @@ pub struct RobotSettings {
     pub brand: Brand,
     #[serde(default)]
     pub backend: BackendKind,
-    /// The simulator's settings; its defaults when absent.
+    /// The simulator's settings (`[robots.sim]`); its defaults when absent. Its `name` is
+    /// always the robot's.
     #[serde(default)]
-    pub sim: Option<toml::Table>,
+    pub sim: SimConfig,
     /// The robot's own positioning repeatability (mm) until a reference run measures it.
     #[serde(default = "default_reference_rp_mm")]
     pub reference_rp_mm: f64,
@@ -54,7 +56,7 @@ impl RobotSettings {
             name: "sim-1".into(),
             brand: Brand::Ur,
             backend: BackendKind::Sim,
-            sim: None,
+            sim: SimConfig::default(),
             reference_rp_mm: default_reference_rp_mm(),
         }
     }
@@ -69,6 +71,8 @@ impl RobotSettings {
                 ),
             ));
         }
-        Ok(())
+        self.sim
+            .validate()
+            .map_err(|message| invalid("robots.sim", format!("robot {}: {message}", self.name)))
     }
 }
