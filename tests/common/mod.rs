@@ -47,6 +47,16 @@ pub async fn start(database: &Path, robot: Arc<FakeRobot>) -> TestServer {
     }
 }
 
+/// The server as `uframe serve` builds it from settings: the real simulator, at full speed.
+pub async fn start_on_simulator(database: &Path) -> (RunningServer, String) {
+    let mut settings = settings(database);
+    settings.robots[0].sim.time_scale = 0.0;
+    let fleet = Fleet::from_settings(&settings).expect("simulator starts");
+    let server = web::start(settings, fleet).await.expect("server starts");
+    let base = format!("http://{}", server.addr);
+    (server, base)
+}
+
 pub fn db_path(dir: &tempfile::TempDir) -> PathBuf {
     dir.path().join("uframe.db")
 }

@@ -1,0 +1,53 @@
+//! The wizard end to end on the real simulator, as `uframe serve` runs it.
+
+mod common;
+
+use common::{ADMIN_PASSWORD, Browser};
+use reqwest::StatusCode;
+
+async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = Browser::new(&base);
+    browser.login("admin", ADMIN_PASSWORD).await;
+    let id = browser.start_session(layout, "table-A").await;
+    browser.action(id, "placement").await;
+    for (i, marker) in markers.iter().enumerate() {
+        let page = browser.guide_and_capture(id, marker, marker).await;
+        assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+        assert!(
+            page.html
+                .contains(&format!("{} of {}", i + 1, markers.len()))
+        );
+        assert!(
+            !page.html.contains("distance-check-failed"),
+            "{}",
+            page.html
+        );
+    }
+    let result = browser.action(id, "finish").await;
+    assert_eq!(result.status, StatusCode::OK, "{}", result.html);
+    assert!(
+        result.html.contains("data-testid=\"verdict\""),
+        "{}",
+        result.html
+    );
+    assert!(result.html.contains("data-testid=\"rms\""));
+    let done = browser.action(id, "accept").await;
+    assert!(
+        done.html.contains("data-testid=\"frame-version\">1<"),
+        "{}",
+        done.html
+    );
+    server.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn five_point_calibration_on_the_simulator() {
+    calibrate_on_simulator("iso5-close", &["P1", "P2", "P3", "P4", "P5"]).await;
+}
+
+#[tokio::test]
+async fn three_point_calibration_on_the_simulator() {
+    calibrate_on_simulator("three-point", &["P1", "P2", "P3"]).await;
+}
