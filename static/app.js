@@ -35,5 +35,8 @@
       distance.textContent = Math.sqrt(dx * dx + dy * dy + dz * dz).toFixed(2);
     }
   });
+  // Close the stream when the page goes away (or into the back-forward cache): browsers allow
+  // only six connections per host, and forgotten streams would stall the next page loads.
+  window.addEventListener("pagehide", function () { source.close(); });
   source.onerror = function () { motion.textContent = "Connection lost: retrying…"; motion.className = "motion lost"; };
 })();

@@ -1,0 +1,246 @@
+//! A five-point calibration on the simulator, completed by taps in headless Chromium at tablet
+//! size (800 × 1280, portrait), with a screenshot of every step under
+//! `target/tmp/screenshots/`. Needs Debian's `chromium` and `chromium-driver`: without them
+//! the test is skipped with the reason printed, except where `CI` (or
+//! `UFRAME_REQUIRE_BROWSER`) is set, where it fails.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::json;
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+/// Whether a missing browser must fail the test instead of skipping it.
+fn browser_required() -> bool {
+    ["CI", "UFRAME_REQUIRE_BROWSER"].iter().any(|v| {
+        std::env::var(v)
+            .map(|v| !v.is_empty() && v != "0" && v != "false")
+            .unwrap_or(false)
+    })
+}
+
+/// chromedriver, stopped when dropped.
+struct Driver {
+    child: Child,
+    url: String,
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+async fn start_driver() -> Option<Driver> {
+    for path in [CHROMIUM, CHROMEDRIVER] {
+        if !std::path::Path::new(path).exists() {
+            let why = format!("{path} is missing (apt-get install chromium chromium-driver)");
+            assert!(!browser_required(), "browser test required but {why}");
+            eprintln!("SKIPPED browser test: {why}");
+            return None;
+        }
+    }
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port");
+    let child = Command::new(CHROMEDRIVER)
+        .arg(format!("--port={port}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("chromedriver starts");
+    let driver = Driver {
+        child,
+        url: format!("http://127.0.0.1:{port}"),
+    };
+    for _ in 0..100 {
+        if tokio::net::TcpStream::connect(("127.0.0.1", port))
+            .await
+            .is_ok()
+        {
+            return Some(driver);
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    panic!("chromedriver did not listen on port {port}");
+}
+
+async fn open_browser(driver: &Driver, width: u32, height: u32) -> Client {
+    let caps = json!({
+        "goog:chromeOptions": {
+            "binary": CHROMIUM,
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--disable-quic", "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync",
+                format!("--window-size={width},{height}"),
+            ],
+        }
+    });
+    let caps = match caps {
+        serde_json::Value::Object(map) => map,
+        _ => unreachable!("built as an object"),
+    };
+    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&driver.url)
+        .await
+        .expect("chromium starts under chromedriver")
+}
+
+fn screenshot_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots");
+    std::fs::create_dir_all(&dir).expect("screenshot folder");
+    dir
+}
+
+async fn screenshot(client: &Client, name: &str) {
+    let png = client.screenshot().await.expect("screenshot");
+    std::fs::write(screenshot_dir().join(format!("{name}.png")), png).expect("write screenshot");
+}
+
+/// Taps a button or link that loads a new page, and waits until the new page has replaced
+/// the old one (the old document's elements go stale).
+async fn tap(client: &Client, testid: &str) {
+    let old_page = client.find(Locator::Css("html")).await.expect("a page");
+    find(client, testid).await.click().await.expect("tap");
+    for _ in 0..200 {
+        if old_page.tag_name().await.is_err() {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!("tapping {testid} did not load a page");
+}
+
+/// Taps a control that stays on the page (a radio button).
+async fn choose(client: &Client, testid: &str) {
+    find(client, testid).await.click().await.expect("tap");
+}
+
+async fn find(client: &Client, testid: &str) -> fantoccini::elements::Element {
+    let selector = format!("[data-testid='{testid}']");
+    client
+        .wait()
+        .at_most(Duration::from_secs(10))
+        .for_element(Locator::Css(&selector))
+        .await
+        .unwrap_or_else(|e| panic!("no {selector}: {e}"))
+}
+
+async fn text_of(client: &Client, testid: &str) -> String {
+    find(client, testid).await.text().await.expect("text")
+}
+
+/// Waits until the live state on the capture screen says the robot stands still.
+async fn wait_until_still(client: &Client) {
+    for _ in 0..100 {
+        let state = text_of(client, "motion").await;
+        if state.to_lowercase().contains("still") {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    panic!("the capture screen never showed the robot as still");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn five_point_calibration_by_taps_at_tablet_size() {
+    let Some(driver) = start_driver().await else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let client = open_browser(&driver, 800, 1280).await;
+
+    client.goto(&format!("{base}/")).await.unwrap();
+    screenshot(&client, "0-login").await;
+    client
+        .find(Locator::Css("[data-testid='login-name']"))
+        .await
+        .unwrap()
+        .send_keys("admin")
+        .await
+        .unwrap();
+    client
+        .find(Locator::Css("[data-testid='login-secret']"))
+        .await
+        .unwrap()
+        .send_keys(common::ADMIN_PASSWORD)
+        .await
+        .unwrap();
+    tap(&client, "login-submit").await;
+    tap(&client, "new-calibration").await;
+    screenshot(&client, "1-start").await;
+    choose(&client, "layout-iso5-close").await;
+    tap(&client, "start").await;
+
+    text_of(&client, "layout-drawing").await;
+    screenshot(&client, "2-placement").await;
+    tap(&client, "confirm-placement").await;
+
+    for (i, marker) in ["P1", "P2", "P3", "P4", "P5"].iter().enumerate() {
+        let current = client
+            .wait()
+            .at_most(Duration::from_secs(10))
+            .for_element(Locator::Css("[data-testid='current-marker']"))
+            .await
+            .unwrap();
+        assert_eq!(
+            current.attr("data-marker").await.unwrap().as_deref(),
+            Some(*marker)
+        );
+        tap(&client, "guide").await;
+        wait_until_still(&client).await;
+        if i == 3 {
+            // From the third capture on, the screen predicts where the next marker is.
+            assert!(text_of(&client, "predicted").await.contains("mm"));
+            screenshot(&client, "3-capture-with-prediction").await;
+        }
+        tap(&client, "capture").await;
+        let count = text_of(&client, "capture-count").await;
+        assert_eq!(count, format!("{} of 5", i + 1));
+        if i == 0 {
+            screenshot(&client, "3-capture").await;
+        }
+    }
+    screenshot(&client, "3-capture-done").await;
+    tap(&client, "finish").await;
+
+    let verdict = client
+        .wait()
+        .at_most(Duration::from_secs(10))
+        .for_element(Locator::Css("[data-testid='verdict']"))
+        .await
+        .unwrap();
+    let level = verdict
+        .attr("data-level")
+        .await
+        .unwrap()
+        .unwrap_or_default();
+    assert!(
+        ["green", "amber", "red"].contains(&level.as_str()),
+        "{level}"
+    );
+    assert!(text_of(&client, "rms").await.ends_with("mm"));
+    screenshot(&client, "4-result").await;
+    tap(&client, "accept").await;
+    assert_eq!(text_of(&client, "frame-version").await, "1");
+    screenshot(&client, "5-accepted").await;
+
+    // The same capture screen in landscape, for the record.
+    client.set_window_size(1280, 800).await.unwrap();
+    tap(&client, "new-calibration").await;
+    screenshot(&client, "6-start-landscape").await;
+
+    client.close().await.unwrap();
+    server.stop().await.unwrap();
+}
