@@ -3,3 +3,4 @@ pub mod cli;
 pub mod contract;
 pub mod robot;
 pub mod study;
+pub mod verify;

@@ -137,6 +137,16 @@ pub trait RobotBackend: Send + Sync {
     async fn jog(&self, delta_mm: Vector3<f64>) -> Result<(), RobotError>;
     /// Reads the single-axis proximity probe, mm.
     async fn read_probe(&self) -> Result<f64, RobotError>;
+    /// The tip's position as an external sensor (laser tracker, camera) measures it, robot
+    /// frame, mm: the 3-D repeatability measurement. Only backends whose
+    /// [`Capabilities::external_3d`] is true override this.
+    async fn read_external_3d(&self) -> Result<Vector3<f64>, RobotError> {
+        Err(RobotError::Unsupported {
+            robot: self.name().to_string(),
+            action: "measure the tip's 3-D position".into(),
+            why: "no external 3-D sensor is configured for it".into(),
+        })
+    }
     /// The simulator's extra controls; `None` on real robots.
     fn sim(&self) -> Option<&dyn SimControls> {
         None

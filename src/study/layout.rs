@@ -5,6 +5,8 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::verify::Marker;
+
 /// Which of the study's two set-ups to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
@@ -13,13 +15,6 @@ pub enum Layout {
     Close,
     /// About 600 × 400 mm, most of the table (which is not flat).
     Wide,
-}
-
-/// A named marker at user coordinates (mm; z = 0 is the nominal marker-top plane).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Marker {
-    pub name: String,
-    pub user: Vector3<f64>,
 }
 
 /// Centre of the layouts in user coordinates, mm: the middle of the simulator's default table.

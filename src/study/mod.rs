@@ -18,40 +18,21 @@
 mod layout;
 mod report;
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
+use tokio::sync::watch;
 
-pub use layout::{Layout, Marker};
+pub use crate::verify::{Marker, PROBE_STANDOFF_MM};
+pub use layout::Layout;
 pub use report::{MethodReport, ReferenceReport, StudyReport};
 
-use crate::calib::{self, CalibError, Limits, Method, Point, Solution, repeatability};
+use crate::calib::{CalibError, Limits, Method, Solution};
 use crate::robot::sim::SimRobot;
-use crate::robot::{BurstSpec, RobotBackend, RobotError, SimControls};
+use crate::verify::{
+    self, Measurement, Pose, RunControl, RunKind, RunResult, RunSpec, Target, VerifyError,
+};
 
-/// Height of the probe above the marker top at a check pose, mm: the middle of its 0.2–2.2 mm
-/// range, so frame errors of several tenths still read.
-pub const PROBE_STANDOFF_MM: f64 = 1.2;
-/// Every check pose is approached from this far straight above, mm, so backlash is taken up
-/// in the same direction every time (ISO 9283).
-const APPROACH_MM: f64 = 10.0;
-/// The study's offset FF (Eq. 15) for a check pose whose reading is out of range, mm.
-const FF_MM: f64 = 0.8;
-const TRAVEL_SPEED_MM_S: f64 = 250.0;
-const APPROACH_SPEED_MM_S: f64 = 20.0;
-
-/// Why the study could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{0}")]
-    Robot(#[from] RobotError),
-    #[error("{method} with {points} points: {source}")]
-    Calib {
-        method: &'static str,
-        points: usize,
-        source: Box<CalibError>,
-    },
-    #[error("robot {0} is not the simulator: the study needs guide to marker")]
-    NotSimulated(String),
-}
+/// Why the study could not run: the verification runner's reasons.
+pub type StudyError = VerifyError;
 
 /// One calibration procedure of the study.
 struct Procedure {
@@ -112,7 +93,7 @@ pub async fn run(
     })
 }
 
-/// The robot's own repeatability: commanded straight to known robot coordinates above each
+/// The robot's own repeatability: a reference run to known robot coordinates above each
 /// check pose, no frame involved.
 async fn reference(
     robot: &SimRobot,
@@ -120,20 +101,17 @@ async fn reference(
     cycles: usize,
 ) -> Result<ReferenceReport, StudyError> {
     // Known robot coordinates, as the study wrote them next to its markers.
-    let targets: Vec<Vector3<f64>> = checks
+    let poses = checks
         .iter()
-        .map(|c| robot.truth_above_marker(&c.user, PROBE_STANDOFF_MM))
+        .map(|c| Pose {
+            name: c.name.clone(),
+            target: Target::RobotMm(robot.truth_above_marker(&c.user, PROBE_STANDOFF_MM)),
+        })
         .collect();
-    let mut readings = vec![Vec::with_capacity(cycles); checks.len()];
-    for _ in 0..cycles {
-        for (target, r) in targets.iter().zip(&mut readings) {
-            r.push(probe_at(robot, target).await?);
-        }
-    }
-    let rp_mm = rp_per_pose(checks, &readings)?;
+    let result = run_to_end(robot, RunKind::Reference, poses, cycles, None).await?;
     Ok(ReferenceReport {
-        rp_all_mm: repeatability::rp_all(&rp_mm),
-        rp_mm,
+        rp_all_mm: result.rp_all_mm,
+        rp_mm: rp_per_pose(&result),
     })
 }
 
@@ -148,119 +126,68 @@ async fn evaluate(
 ) -> Result<MethodReport, StudyError> {
     let method = procedure.method;
     let points = procedure.markers.len();
-    let taught_once = match teach(robot, procedure, limits).await? {
+    let taught_once = match verify::teach(robot, method, &procedure.markers, limits).await {
         Ok(solution) => solution,
-        Err(e @ CalibError::CoplanarAffine { .. }) => {
+        Err(VerifyError::Teach { source, .. })
+            if matches!(*source, CalibError::CoplanarAffine { .. }) =>
+        {
             // Markers on a table do not span 3-D; the reason is the core's own message.
-            return Ok(MethodReport::unavailable(method, points, e.to_string()));
-        }
-        Err(source) => {
-            return Err(StudyError::Calib {
-                method: method.name(),
+            return Ok(MethodReport::unavailable(
+                method,
                 points,
-                source: Box::new(source),
-            });
+                source.to_string(),
+            ));
         }
+        Err(e) => return Err(e),
     };
     let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &taught_once, layout);
 
-    let mut readings = vec![Vec::with_capacity(cycles); checks.len()];
-    for _ in 0..cycles {
-        let solution =
-            teach(robot, procedure, limits)
-                .await?
-                .map_err(|source| StudyError::Calib {
-                    method: method.name(),
-                    points,
-                    source: Box::new(source),
-                })?;
-        for (check, r) in checks.iter().zip(&mut readings) {
-            let target =
-                solution.to_robot(&(check.user + Vector3::new(0.0, 0.0, PROBE_STANDOFF_MM)));
-            r.push(probe_at(robot, &target).await?);
-        }
-    }
-    let rp_mm = rp_per_pose(checks, &readings)?;
-    let rp_all_mm = repeatability::rp_all(&rp_mm);
+    let kind = RunKind::ReteachPerCycle {
+        method,
+        markers: procedure.markers.clone(),
+        limits: limits.clone(),
+    };
+    let poses = checks
+        .iter()
+        .map(|c| Pose {
+            name: c.name.clone(),
+            target: Target::UserMm(c.user),
+        })
+        .collect();
+    let result = run_to_end(robot, kind, poses, cycles, Some(reference_rp_all)).await?;
     Ok(MethodReport {
         method,
         points,
-        rp_mm: Some(rp_mm),
-        rp_all_mm: Some(rp_all_mm),
-        ratio_to_reference: Some(rp_all_mm / reference_rp_all),
+        rp_mm: Some(rp_per_pose(&result)),
+        rp_all_mm: Some(result.rp_all_mm),
+        ratio_to_reference: result.ratio_to_reference,
         accuracy_mean_mm: Some(accuracy_mean_mm),
         accuracy_max_mm: Some(accuracy_max_mm),
         unavailable: None,
     })
 }
 
-/// One teaching pass as an operator does it: guide the tip onto each marker, capture, solve.
-/// The outer error is the robot's, the inner one the calibration's.
-async fn teach(
+/// A probe run of `cycles` cycles without operator control, evaluated.
+async fn run_to_end(
     robot: &SimRobot,
-    procedure: &Procedure,
-    limits: &Limits,
-) -> Result<Result<Solution, CalibError>, StudyError> {
-    let sim: &dyn SimControls = robot
-        .sim()
-        .ok_or_else(|| StudyError::NotSimulated(robot.name().to_string()))?;
-    let mut points = Vec::with_capacity(procedure.markers.len());
-    for m in &procedure.markers {
-        sim.guide_to_marker(m.user).await?;
-        let capture = robot.capture(BurstSpec::default()).await?;
-        points.push(Point {
-            name: m.name.clone(),
-            user: m.user,
-            robot: capture.position_mm,
-        });
-    }
-    Ok(calib::solve(procedure.method, &points, limits))
-}
-
-/// Approaches `target` from straight above, as every cycle does, and reads the probe. When the
-/// reading is out of range, the study's Eq. 15 applies: the pose is shifted by an offset FF
-/// along z and the reading corrected by it, so it still reports the distance at `target`.
-async fn probe_at(robot: &SimRobot, target: &Vector3<f64>) -> Result<f64, StudyError> {
-    robot
-        .move_linear(
-            target + Vector3::new(0.0, 0.0, APPROACH_MM),
-            TRAVEL_SPEED_MM_S,
-        )
-        .await?;
-    robot.move_linear(*target, APPROACH_SPEED_MM_S).await?;
-    let first = match robot.read_probe().await {
-        Err(e @ RobotError::ProbeOutOfRange { .. }) => e,
-        other => return Ok(other?),
+    kind: RunKind,
+    poses: Vec<Pose>,
+    cycles: usize,
+    reference_rp_all: Option<f64>,
+) -> Result<RunResult, StudyError> {
+    let spec = RunSpec {
+        kind,
+        poses,
+        cycles,
+        measurement: Measurement::Probe1d,
     };
-    // Up first: that is safe whichever end of the range was left; down only when the probe was
-    // too far away, which up then shows, so the tip never moves into the marker.
-    for ff in [FF_MM, -FF_MM] {
-        robot
-            .move_linear(target + Vector3::new(0.0, 0.0, ff), APPROACH_SPEED_MM_S)
-            .await?;
-        match robot.read_probe().await {
-            Ok(d) => return Ok(d - ff),
-            Err(RobotError::ProbeOutOfRange { .. }) => {}
-            Err(e) => return Err(e.into()),
-        }
-    }
-    Err(first.into())
+    let (_control, watch) = watch::channel(RunControl::Run);
+    let outcome = verify::run(robot, &spec, Vec::new(), &(), watch).await?;
+    RunResult::compute(&spec, &outcome.samples, reference_rp_all)
 }
 
-fn rp_per_pose(checks: &[Marker], readings: &[Vec<f64>]) -> Result<Vec<f64>, StudyError> {
-    checks
-        .iter()
-        .zip(readings)
-        .map(|(c, d)| {
-            repeatability::rp_1d(&c.name, d, None)
-                .map(|p| p.rp_mm)
-                .map_err(|source| StudyError::Calib {
-                    method: "repeatability",
-                    points: d.len(),
-                    source: Box::new(source),
-                })
-        })
-        .collect()
+fn rp_per_pose(result: &RunResult) -> Vec<f64> {
+    result.poses.iter().map(|p| p.repeatability.rp_mm).collect()
 }
 
 /// Mean and largest distance, over a grid covering the layout, between where the tip goes when
