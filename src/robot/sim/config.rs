@@ -89,6 +89,9 @@ pub struct SimConfig {
     pub probe_noise_mm: f64,
     /// Whether a probe is fitted at all.
     pub has_probe: bool,
+    /// Whether an external 3-D sensor (a laser tracker) watches the tip: it reports the
+    /// physical tip position with `reading_noise_mm` per axis, for 3-D repeatability runs.
+    pub external_3d: bool,
 }
 
 impl Default for SimConfig {
@@ -123,6 +126,7 @@ impl Default for SimConfig {
             probe_max_mm: 2.2,
             probe_noise_mm: 0.005,
             has_probe: true,
+            external_3d: false,
         }
     }
 }

@@ -315,7 +315,7 @@ impl RobotBackend for SimRobot {
         Capabilities {
             can_move: true,
             has_probe: self.config.has_probe,
-            external_3d: false,
+            external_3d: self.config.external_3d,
             simulated: true,
         }
     }
@@ -453,6 +453,22 @@ impl RobotBackend for SimRobot {
             }),
             None => Ok(d),
         }
+    }
+
+    async fn read_external_3d(&self) -> Result<Vector3<f64>, RobotError> {
+        if !self.config.external_3d {
+            return Err(RobotError::Unsupported {
+                robot: self.config.name.clone(),
+                action: "measure the tip's 3-D position".into(),
+                why: "no external 3-D sensor is configured (sim config external_3d = false)".into(),
+            });
+        }
+        let mut inner = self.lock();
+        self.check_connected(&inner)?;
+        let now = Instant::now();
+        inner.settle(now);
+        let sigma = Vector3::repeat(self.config.reading_noise_mm);
+        Ok(inner.live_physical(now) + inner.noise.normal3(&sigma))
     }
 
     fn sim(&self) -> Option<&dyn SimControls> {
