@@ -1,4 +1,5 @@
 pub mod calib;
+pub mod charts;
 pub mod cli;
 pub mod contract;
 pub mod robot;
