@@ -2,8 +2,9 @@
 //! returns to five check poses when the user frame is re-taught every cycle with three-point,
 //! five-point best fit, five-point affine and nine-point best fit, compared with the robot's
 //! own reference repeatability; plus each method's accuracy against the simulator's ground
-//! truth. Everything goes through [`RobotBackend`] and the calibration core, as an operator's
-//! session would; only the reference targets and the accuracy judgement read the sim truth.
+//! truth. Everything goes through [`RobotBackend`](crate::robot::RobotBackend), the
+//! verification runner ([`crate::verify`]) and the calibration core, as an operator's session
+//! would; only the reference targets and the accuracy judgement read the sim truth.
 //!
 //! Why three points do worse: the probe reads z, so what varies from cycle to cycle is the
 //! height error of each capture (contact, backlash while hand guided) plus the arm's scatter at
