@@ -2,6 +2,7 @@
 
 pub mod auth;
 pub mod calib;
+pub mod charts;
 pub mod cli;
 pub mod config;
 pub mod contract;
@@ -11,4 +12,5 @@ pub mod robot;
 pub mod session;
 pub mod store;
 pub mod study;
+pub mod verify;
 pub mod web;
