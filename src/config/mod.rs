@@ -174,6 +174,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_example_simulator_section_uncommented_is_the_default() {
+        let uncommented: String = EXAMPLE_TOML
+            .lines()
+            .map(|l| match l.strip_prefix("# ") {
+                Some(rest)
+                    if !rest.starts_with('#')
+                        && (rest.contains(" = ") || rest == "[robots.sim]")
+                        && !l.contains("admin_password") =>
+                {
+                    rest
+                }
+                _ => l,
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let settings = Settings::from_toml(&uncommented).expect("uncommented example parses");
+        assert_eq!(
+            settings.robots[0].sim,
+            crate::robot::sim::SimConfig::default()
+        );
+    }
+
+    #[test]
     fn the_example_parses_and_validates() {
         let settings = Settings::from_toml(EXAMPLE_TOML).expect("example parses");
         settings.validate().expect("example is valid");
