@@ -110,9 +110,162 @@ pub fn builtin_named(name: &str) -> Option<Layout> {
     builtin().into_iter().find(|l| l.name == name)
 }
 
+/// A supervisor's layout as typed on the layouts page: one marker per line,
+/// `NAME X Y [Z]` in mm (commas or spaces between the values).
+///
+/// Checked like a calibration would check it, so a layout that cannot give a frame is refused
+/// when it is defined, not at the line: names unique, numbers finite, markers at least
+/// `min_separation_mm` apart, and not all on one line.
+pub fn parse_custom(
+    name: &str,
+    description: &str,
+    text: &str,
+    min_separation_mm: f64,
+) -> Result<Layout, String> {
+    let name = name.trim();
+    let name_ok = !name.is_empty()
+        && name.len() <= 40
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+    if !name_ok {
+        return Err("the layout name must be 1 to 40 letters, digits, '-', '_' or '.'".into());
+    }
+    if builtin_named(name).is_some() {
+        return Err(format!("{name} is a built-in layout; choose another name"));
+    }
+    let mut markers: Vec<Marker> = Vec::new();
+    for (n, line) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let fields: Vec<&str> = line
+            .split([',', ' ', '\t', ';'])
+            .filter(|f| !f.is_empty())
+            .collect();
+        let line_no = n + 1;
+        let (marker, values) = match fields.as_slice() {
+            [marker, values @ ..] if (2..=3).contains(&values.len()) => (*marker, values),
+            _ => {
+                return Err(format!(
+                    "line {line_no} ({:?}): write the marker name and its x, y and optional z in mm, e.g. \"P1 0 0\"",
+                    line.trim()
+                ));
+            }
+        };
+        if marker.len() > 16
+            || !marker
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_".contains(c))
+        {
+            return Err(format!(
+                "line {line_no}: marker name {marker:?} must be up to 16 letters, digits, '-' or '_'"
+            ));
+        }
+        if markers.iter().any(|m| m.name == marker) {
+            return Err(format!(
+                "line {line_no}: there is already a marker {marker}"
+            ));
+        }
+        let mut xyz = [0.0; 3];
+        for (axis, (slot, text)) in ["x", "y", "z"].iter().zip(xyz.iter_mut().zip(values)) {
+            let value: f64 = text.parse().map_err(|_| {
+                format!("line {line_no}: {marker} {axis} = {text:?} is not a number (mm)")
+            })?;
+            crate::calib::check_number(&format!("{marker} {axis}"), value)
+                .map_err(|e| e.to_string())?;
+            *slot = value;
+        }
+        let [x, y, z] = xyz;
+        if let Some(close) = markers
+            .iter()
+            .find(|m| (m.user_mm() - Vector3::new(x, y, z)).norm() < min_separation_mm)
+        {
+            return Err(format!(
+                "{} and {marker} are {:.1} mm apart; markers must be at least {min_separation_mm:.0} mm apart",
+                close.name,
+                (close.user_mm() - Vector3::new(x, y, z)).norm()
+            ));
+        }
+        markers.push(Marker {
+            name: marker.to_string(),
+            x,
+            y,
+            z,
+        });
+    }
+    if markers.len() < 3 {
+        return Err(format!(
+            "a layout needs at least 3 markers; {} given",
+            markers.len()
+        ));
+    }
+    let users: Vec<Vector3<f64>> = markers.iter().map(Marker::user_mm).collect();
+    let [s1, s2, _] = crate::calib::geometry::spread(&users).singular_values;
+    if s2 < crate::calib::Limits::default().collinear_ratio * s1 {
+        return Err("the markers lie almost on one line: no frame can be fitted to them; spread them over the plane".into());
+    }
+    Ok(Layout {
+        name: name.to_string(),
+        description: description.trim().to_string(),
+        markers,
+        builtin: false,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_typed_layout_is_parsed_with_heights() {
+        let l = parse_custom(
+            "fixture-B",
+            "Fixture B",
+            "P1 0 0\nP2, 300, 0, 12.5\n\nP3 0 200\n",
+            10.0,
+        )
+        .unwrap();
+        assert_eq!(l.markers.len(), 3);
+        assert_eq!(
+            l.markers[1],
+            Marker {
+                name: "P2".into(),
+                x: 300.0,
+                y: 0.0,
+                z: 12.5
+            }
+        );
+        assert!(!l.builtin);
+    }
+
+    #[test]
+    fn bad_layouts_are_refused_with_a_reason() {
+        let cases = [
+            ("grid9", "P1 0 0\nP2 100 0\nP3 0 100", "built-in"),
+            ("a b", "P1 0 0\nP2 100 0\nP3 0 100", "layout name"),
+            ("x", "P1 0 0\nP2 100 0", "at least 3 markers"),
+            ("x", "P1 0 0\nP1 100 0\nP3 0 100", "already a marker P1"),
+            (
+                "x",
+                "P1 0 0\nP2 abc 0\nP3 0 100",
+                "P2 x = \"abc\" is not a number",
+            ),
+            ("x", "P1 0 0\nP2 NaN 0\nP3 0 100", "not a finite number"),
+            (
+                "x",
+                "P1 0 0\nP2 5 0\nP3 0 100",
+                "P1 and P2 are 5.0 mm apart",
+            ),
+            ("x", "P1 0 0\nP2 100 0\nP3 200 1", "almost on one line"),
+            ("x", "P1 0", "line 1"),
+        ];
+        for (name, text, expected) in cases {
+            let err = parse_custom(name, "", text, 10.0).unwrap_err();
+            assert!(err.contains(expected), "{name} {text:?}: {err}");
+        }
+    }
 
     #[test]
     fn builtins_have_unique_marker_names_and_the_recommended_one_exists() {

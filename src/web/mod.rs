@@ -5,6 +5,7 @@ mod drawing;
 mod error;
 mod health;
 mod home;
+mod layouts;
 mod live;
 mod login;
 mod pages;
@@ -82,6 +83,7 @@ pub fn router(state: AppState) -> Router {
         .route("/wizard/{id}/accept", post(wizard::result::accept))
         .route("/wizard/{id}/discard", post(wizard::result::discard))
         .route("/wizard/{id}/done", get(wizard::result::done))
+        .route("/layouts", get(layouts::page).post(layouts::create))
         .route("/healthz", get(health::healthz))
         .route("/static/{*file}", get(static_files::serve))
         .layer(TimeoutLayer::with_status_code(
