@@ -236,10 +236,29 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
     assert_eq!(text_of(&client, "frame-version").await, "1");
     screenshot(&client, "5-accepted").await;
 
-    // The same capture screen in landscape, for the record.
+    // A second calibration's screens in landscape, and the capture screen on a phone.
     client.set_window_size(1280, 800).await.unwrap();
     tap(&client, "new-calibration").await;
     screenshot(&client, "6-start-landscape").await;
+    tap(&client, "start").await;
+    tap(&client, "confirm-placement").await;
+    tap(&client, "guide").await;
+    wait_until_still(&client).await;
+    screenshot(&client, "7-capture-landscape").await;
+    client.set_window_size(390, 844).await.unwrap();
+    screenshot(&client, "8-capture-phone").await;
+    let overflow = client
+        .execute("return document.documentElement.scrollWidth;", vec![])
+        .await
+        .unwrap();
+    assert!(
+        overflow.as_f64().unwrap_or(f64::MAX) <= 390.0,
+        "the page is {overflow} px wide on a 390 px phone"
+    );
+    // The Capture button fits the phone's width.
+    let capture = find(&client, "capture").await;
+    let (_, _, width, _) = capture.rectangle().await.unwrap();
+    assert!(width <= 390.0, "{width}");
 
     client.close().await.unwrap();
     server.stop().await.unwrap();
