@@ -24,8 +24,7 @@ pub fn best_fit(points: &[Point], limits: &Limits) -> Result<Frame, CalibError> 
 
 /// Rejects user points whose second singular value is below `collinear_ratio` of the first.
 pub(crate) fn check_not_collinear(points: &[Point], limits: &Limits) -> Result<(), CalibError> {
-    let users: Vec<Vector3<f64>> = points.iter().map(|p| p.user).collect();
-    let [s1, s2, _] = geometry::singular_values(&users);
+    let [s1, s2, _] = geometry::singular_values(points.iter().map(|p| &p.user));
     let ratio = if s1 > 0.0 { s2 / s1 } else { 0.0 };
     if ratio < limits.collinear_ratio {
         return Err(CalibError::CollinearSet {

@@ -35,9 +35,11 @@ pub fn spread(points: &[Vector3<f64>]) -> Spread {
 /// of their 3 × 3 scatter matrix: the numbers of [`spread`] without an iterative decomposition,
 /// for the collinearity test every fit runs. Near-repeated values lose precision (about ε^¼
 /// relative), so reports use [`spread`].
-pub fn singular_values(points: &[Vector3<f64>]) -> [f64; 3] {
-    let c = centroid(points.iter());
-    let a = points.iter().fold(Matrix3::zeros(), |acc, p| {
+pub fn singular_values<'a>(
+    points: impl ExactSizeIterator<Item = &'a Vector3<f64>> + Clone,
+) -> [f64; 3] {
+    let c = centroid(points.clone());
+    let a = points.fold(Matrix3::zeros(), |acc, p| {
         let d = p - c;
         acc + d * d.transpose()
     });
@@ -99,7 +101,7 @@ mod tests {
                 Vector3::new(f * 37.0 % 200.0, (f * 53.0) % 150.0, (f * 0.7).sin() * 3.0)
             })
             .collect();
-        let fast = singular_values(&pts);
+        let fast = singular_values(pts.iter());
         let slow = spread(&pts).singular_values;
         for (a, b) in fast.iter().zip(slow) {
             assert!((a - b).abs() < 1e-6 * slow[0], "{fast:?} vs {slow:?}");
@@ -111,9 +113,9 @@ mod tests {
         ];
         // A repeated eigenvalue costs the trigonometric method precision (about ε^¼ relative
         // on the singular values): ample for a 5 % collinearity test, not for a report.
-        let sv = singular_values(&line);
+        let sv = singular_values(line.iter());
         assert!(sv[1] < 1e-3 * sv[0], "{sv:?}");
-        assert_eq!(singular_values(&[Vector3::zeros(); 3]), [0.0; 3]);
+        assert_eq!(singular_values([Vector3::zeros(); 3].iter()), [0.0; 3]);
     }
 
     #[test]
