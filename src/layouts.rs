@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 /// One marker: its name (what the operator reads on the table) and its user coordinates, mm.
 /// `z` is the marker's height above the work surface (0 on a flat table).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Marker {
     pub name: String,
     pub x: f64,
@@ -31,7 +31,7 @@ impl Marker {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Layout {
     pub name: String,
     pub description: String,

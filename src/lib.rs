@@ -1,5 +1,6 @@
 //! uframe: guided user-frame calibration for collaborative robots.
 
+pub mod api;
 pub mod auth;
 pub mod calib;
 pub mod cli;

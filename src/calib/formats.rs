@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{CalibError, Frame, point::check_number};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Vendor {
     Ur,
@@ -73,14 +73,14 @@ impl std::str::FromStr for Vendor {
 }
 
 /// ROS `geometry_msgs/Transform`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RosTransform {
     pub translation_m: [f64; 3],
     pub rotation_xyzw: [f64; 4],
 }
 
 /// Every vendor format of one frame: the `formats` object of the CLI and the API.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Formats {
     pub ur: [f64; 6],
     pub abb: [f64; 7],

@@ -108,9 +108,24 @@ impl Frame {
 }
 
 /// JSON shape: `{"matrix": [[4 × 4, row-major]]}`.
-#[derive(Serialize, Deserialize)]
+#[derive(Serialize, Deserialize, utoipa::ToSchema)]
+#[schema(as = Frame)]
 struct FrameJson {
+    /// M with P_robot = M · P_user, row-major, mm.
     matrix: [[f64; 4]; 4],
+}
+
+/// The OpenAPI schema is that of the JSON shape.
+impl utoipa::PartialSchema for Frame {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        <FrameJson as utoipa::PartialSchema>::schema()
+    }
+}
+
+impl utoipa::ToSchema for Frame {
+    fn name() -> std::borrow::Cow<'static, str> {
+        "Frame".into()
+    }
 }
 
 impl Serialize for Frame {

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use quality::Fitted;
 
 /// How a frame is computed from the captured points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// Origin, +X, XY: the pendant method; exactly three points.

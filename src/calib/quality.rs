@@ -9,7 +9,7 @@ use super::{Limits, Method, Point, geometry};
 /// One pair of the distance check: a rigid frame keeps distances, so a pair whose user and
 /// robot distances differ by more than the tolerance was touched on the wrong marker or typed
 /// wrong.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PairDistance {
     pub a: String,
     pub b: String,
@@ -47,7 +47,7 @@ pub fn distance_check(points: &[Point], tolerance_mm: f64) -> Vec<PairDistance> 
 /// Rule: the candidate is the point whose removal lowers the RMS the most; it is flagged when
 /// its leave-one-out error is at least `Limits::outlier_ratio` times the median leave-one-out
 /// error of the other points and at least `Limits::outlier_min_mm` (so noise alone never flags).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Outlier {
     pub name: String,
     pub index: usize,
@@ -59,7 +59,7 @@ pub struct Outlier {
 }
 
 /// The quality report of a fit, stored with the frame.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Quality {
     /// |M u_i − r_i| per point, mm, in input order.
     pub residuals_mm: Vec<f64>,

@@ -12,7 +12,7 @@ use super::{
 };
 
 /// The repeatability of one pose.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PoseRepeatability {
     pub n: usize,
     pub mean: Mean,
@@ -26,7 +26,7 @@ pub struct PoseRepeatability {
 }
 
 /// The mean reading: one value (1-D, mm) or x, y, z (3-D, mm).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(untagged)]
 pub enum Mean {
     Reading(f64),

@@ -12,7 +12,7 @@ pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// A box plot of one pose: Tukey whiskers at 1.5 IQR.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BoxStats {
     pub median: f64,
     pub q1: f64,

@@ -1,5 +1,6 @@
 //! `uframe admin create-user NAME --role R`: creates a user from the shell (the password from
 //! `--password`, or the first line of standard input, so it stays out of the shell history).
+//! `uframe admin create-token --name N --scope read|write`: an API token (`admin_token.rs`).
 
 use std::io::BufRead;
 use std::path::PathBuf;
@@ -37,6 +38,8 @@ pub enum AdminCommand {
         #[arg(long)]
         pin: Option<String>,
     },
+    /// Creates an API token for machines (printed once; only its hash is stored).
+    CreateToken(super::admin_token::CreateTokenArgs),
 }
 
 pub fn run(args: AdminArgs) -> ExitCode {
@@ -59,12 +62,15 @@ fn run_inner(args: AdminArgs) -> Result<String, String> {
             database: args.database,
             ..Overrides::default()
         });
-    let AdminCommand::CreateUser {
-        name,
-        role,
-        password,
-        pin,
-    } = args.command;
+    let (name, role, password, pin) = match args.command {
+        AdminCommand::CreateUser {
+            name,
+            role,
+            password,
+            pin,
+        } => (name, role, password, pin),
+        AdminCommand::CreateToken(token) => return super::admin_token::run(&settings, token),
+    };
     let password = match password {
         Some(p) => p,
         None => read_password()?,

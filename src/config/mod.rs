@@ -6,6 +6,7 @@
 //! Every table denies unknown keys: a typo fails at start with the key's name instead of being
 //! silently ignored on the line.
 
+mod api;
 mod robots;
 mod thresholds;
 
@@ -14,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub use api::{WebhookRetry, WebhookSettings};
 pub use robots::{BackendKind, Brand, RobotSettings};
 pub use thresholds::Thresholds;
 
@@ -32,10 +34,16 @@ pub struct Settings {
     pub robots: Vec<RobotSettings>,
     pub stations: Vec<StationSettings>,
     pub thresholds: Thresholds,
+    /// A second listener for `/metrics` alone, without credentials (for a Prometheus on the
+    /// plant network); on the main listener `/metrics` needs an API token.
+    pub metrics_bind: Option<SocketAddr>,
+    /// Receivers of signed events (frame accepted, frame due).
+    pub webhooks: Vec<WebhookSettings>,
+    pub webhook_retry: WebhookRetry,
 }
 
 /// A station is a place on the line (a table, a fixture) that owns user frames.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, serde::Serialize, Deserialize, PartialEq, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StationSettings {
     pub name: String,
@@ -68,6 +76,9 @@ impl Default for Settings {
                 description: "Default station".into(),
             }],
             thresholds: Thresholds::default(),
+            metrics_bind: None,
+            webhooks: Vec::new(),
+            webhook_retry: WebhookRetry::default(),
         }
     }
 }
@@ -134,7 +145,8 @@ impl Settings {
         for robot in &self.robots {
             robot.validate()?;
         }
-        self.thresholds.validate()
+        self.thresholds.validate()?;
+        api::validate(&self.webhooks, &self.webhook_retry)
     }
 
     pub fn robot(&self, name: &str) -> Option<&RobotSettings> {

@@ -6,7 +6,7 @@ use super::{ConfigError, invalid};
 use crate::robot::sim::SimConfig;
 
 /// The vendor whose frame format the result screen shows for this robot.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Brand {
     Ur,
@@ -16,7 +16,7 @@ pub enum Brand {
     Generic,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BackendKind {
     /// The built-in simulator (`[robots.sim]` holds its settings).

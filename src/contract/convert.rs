@@ -3,7 +3,7 @@ use serde::{Deserialize, Serialize};
 use crate::calib::{CalibError, Formats, Frame, Vendor, frame_from_vendor};
 
 /// `{"from": "kuka", "pose": [X, Y, Z, A, B, C]}`: values in the vendor's order and units.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ConvertRequest {
     pub from: Vendor,
@@ -11,7 +11,7 @@ pub struct ConvertRequest {
 }
 
 /// A frame and every vendor format of it (`frame` / `formats`, as in a solve response).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FrameFormats {
     pub frame: Frame,
     pub formats: Formats,

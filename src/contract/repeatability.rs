@@ -7,14 +7,14 @@ use crate::calib::{
 };
 
 /// `{"kind": "1d"|"3d", "poses": [{"name", "samples": [...], "commanded": optional}]}`, mm.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RepeatabilityRequest {
     pub kind: Kind,
     pub poses: Vec<PoseInput>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub enum Kind {
     /// A single-axis probe: each sample is one reading, mm.
     #[serde(rename = "1d")]
@@ -24,7 +24,7 @@ pub enum Kind {
     ThreeD,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PoseInput {
     pub name: String,
@@ -34,14 +34,14 @@ pub struct PoseInput {
 }
 
 /// A reading: a number (1-D) or a triple (3-D).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(untagged)]
 pub enum Sample {
     Reading(f64),
     Position([f64; 3]),
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RepeatabilityResponse {
     pub kind: Kind,
     pub poses: Vec<PoseResult>,
@@ -49,7 +49,7 @@ pub struct RepeatabilityResponse {
     pub rp_all_mm: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PoseResult {
     pub name: String,
     #[serde(flatten)]

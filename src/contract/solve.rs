@@ -3,14 +3,14 @@ use serde::{Deserialize, Serialize};
 use crate::calib::{self, CalibError, Formats, Frame, Limits, Method, Point, Quality, Solution};
 
 /// `{"method": ..., "points": [{"name", "user": [x, y, z], "robot": [x, y, z]}, ...]}`, mm.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolveRequest {
     pub method: Method,
     pub points: Vec<PointInput>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointInput {
     pub name: String,
@@ -22,7 +22,7 @@ pub struct PointInput {
 }
 
 /// The frame, its quality and every vendor format.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SolveResponse {
     pub method: Method,
     pub frame: Frame,
@@ -33,7 +33,7 @@ pub struct SolveResponse {
     pub affine: Option<AffineReport>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct AffineReport {
     /// [A | b] as a homogeneous 4 × 4 matrix, row-major; `frame` is the nearest rigid frame.
     pub matrix: [[f64; 4]; 4],

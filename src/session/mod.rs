@@ -354,7 +354,8 @@ impl<'a> Context<'a> {
         Ok(())
     }
 
-    fn limits(&self) -> calib::Limits {
+    /// The core's limits with the configured distance tolerance (the API's `solve` uses them too).
+    pub fn limits(&self) -> calib::Limits {
         calib::Limits {
             distance_tolerance_mm: self.settings.thresholds.distance_tolerance_mm,
             ..calib::Limits::default()

@@ -5,13 +5,13 @@ use chrono::{DateTime, Utc};
 use super::Step;
 use crate::store::{StepTime, parse_time};
 
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct StepDuration {
     pub step: Step,
     pub seconds: f64,
 }
 
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct StepTimes {
     /// One entry per step, in wizard order, visits of the same step added up.
     pub steps: Vec<StepDuration>,

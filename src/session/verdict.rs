@@ -8,7 +8,7 @@ use super::CaptureAnalysis;
 use crate::calib::{self, Solution};
 use crate::config::Thresholds;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
     Green,
@@ -26,7 +26,7 @@ impl Level {
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct Verdict {
     pub level: Level,
     pub headline: String,

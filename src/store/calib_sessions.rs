@@ -44,7 +44,7 @@ pub struct StepTime {
 }
 
 #[derive(FromRow)]
-struct CalibSessionRow {
+pub(super) struct CalibSessionRow {
     id: i64,
     robot: String,
     station: String,
@@ -83,7 +83,8 @@ impl TryFrom<CalibSessionRow> for CalibSession {
     }
 }
 
-const SESSION_SELECT: &str = "SELECT s.id, s.robot, s.station, s.frame_name, s.layout_name,
+pub(super) const SESSION_SELECT: &str =
+    "SELECT s.id, s.robot, s.station, s.frame_name, s.layout_name,
         s.layout_markers_json, s.method, s.status, s.step, s.operator_id,
         u.name AS operator_name, s.created_at, s.updated_at, s.frame_version_id
     FROM calib_sessions s JOIN users u ON u.id = s.operator_id";

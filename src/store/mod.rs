@@ -4,12 +4,16 @@
 //! Calibrated data is append-only: frame versions are only ever inserted; a session's
 //! captures are only inserted too (a redo adds a newer row for the marker).
 
+mod api_queries;
+mod api_tokens;
 mod auth_sessions;
 mod calib_sessions;
 mod captures;
 mod frames;
+mod idempotency;
 mod layouts;
 mod users;
+mod webhooks;
 
 use std::path::Path;
 use std::str::FromStr;
@@ -18,11 +22,15 @@ use std::time::Duration;
 use chrono::{DateTime, SecondsFormat, Utc};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 
+pub use api_queries::{FrameFilter, SessionFilter, Totals};
+pub use api_tokens::{ApiToken, TokenOwner};
 pub use auth_sessions::AuthSession;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
+pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use users::User;
+pub use webhooks::{AttemptOutcome, AttemptRow, DeliveryRow, DueDelivery, EventKind};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {

@@ -1,6 +1,8 @@
 //! HTTP: the axum router, the server's shared state, and starting and stopping the server.
 //! Handlers stay thin: they parse the request, call `session` (the domain), and render.
 
+mod admin_tokens;
+mod api_docs;
 mod drawing;
 mod error;
 mod health;
@@ -24,6 +26,7 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
+use crate::api;
 use crate::auth::{LoginLimiter, ensure_admin};
 use crate::config::Settings;
 use crate::fleet::Fleet;
@@ -44,6 +47,7 @@ pub struct AppState {
     pub settings: Arc<Settings>,
     pub fleet: Arc<Fleet>,
     pub login_limiter: Arc<LoginLimiter>,
+    pub metrics: Arc<api::Metrics>,
 }
 
 impl AppState {
@@ -82,16 +86,29 @@ pub fn router(state: AppState) -> Router {
         .route("/wizard/{id}/accept", post(wizard::result::accept))
         .route("/wizard/{id}/discard", post(wizard::result::discard))
         .route("/wizard/{id}/done", get(wizard::result::done))
+        .route(
+            "/admin/tokens",
+            get(admin_tokens::page).post(admin_tokens::create),
+        )
+        .route("/admin/tokens/{id}/revoke", post(admin_tokens::revoke))
+        .route("/api/docs", get(api_docs::page))
         .route("/healthz", get(health::healthz))
+        .route("/metrics", get(api::metrics::guarded))
         .route("/static/{*file}", get(static_files::serve))
         .layer(TimeoutLayer::with_status_code(
             axum::http::StatusCode::REQUEST_TIMEOUT,
             REQUEST_TIMEOUT,
         ));
-    pages
+    // The API has its own body limit, whose refusal is a problem+json 413.
+    let web = pages
         .merge(live)
+        .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES));
+    web.merge(api::router(&state))
         .fallback(|| async { WebError::NotFound("there is no such page".into()) })
-        .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
+        .route_layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            api::metrics::track,
+        ))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
@@ -108,6 +125,8 @@ pub enum ServeError {
         path: std::path::PathBuf,
         source: StoreError,
     },
+    #[error("metrics: {0}")]
+    Metrics(#[from] prometheus::Error),
     #[error("server: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -118,12 +137,20 @@ pub struct RunningServer {
     shutdown: oneshot::Sender<()>,
     task: JoinHandle<std::io::Result<()>>,
     store: Store,
+    /// The webhook dispatcher and the metrics listener: their state is in the database, so
+    /// stopping them at any point loses nothing.
+    background: Vec<JoinHandle<()>>,
+    /// Where `/metrics` listens without credentials, when `metrics_bind` is set.
+    pub metrics_addr: Option<SocketAddr>,
 }
 
 impl RunningServer {
     /// Stops accepting, lets requests in flight finish, then closes the database.
     pub async fn stop(self) -> Result<(), ServeError> {
         let _ = self.shutdown.send(());
+        for task in &self.background {
+            task.abort();
+        }
         let served = self.task.await.map_err(std::io::Error::other)?;
         self.store.close().await;
         Ok(served?)
@@ -157,6 +184,17 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         settings: Arc::new(settings),
         fleet: Arc::new(fleet),
         login_limiter: Arc::new(LoginLimiter::default()),
+        metrics: Arc::new(api::Metrics::new()?),
+    };
+    let mut background: Vec<JoinHandle<()>> =
+        api::webhooks::spawn(state.clone()).into_iter().collect();
+    let metrics_addr = match state.settings.metrics_bind {
+        Some(bind) => {
+            let (addr, task) = serve_metrics(bind, state.clone()).await?;
+            background.push(task);
+            Some(addr)
+        }
+        None => None,
     };
     let app = router(state).into_make_service_with_connect_info::<SocketAddr>();
     let (shutdown, stopped) = oneshot::channel::<()>();
@@ -173,5 +211,28 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         shutdown,
         task,
         store,
+        background,
+        metrics_addr,
     })
+}
+
+/// The separate metrics listener: `/metrics` alone, without credentials.
+async fn serve_metrics(
+    bind: SocketAddr,
+    state: AppState,
+) -> Result<(SocketAddr, JoinHandle<()>), ServeError> {
+    let listener = TcpListener::bind(bind)
+        .await
+        .map_err(|source| ServeError::Bind { addr: bind, source })?;
+    let addr = listener.local_addr()?;
+    let app = Router::new()
+        .route("/metrics", get(api::metrics::open))
+        .with_state(state);
+    let task = tokio::spawn(async move {
+        if let Err(e) = axum::serve(listener, app).await {
+            tracing::error!(error = %e, "metrics listener stopped");
+        }
+    });
+    tracing::info!(%addr, "metrics listening");
+    Ok((addr, task))
 }

@@ -2,6 +2,7 @@
 //! a cookie store, forms posted with the CSRF token parsed out of the page.
 #![allow(dead_code)]
 
+pub mod api;
 pub mod fake_robot;
 
 use std::path::{Path, PathBuf};

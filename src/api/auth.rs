@@ -1,0 +1,134 @@
+//! Who calls the API. A machine sends `Authorization: Bearer <token>` (created by an admin,
+//! stored hashed); the UI's own calls send the browser's session cookie, and for anything but
+//! GET also the session's CSRF token in `X-CSRF-Token`, so another site cannot post with the
+//! cookie. Handlers take [`Reader`], [`Writer`] or [`Admin`], so no route forgets the check.
+
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use axum::http::{Method, header};
+use axum_extra::extract::cookie::CookieJar;
+
+use super::error::ApiError;
+use crate::auth::{CurrentUser, Role, SESSION_COOKIE, TokenScope, token_hash};
+use crate::web::AppState;
+
+const CSRF_HEADER: &str = "x-csrf-token";
+
+/// The caller: the user on whose behalf captures and accepts are recorded (a token acts for
+/// the admin who created it) and what the credential allows.
+#[derive(Clone, Debug)]
+pub struct Caller {
+    pub user_id: i64,
+    pub name: String,
+    pub scope: TokenScope,
+    pub role: Role,
+}
+
+/// The credential of a request, hashed: what an `Idempotency-Key` is bound to.
+pub fn credential_hash(parts: &axum::http::HeaderMap) -> Option<String> {
+    bearer(parts)
+        .map(|t| format!("token:{}", token_hash(t)))
+        .or_else(|| {
+            CookieJar::from_headers(parts)
+                .get(SESSION_COOKIE)
+                .map(|c| format!("cookie:{}", token_hash(c.value())))
+        })
+}
+
+fn bearer(headers: &axum::http::HeaderMap) -> Option<&str> {
+    let value = headers.get(header::AUTHORIZATION)?.to_str().ok()?;
+    let (scheme, token) = value.split_once(' ')?;
+    scheme.eq_ignore_ascii_case("bearer").then(|| token.trim())
+}
+
+impl FromRequestParts<AppState> for Caller {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        if parts.headers.contains_key(header::AUTHORIZATION) {
+            let token = bearer(&parts.headers).ok_or_else(ApiError::unauthorized)?;
+            let owner = state
+                .store
+                .api_token_owner(&token_hash(token))
+                .await?
+                .ok_or_else(ApiError::unauthorized)?;
+            return Ok(Caller {
+                user_id: owner.user_id,
+                name: format!("token {}", owner.token_name),
+                scope: owner.scope,
+                role: owner.role,
+            });
+        }
+        if CookieJar::from_headers(&parts.headers)
+            .get(SESSION_COOKIE)
+            .is_none()
+        {
+            return Err(ApiError::unauthorized());
+        }
+        let user = CurrentUser::from_request_parts(parts, state)
+            .await
+            .map_err(|_| ApiError::unauthorized())?;
+        if !matches!(parts.method, Method::GET | Method::HEAD) {
+            let given = parts
+                .headers
+                .get(CSRF_HEADER)
+                .and_then(|v| v.to_str().ok())
+                .unwrap_or_default();
+            // Comparing digests keeps the comparison time independent of the secret.
+            if token_hash(given) != token_hash(&user.csrf_token) {
+                return Err(ApiError::forbidden(
+                    "a signed-in browser must send its CSRF token in X-CSRF-Token",
+                ));
+            }
+        }
+        Ok(Caller {
+            user_id: user.id,
+            name: user.name,
+            scope: TokenScope::Write,
+            role: user.role,
+        })
+    }
+}
+
+/// Any valid credential.
+pub struct Reader(pub Caller);
+
+/// A write token, or a signed-in user (operators run calibrations).
+pub struct Writer(pub Caller);
+
+/// An admin signed in, or a write token (tokens are created by admins only).
+pub struct Admin;
+
+impl FromRequestParts<AppState> for Reader {
+    type Rejection = ApiError;
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        Ok(Reader(Caller::from_request_parts(parts, state).await?))
+    }
+}
+
+impl FromRequestParts<AppState> for Writer {
+    type Rejection = ApiError;
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        let caller = Caller::from_request_parts(parts, state).await?;
+        if caller.scope < TokenScope::Write {
+            return Err(ApiError::forbidden(
+                "this token has the read scope; this route needs a write token",
+            ));
+        }
+        Ok(Writer(caller))
+    }
+}
+
+impl FromRequestParts<AppState> for Admin {
+    type Rejection = ApiError;
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        let Writer(caller) = Writer::from_request_parts(parts, state).await?;
+        if caller.role < Role::Admin {
+            return Err(ApiError::forbidden(format!(
+                "this needs an admin; {} is {}",
+                caller.name, caller.role
+            )));
+        }
+        Ok(Admin)
+    }
+}

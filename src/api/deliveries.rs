@@ -1,0 +1,96 @@
+//! The webhook outbox as an admin sees it: every delivery with each attempt.
+
+use axum::Json;
+use axum::extract::{Query, State};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::auth::Admin;
+use super::error::{ApiError, ApiResult, Problem};
+use crate::web::AppState;
+
+#[derive(Serialize, ToSchema)]
+pub struct DeliveryView {
+    pub id: i64,
+    pub event_id: i64,
+    /// `frame.accepted` or `frame.due`.
+    pub event: String,
+    pub frame_version_id: i64,
+    pub url: String,
+    /// `pending`, `delivered` or `failed` (gave up).
+    pub status: String,
+    pub attempts: i64,
+    pub next_attempt_at: String,
+    pub last_error: Option<String>,
+    pub created_at: String,
+    pub delivered_at: Option<String>,
+    pub attempt_log: Vec<AttemptView>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct AttemptView {
+    pub attempted_at: String,
+    /// The receiver's status; `null` when it could not be reached.
+    pub http_status: Option<i64>,
+    pub error: Option<String>,
+    pub duration_ms: i64,
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct DeliveryQuery {
+    /// How many of the newest deliveries, 1–500 (default 100).
+    pub limit: Option<i64>,
+}
+
+/// Webhook deliveries, newest first, with every attempt (admins only).
+#[utoipa::path(get, path = "/webhooks/deliveries", tag = "webhooks", params(DeliveryQuery),
+    responses(
+        (status = 200, description = "Deliveries and their attempts", body = Vec<DeliveryView>),
+        (status = 400, description = "A bad limit", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "Neither an admin nor a write token", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn list(
+    State(state): State<AppState>,
+    _admin: Admin,
+    Query(q): Query<DeliveryQuery>,
+) -> ApiResult<Json<Vec<DeliveryView>>> {
+    let limit = q.limit.unwrap_or(100);
+    if !(1..=500).contains(&limit) {
+        return Err(ApiError::bad_request(
+            "invalid_query",
+            format!("limit must be 1 to 500, not {limit}"),
+        ));
+    }
+    let (deliveries, attempts) = state.store.webhook_deliveries(limit).await?;
+    Ok(Json(
+        deliveries
+            .into_iter()
+            .map(|d| DeliveryView {
+                attempt_log: attempts
+                    .iter()
+                    .filter(|a| a.delivery_id == d.id)
+                    .map(|a| AttemptView {
+                        attempted_at: a.attempted_at.clone(),
+                        http_status: a.http_status,
+                        error: a.error.clone(),
+                        duration_ms: a.duration_ms,
+                    })
+                    .collect(),
+                id: d.id,
+                event_id: d.event_id,
+                event: d.kind,
+                frame_version_id: d.frame_version_id,
+                url: d.url,
+                status: d.status,
+                attempts: d.attempts,
+                next_attempt_at: d.next_attempt_at,
+                last_error: d.last_error,
+                created_at: d.created_at,
+                delivered_at: d.delivered_at,
+            })
+            .collect(),
+    ))
+}

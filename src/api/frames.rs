@@ -1,0 +1,344 @@
+//! Frames: the active ones, each immutable version with its matrix, quality and every vendor
+//! format, one format alone, and points transformed between the user and the robot frame.
+//! A frame id is the id of one immutable version; `active` says whether it is still the
+//! newest of its robot, station and name. Reads carry an ETag for cheap polling.
+
+use axum::Json;
+use axum::extract::{Path, Query, State};
+use axum::http::HeaderMap;
+use axum::response::Response;
+use nalgebra::{Matrix4, Vector3};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::auth::Reader;
+use super::error::{ApiError, ApiResult, Problem};
+use super::etag::conditional_json;
+use super::json::ApiJson;
+use crate::calib::{Formats, Frame, Quality, Vendor, check_vector};
+use crate::store::{FrameFilter, FrameVersion};
+use crate::web::AppState;
+
+/// Stated in every frame response, so nobody has to guess the direction or the unit.
+pub const CONVENTION: &str =
+    "P_robot = M · P_user; M is the row-major 4×4 homogeneous matrix; lengths in mm";
+
+/// `Frame::to_robot` or `Frame::to_user`.
+type PointMap = fn(&Frame, &Vector3<f64>) -> Vector3<f64>;
+
+/// Most points one transform call takes.
+const MAX_TRANSFORM_POINTS: usize = 10_000;
+
+#[derive(Clone, Serialize, ToSchema)]
+pub struct FrameView {
+    /// This version's id (what `/frames/{id}` takes).
+    pub id: i64,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub version: i64,
+    /// Still the newest version of its robot, station and name.
+    pub active: bool,
+    pub convention: &'static str,
+    /// M, row-major, mm.
+    pub matrix: [[f64; 4]; 4],
+    pub formats: Formats,
+    pub method: String,
+    pub points: i64,
+    pub rms_mm: Option<f64>,
+    pub quality: Quality,
+    pub session_id: Option<i64>,
+    pub accepted_by: i64,
+    pub accepted_at: String,
+}
+
+/// One vendor format of a frame (`?format=`).
+#[derive(Serialize, ToSchema)]
+pub struct FrameExport {
+    pub id: i64,
+    pub version: i64,
+    pub active: bool,
+    pub convention: &'static str,
+    pub format: FormatName,
+    /// Value names with units, in order; for `matrix`, the 16 entries row by row.
+    pub fields: Vec<String>,
+    pub values: Vec<f64>,
+}
+
+/// A frame in full, or in one format.
+#[derive(Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum FrameResponse {
+    Full(Box<FrameView>),
+    Export(FrameExport),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum FormatName {
+    Matrix,
+    Ur,
+    Abb,
+    Kuka,
+    Fanuc,
+    Ros,
+}
+
+impl FormatName {
+    fn vendor(self) -> Option<Vendor> {
+        match self {
+            FormatName::Matrix => None,
+            FormatName::Ur => Some(Vendor::Ur),
+            FormatName::Abb => Some(Vendor::Abb),
+            FormatName::Kuka => Some(Vendor::Kuka),
+            FormatName::Fanuc => Some(Vendor::Fanuc),
+            FormatName::Ros => Some(Vendor::Ros),
+        }
+    }
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct FrameListQuery {
+    pub robot: Option<String>,
+    pub station: Option<String>,
+    /// The frame name.
+    pub name: Option<String>,
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct FormatQuery {
+    /// `matrix`, `ur`, `abb`, `kuka`, `fanuc` or `ros`; absent: the whole frame.
+    pub format: Option<FormatName>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Space {
+    User,
+    Robot,
+}
+
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TransformRequest {
+    /// Points in the `from` frame, mm.
+    pub points: Vec<[f64; 3]>,
+    pub from: Space,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct TransformResponse {
+    pub frame_id: i64,
+    pub convention: &'static str,
+    pub from: Space,
+    pub to: Space,
+    /// The same points in the `to` frame, mm, in order.
+    pub points: Vec<[f64; 3]>,
+}
+
+/// The view of a stored version; the webhooks send the same document.
+pub async fn frame_view(state: &AppState, id: i64) -> ApiResult<FrameView> {
+    let stored = state
+        .store
+        .frame_version(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))?;
+    let active = state
+        .store
+        .active_frame(&stored.robot, &stored.station, &stored.frame_name)
+        .await?
+        .is_some_and(|newest| newest.id == id);
+    view(stored, active)
+}
+
+fn view(stored: FrameVersion, active: bool) -> ApiResult<FrameView> {
+    let frame = frame_of(&stored)?;
+    let quality: Quality = serde_json::from_str(&stored.quality_json)
+        .map_err(|e| ApiError::internal(format!("frame {} quality: {e}", stored.id)))?;
+    Ok(FrameView {
+        id: stored.id,
+        active,
+        convention: CONVENTION,
+        matrix: stored.matrix,
+        formats: Formats::from_frame(&frame),
+        quality,
+        robot: stored.robot,
+        station: stored.station,
+        frame_name: stored.frame_name,
+        version: stored.version,
+        method: stored.method,
+        points: stored.points,
+        rms_mm: stored.rms_mm,
+        session_id: stored.session_id,
+        accepted_by: stored.accepted_by,
+        accepted_at: stored.accepted_at,
+    })
+}
+
+fn frame_of(stored: &FrameVersion) -> ApiResult<Frame> {
+    Frame::from_matrix(&Matrix4::from_fn(|r, c| stored.matrix[r][c]))
+        .map_err(|e| ApiError::internal(format!("frame {}: {e}", stored.id)))
+}
+
+/// The active frames (the newest version of each robot, station and name), filtered.
+#[utoipa::path(get, path = "/frames", tag = "frames", params(FrameListQuery),
+    responses(
+        (status = 200, description = "The active frames", body = Vec<FrameView>, headers(("ETag" = String))),
+        (status = 304, description = "Unchanged since the ETag in If-None-Match"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn list(
+    State(state): State<AppState>,
+    _caller: Reader,
+    headers: HeaderMap,
+    Query(q): Query<FrameListQuery>,
+) -> ApiResult<Response> {
+    let frames = state
+        .store
+        .active_frames(&FrameFilter {
+            robot: q.robot,
+            station: q.station,
+            frame_name: q.name,
+        })
+        .await?;
+    let views = frames
+        .into_iter()
+        .map(|f| view(f, true))
+        .collect::<ApiResult<Vec<_>>>()?;
+    conditional_json(&headers, &views)
+}
+
+/// One frame version, whole or in one format.
+#[utoipa::path(get, path = "/frames/{id}", tag = "frames",
+    params(("id" = i64, Path, description = "Frame version id"), FormatQuery),
+    responses(
+        (status = 200, description = "The frame, or one format of it", body = FrameResponse, headers(("ETag" = String))),
+        (status = 304, description = "Unchanged since the ETag in If-None-Match"),
+        (status = 400, description = "Unknown format", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn get(
+    State(state): State<AppState>,
+    _caller: Reader,
+    headers: HeaderMap,
+    Path(id): Path<i64>,
+    Query(q): Query<FormatQuery>,
+) -> ApiResult<Response> {
+    let full = frame_view(&state, id).await?;
+    let response = match q.format {
+        None => FrameResponse::Full(Box::new(full)),
+        Some(format) => FrameResponse::Export(export(&full, format)),
+    };
+    conditional_json(&headers, &response)
+}
+
+fn export(full: &FrameView, format: FormatName) -> FrameExport {
+    let (fields, values) = match format.vendor() {
+        Some(vendor) => (
+            vendor.fields().iter().map(|f| (*f).to_owned()).collect(),
+            full.formats.values(vendor),
+        ),
+        None => (
+            (1..=4)
+                .flat_map(|r| (1..=4).map(move |c| format!("m{r}{c}")))
+                .collect(),
+            full.matrix.iter().flatten().copied().collect(),
+        ),
+    };
+    FrameExport {
+        id: full.id,
+        version: full.version,
+        active: full.active,
+        convention: CONVENTION,
+        format,
+        fields,
+        values,
+    }
+}
+
+/// Every version of the frame this version belongs to, newest first.
+#[utoipa::path(get, path = "/frames/{id}/versions", tag = "frames",
+    params(("id" = i64, Path, description = "Any version id of the frame")),
+    responses(
+        (status = 200, description = "The versions, newest first", body = Vec<FrameView>, headers(("ETag" = String))),
+        (status = 304, description = "Unchanged since the ETag in If-None-Match"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn versions(
+    State(state): State<AppState>,
+    _caller: Reader,
+    headers: HeaderMap,
+    Path(id): Path<i64>,
+) -> ApiResult<Response> {
+    let versions = state.store.sibling_versions(id).await?;
+    if versions.is_empty() {
+        return Err(ApiError::not_found(format!("frame {id} does not exist")));
+    }
+    let views = versions
+        .into_iter()
+        .enumerate()
+        .map(|(i, f)| view(f, i == 0))
+        .collect::<ApiResult<Vec<_>>>()?;
+    conditional_json(&headers, &views)
+}
+
+/// Transforms points between the user frame and the robot frame with this version (mm).
+#[utoipa::path(post, path = "/frames/{id}/transform", tag = "frames", request_body = TransformRequest,
+    params(("id" = i64, Path, description = "Frame version id")),
+    responses(
+        (status = 200, description = "The points in the other frame", body = TransformResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A coordinate that is not a finite number of mm; too many points", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn transform(
+    State(state): State<AppState>,
+    _caller: Reader,
+    Path(id): Path<i64>,
+    ApiJson(request): ApiJson<TransformRequest>,
+) -> ApiResult<Json<TransformResponse>> {
+    if request.points.len() > MAX_TRANSFORM_POINTS {
+        return Err(crate::calib::CalibError::InvalidInput(format!(
+            "{} points given; at most {MAX_TRANSFORM_POINTS} per call",
+            request.points.len()
+        ))
+        .into());
+    }
+    let stored = state
+        .store
+        .frame_version(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))?;
+    let frame = frame_of(&stored)?;
+    let (to, map): (Space, PointMap) = match request.from {
+        Space::User => (Space::Robot, Frame::to_robot),
+        Space::Robot => (Space::User, Frame::to_user),
+    };
+    let points = request
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let v = Vector3::from(*p);
+            check_vector(&format!("point {}", i + 1), &v)?;
+            Ok(map(&frame, &v).into())
+        })
+        .collect::<ApiResult<Vec<[f64; 3]>>>()?;
+    Ok(Json(TransformResponse {
+        frame_id: id,
+        convention: CONVENTION,
+        from: request.from,
+        to,
+        points,
+    }))
+}

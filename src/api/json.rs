@@ -1,0 +1,63 @@
+//! `ApiJson<T>`: axum's `Json` with problem+json rejections, so axum's plain-text rejections
+//! never reach an API client: malformed JSON or a wrong shape is a 400 naming the problem, a
+//! body over the limit a 413.
+
+use axum::extract::rejection::JsonRejection;
+use axum::extract::{FromRequest, Request};
+use axum::http::StatusCode;
+use serde::de::DeserializeOwned;
+
+use super::error::ApiError;
+
+pub struct ApiJson<T>(pub T);
+
+impl<S, T> FromRequest<S> for ApiJson<T>
+where
+    T: DeserializeOwned,
+    S: Send + Sync,
+{
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        match axum::Json::<T>::from_request(req, state).await {
+            Ok(axum::Json(value)) => Ok(ApiJson(value)),
+            Err(rejection) => Err(rejection_to_problem(&rejection)),
+        }
+    }
+}
+
+fn rejection_to_problem(rejection: &JsonRejection) -> ApiError {
+    match rejection {
+        JsonRejection::MissingJsonContentType(_) => ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            "send the body as JSON with `Content-Type: application/json`",
+        ),
+        JsonRejection::BytesRejection(_) if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+            ApiError::too_large(super::BODY_LIMIT_BYTES)
+        }
+        JsonRejection::JsonDataError(e) => ApiError::bad_request(
+            "invalid_json",
+            format!(
+                "the JSON document does not have the expected shape: {}",
+                source_text(e)
+            ),
+        ),
+        JsonRejection::JsonSyntaxError(e) => ApiError::bad_request(
+            "invalid_json",
+            format!("the body is not valid JSON: {}", source_text(e)),
+        ),
+        other => ApiError::bad_request("invalid_json", other.body_text()),
+    }
+}
+
+/// serde's own message (with line and column), without axum's prefix.
+fn source_text(e: &dyn std::error::Error) -> String {
+    let mut message = e.to_string();
+    let mut source = e.source();
+    while let Some(inner) = source {
+        message = inner.to_string();
+        source = inner.source();
+    }
+    message
+}

@@ -1,0 +1,119 @@
+//! The JSON shapes of sessions: what a MES needs to drive a calibration without the tablet
+//! (every marker with its user position, capture and prediction; the distance check).
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::calib::PairDistance;
+use crate::session::{CaptureSource, SessionState, SessionStatus, Step};
+use crate::store::CalibSession;
+
+/// A session without its captures, as lists show it.
+#[derive(Serialize, ToSchema)]
+pub struct SessionSummary {
+    pub id: i64,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub layout: String,
+    /// `three_point` for three markers, `best_fit` for more.
+    pub method: String,
+    pub status: SessionStatus,
+    /// Where an open session stands; the API starts sessions at `capture`.
+    pub step: Step,
+    pub operator: String,
+    pub created_at: String,
+    pub updated_at: String,
+    /// The frame version an accepted session created.
+    pub frame_version_id: Option<i64>,
+}
+
+impl From<&CalibSession> for SessionSummary {
+    fn from(s: &CalibSession) -> Self {
+        Self {
+            id: s.id,
+            robot: s.robot.clone(),
+            station: s.station.clone(),
+            frame_name: s.frame_name.clone(),
+            layout: s.layout_name.clone(),
+            method: s.method.clone(),
+            status: s.status,
+            step: s.step,
+            operator: s.operator_name.clone(),
+            created_at: s.created_at.clone(),
+            updated_at: s.updated_at.clone(),
+            frame_version_id: s.frame_version_id,
+        }
+    }
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct SessionView {
+    #[serde(flatten)]
+    pub summary: SessionSummary,
+    pub markers: Vec<MarkerView>,
+    /// The first marker without a capture; `null` when all are captured (then solve).
+    pub next_marker: Option<String>,
+    /// Every pair of captured markers: | |u_i − u_j| − |r_i − r_j| | against the tolerance, mm.
+    pub distance_check: Vec<PairDistance>,
+    /// Set when a pair fails the distance check: the marker to recapture, when one is common
+    /// to every failing pair.
+    pub wrong_marker: Option<WrongMarkerView>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct MarkerView {
+    pub name: String,
+    /// Where the marker is in the user frame, mm.
+    pub user_mm: [f64; 3],
+    pub capture: Option<CaptureView>,
+    /// From three captures on: where the robot should find this marker (M · u), robot frame, mm.
+    pub predicted_robot_mm: Option<[f64; 3]>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct CaptureView {
+    /// The captured TCP position, robot frame, mm.
+    pub robot_mm: [f64; 3],
+    /// Largest distance of a burst reading from the mean, mm (backend captures only).
+    pub spread_mm: Option<f64>,
+    pub source: CaptureSource,
+    pub captured_at: String,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct WrongMarkerView {
+    pub failing: Vec<PairDistance>,
+    pub suspect: Option<String>,
+}
+
+impl From<&SessionState> for SessionView {
+    fn from(s: &SessionState) -> Self {
+        let markers = s
+            .session
+            .markers
+            .iter()
+            .map(|m| MarkerView {
+                name: m.name.clone(),
+                user_mm: [m.x, m.y, m.z],
+                capture: s.capture_of(&m.name).map(|c| CaptureView {
+                    robot_mm: c.robot_mm,
+                    spread_mm: c.spread_mm,
+                    source: c.source,
+                    captured_at: c.captured_at.clone(),
+                }),
+                predicted_robot_mm: s.analysis.prediction(&m.name).map(|p| p.robot_mm.into()),
+            })
+            .collect();
+        Self {
+            summary: SessionSummary::from(&s.session),
+            markers,
+            next_marker: s.next_marker().map(|m| m.name.clone()),
+            distance_check: s.analysis.distance_check.clone(),
+            wrong_marker: s.analysis.wrong.as_ref().map(|w| WrongMarkerView {
+                failing: w.failing.clone(),
+                suspect: w.suspect.clone(),
+            }),
+        }
+    }
+}

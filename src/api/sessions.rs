@@ -1,0 +1,388 @@
+//! The headless wizard: the same `session` domain calls as the tablet's screens, in JSON.
+//! A session started here stands at Capture at once (the caller has placed the markers).
+
+use axum::Json;
+use axum::extract::{Path, Query, State};
+use axum::http::StatusCode;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::auth::{Reader, Writer};
+use super::error::{ApiError, ApiResult, Problem};
+use super::frames::{FrameView, frame_view};
+use super::json::ApiJson;
+use super::session_view::{SessionSummary, SessionView};
+use crate::contract::SolveResponse;
+use crate::session::{StartRequest, StepTimes, Verdict};
+use crate::store::SessionFilter;
+use crate::web::AppState;
+
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NewSession {
+    pub robot: String,
+    pub station: String,
+    /// 1–40 letters, digits, `-`, `_`, `.`, e.g. `table-A`.
+    pub frame_name: String,
+    /// A layout name from `GET /layouts`, e.g. `iso5-close`.
+    pub layout: String,
+}
+
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaptureRequest {
+    pub marker: String,
+    /// A robot position measured elsewhere, robot frame, mm. Absent: capture from the robot.
+    #[serde(default)]
+    pub robot: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GuideRequest {
+    pub marker: String,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct GuideResponse {
+    pub marker: String,
+    /// Where the simulated tip is now, robot frame, mm.
+    pub tcp_mm: [f64; 3],
+}
+
+/// The fit of a session and what it means.
+#[derive(Serialize, ToSchema)]
+pub struct SessionSolution {
+    pub session: SessionView,
+    /// The same document as `POST /solve` answers.
+    pub solution: SolveResponse,
+    pub verdict: Verdict,
+    /// How far the fit is from the active frame of the same robot, station and name.
+    pub previous: Option<PreviousFrame>,
+    pub times: StepTimes,
+    /// The robot's reference repeatability the verdict compares with, mm.
+    pub reference_rp_mm: f64,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct PreviousFrame {
+    pub frame_version_id: i64,
+    pub version: i64,
+    /// Distance between the two origins, mm.
+    pub translation_mm: f64,
+    pub rotation_deg: f64,
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct SessionQuery {
+    pub robot: Option<String>,
+    pub station: Option<String>,
+    pub frame_name: Option<String>,
+    /// The operator's user name (a token's sessions are its creator's).
+    pub operator: Option<String>,
+    /// `three_point`, `best_fit` or `affine`.
+    pub method: Option<String>,
+    /// `open`, `accepted` or `discarded`.
+    pub outcome: Option<String>,
+    /// Created at or after: RFC 3339 or a date (`2025-01-31`, from its start, UTC).
+    pub from: Option<String>,
+    /// Created before: RFC 3339, or a date (to its end, UTC).
+    pub to: Option<String>,
+    /// The previous page's `next_cursor`.
+    pub cursor: Option<String>,
+    /// Page size, 1–200 (default 50).
+    pub limit: Option<i64>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct SessionPage {
+    /// Newest first.
+    pub items: Vec<SessionSummary>,
+    /// Pass as `cursor` for the next page; `null` on the last page.
+    pub next_cursor: Option<String>,
+}
+
+const DEFAULT_PAGE: i64 = 50;
+const MAX_PAGE: i64 = 200;
+
+/// Starts a calibration session; it stands at Capture, with its markers.
+#[utoipa::path(post, path = "/sessions", tag = "sessions", request_body = NewSession,
+    params(("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
+    responses(
+        (status = 201, description = "The new session with its markers", body = SessionView),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Unknown robot, station or layout; bad frame name", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn create(
+    State(state): State<AppState>,
+    Writer(caller): Writer,
+    ApiJson(new): ApiJson<NewSession>,
+) -> ApiResult<(StatusCode, Json<SessionView>)> {
+    let ctx = state.sessions();
+    let id = ctx
+        .start(
+            caller.user_id,
+            StartRequest {
+                robot: &new.robot,
+                station: &new.station,
+                frame_name: &new.frame_name,
+                layout: &new.layout,
+                start_opened_at: None,
+            },
+        )
+        .await?;
+    ctx.confirm_placement(id).await?;
+    let view = SessionView::from(&ctx.state(id).await?);
+    Ok((StatusCode::CREATED, Json(view)))
+}
+
+/// Sessions, newest first, filtered like the history, one page at a time.
+#[utoipa::path(get, path = "/sessions", tag = "sessions", params(SessionQuery),
+    responses(
+        (status = 200, description = "One page of sessions", body = SessionPage),
+        (status = 400, description = "A bad filter or cursor", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn list(
+    State(state): State<AppState>,
+    _caller: Reader,
+    Query(q): Query<SessionQuery>,
+) -> ApiResult<Json<SessionPage>> {
+    let limit = q.limit.unwrap_or(DEFAULT_PAGE);
+    if !(1..=MAX_PAGE).contains(&limit) {
+        return Err(ApiError::bad_request(
+            "invalid_query",
+            format!("limit must be 1 to {MAX_PAGE}, not {limit}"),
+        ));
+    }
+    let before_id = q
+        .cursor
+        .as_deref()
+        .map(|c| {
+            c.parse::<i64>().map_err(|_| {
+                ApiError::bad_request(
+                    "invalid_cursor",
+                    format!("cursor {c:?} is not one this server gave"),
+                )
+            })
+        })
+        .transpose()?;
+    let filter = SessionFilter {
+        robot: q.robot,
+        station: q.station,
+        frame_name: q.frame_name,
+        operator: q.operator,
+        method: q.method,
+        outcome: q.outcome,
+        from: q
+            .from
+            .as_deref()
+            .map(|t| bound("from", t, false))
+            .transpose()?,
+        to: q.to.as_deref().map(|t| bound("to", t, true)).transpose()?,
+        before_id,
+    };
+    let sessions = state.store.list_calib_sessions(&filter, limit + 1).await?;
+    let more = sessions.len() as i64 > limit;
+    let items: Vec<SessionSummary> = sessions
+        .iter()
+        .take(limit as usize)
+        .map(SessionSummary::from)
+        .collect();
+    let next_cursor = more
+        .then(|| items.last().map(|s| s.id.to_string()))
+        .flatten();
+    Ok(Json(SessionPage { items, next_cursor }))
+}
+
+/// A time bound as stored (UTC RFC 3339 with milliseconds); a bare date means its start, or
+/// for the upper bound the start of the next day, so `to=2025-01-31` includes that day.
+fn bound(name: &str, text: &str, upper: bool) -> ApiResult<String> {
+    if let Ok(t) = chrono::DateTime::parse_from_rfc3339(text) {
+        return Ok(crate::store::format_time(t.with_timezone(&chrono::Utc)));
+    }
+    let date = chrono::NaiveDate::parse_from_str(text, "%Y-%m-%d").map_err(|_| {
+        ApiError::bad_request(
+            "invalid_query",
+            format!("{name}={text:?} is neither an RFC 3339 time nor a date like 2025-01-31"),
+        )
+    })?;
+    let day = if upper {
+        date.succ_opt().unwrap_or(date)
+    } else {
+        date
+    };
+    Ok(crate::store::format_time(
+        day.and_time(chrono::NaiveTime::MIN).and_utc(),
+    ))
+}
+
+/// A session with its markers, captures, distance check and predictions.
+#[utoipa::path(get, path = "/sessions/{id}", tag = "sessions",
+    params(("id" = i64, Path, description = "Session id")),
+    responses(
+        (status = 200, description = "The session", body = SessionView),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn get(
+    State(state): State<AppState>,
+    _caller: Reader,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<SessionView>> {
+    Ok(Json(SessionView::from(&state.sessions().state(id).await?)))
+}
+
+/// Captures a marker: from the robot (`{"marker"}`), or a position measured elsewhere
+/// (`{"marker", "robot": [x, y, z]}`, mm). A recapture replaces the marker's capture.
+#[utoipa::path(post, path = "/sessions/{id}/captures", tag = "sessions", request_body = CaptureRequest,
+    params(("id" = i64, Path, description = "Session id"),
+           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not capture twice")),
+    responses(
+        (status = 201, description = "The session after the capture: distance check, and from three captures on the predictions", body = SessionView),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The session is closed or not capturing; the robot is moving", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Unknown marker; coordinates not finite", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The robot is not connected", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn capture(
+    State(state): State<AppState>,
+    Writer(caller): Writer,
+    Path(id): Path<i64>,
+    ApiJson(request): ApiJson<CaptureRequest>,
+) -> ApiResult<(StatusCode, Json<SessionView>)> {
+    let ctx = state.sessions();
+    let after = match request.robot {
+        Some(robot_mm) => {
+            ctx.capture_manual(caller.user_id, id, &request.marker, robot_mm)
+                .await?
+        }
+        None => {
+            ctx.capture_from_robot(caller.user_id, id, &request.marker)
+                .await?
+        }
+    };
+    Ok((StatusCode::CREATED, Json(SessionView::from(&after))))
+}
+
+/// Simulator only: puts the simulated tip on a marker (stands in for hand guiding).
+#[utoipa::path(post, path = "/sessions/{id}/sim/guide", tag = "sessions", request_body = GuideRequest,
+    params(("id" = i64, Path, description = "Session id")),
+    responses(
+        (status = 200, description = "The tip is on the marker", body = GuideResponse),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or its robot is not the simulator", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The session is not capturing", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Unknown marker", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn sim_guide(
+    State(state): State<AppState>,
+    _caller: Writer,
+    Path(id): Path<i64>,
+    ApiJson(request): ApiJson<GuideRequest>,
+) -> ApiResult<Json<GuideResponse>> {
+    let ctx = state.sessions();
+    ctx.guide_to_marker(id, &request.marker).await?;
+    let robot = ctx.robot(&ctx.session(id).await?.robot)?;
+    let tcp = robot.backend.tcp().await?;
+    Ok(Json(GuideResponse {
+        marker: request.marker,
+        tcp_mm: tcp.position_mm.into(),
+    }))
+}
+
+/// Fits the captured markers: the frame, its quality, the verdict. Moves the session to its
+/// Result step (again answers the same fit when it is there already).
+#[utoipa::path(post, path = "/sessions/{id}/solve", tag = "sessions",
+    params(("id" = i64, Path, description = "Session id")),
+    responses(
+        (status = 200, description = "The fit and its verdict", body = SessionSolution),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Markers still missing; session closed", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid geometry", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn solve(
+    State(state): State<AppState>,
+    _caller: Writer,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<SessionSolution>> {
+    let ctx = state.sessions();
+    if ctx.session(id).await?.step == crate::session::Step::Capture {
+        ctx.finish_capture(id).await?;
+    }
+    let result = ctx.result(id).await?;
+    Ok(Json(SessionSolution {
+        session: SessionView::from(&result.state),
+        solution: SolveResponse::from(&result.solution),
+        verdict: result.verdict,
+        previous: result.previous.map(|(frame, delta)| PreviousFrame {
+            frame_version_id: frame.id,
+            version: frame.version,
+            translation_mm: delta.translation_mm,
+            rotation_deg: delta.rotation_deg,
+        }),
+        times: result.times,
+        reference_rp_mm: result.reference_rp_mm,
+    }))
+}
+
+/// Accepts the fit: a new immutable frame version, active at once.
+#[utoipa::path(post, path = "/sessions/{id}/accept", tag = "sessions",
+    params(("id" = i64, Path, description = "Session id"),
+           ("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
+    responses(
+        (status = 201, description = "The new frame version", body = FrameView),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not solved yet, or closed", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn accept(
+    State(state): State<AppState>,
+    Writer(caller): Writer,
+    Path(id): Path<i64>,
+) -> ApiResult<(StatusCode, Json<FrameView>)> {
+    let frame_id = state.sessions().accept(caller.user_id, id).await?;
+    Ok((
+        StatusCode::CREATED,
+        Json(frame_view(&state, frame_id).await?),
+    ))
+}
+
+/// Ends the session without a frame.
+#[utoipa::path(post, path = "/sessions/{id}/discard", tag = "sessions",
+    params(("id" = i64, Path, description = "Session id")),
+    responses(
+        (status = 200, description = "The discarded session", body = SessionView),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Accepted or discarded already", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn discard(
+    State(state): State<AppState>,
+    _caller: Writer,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<SessionView>> {
+    let ctx = state.sessions();
+    ctx.session(id).await?;
+    ctx.discard(id).await?;
+    Ok(Json(SessionView::from(&ctx.state(id).await?)))
+}

@@ -1,0 +1,41 @@
+//! Issuing API tokens, for the admin page and `uframe admin create-token` alike: a long random
+//! value shown once, stored only as its SHA-256.
+
+use crate::store::{Store, StoreError};
+
+use super::{TokenScope, random_token, token_hash};
+
+/// Prefixed so a leaked token is recognisable in logs and secret scanners.
+const PREFIX: &str = "uft_";
+
+#[derive(Debug, thiserror::Error)]
+pub enum TokenError {
+    #[error("a token name is 1 to 60 characters, e.g. mes-line-3")]
+    BadName,
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// A new token: its id and the secret value, which nobody can read again.
+pub struct IssuedToken {
+    pub id: i64,
+    pub token: String,
+}
+
+pub async fn issue_api_token(
+    store: &Store,
+    name: &str,
+    scope: TokenScope,
+    created_by: i64,
+) -> Result<IssuedToken, TokenError> {
+    let name = name.trim();
+    if name.is_empty() || name.chars().count() > 60 {
+        return Err(TokenError::BadName);
+    }
+    let token = format!("{PREFIX}{}", random_token());
+    let id = store
+        .create_api_token(name, scope, &token_hash(&token), created_by)
+        .await?;
+    tracing::info!(token_id = id, name, %scope, "API token created");
+    Ok(IssuedToken { id, token })
+}

@@ -1,0 +1,95 @@
+//! A REST API client for the tests: Bearer tokens created on the admin page, JSON in and out.
+
+use reqwest::header::HeaderMap;
+use reqwest::{Client, Method, StatusCode};
+use serde_json::Value;
+
+use super::{ADMIN_PASSWORD, Browser, field};
+
+/// A signed-in admin browser that creates API tokens on `/admin/tokens`.
+pub async fn admin(base: &str) -> Browser {
+    let browser = Browser::new(base);
+    let home = browser.login("admin", ADMIN_PASSWORD).await;
+    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
+    browser
+}
+
+pub async fn create_token(admin: &Browser, name: &str, scope: &str) -> String {
+    let page = admin.get("/admin/tokens").await;
+    assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+    let csrf = field(&page.html, "csrf");
+    let created = admin
+        .post(
+            "/admin/tokens",
+            &[("csrf", &csrf), ("name", name), ("scope", scope)],
+        )
+        .await;
+    assert_eq!(created.status, StatusCode::OK, "{}", created.html);
+    let key = "data-testid=\"new-token\">";
+    let start = created.html.find(key).expect("token shown") + key.len();
+    let end = created.html[start..].find('<').unwrap() + start;
+    created.html[start..end].to_owned()
+}
+
+pub struct Reply {
+    pub status: StatusCode,
+    pub headers: HeaderMap,
+    pub json: Value,
+}
+
+impl Reply {
+    /// The problem document's code, for error replies.
+    pub fn code(&self) -> &str {
+        self.json["code"].as_str().unwrap_or("")
+    }
+}
+
+pub struct Api {
+    pub client: Client,
+    pub base: String,
+    pub token: Option<String>,
+}
+
+impl Api {
+    pub fn new(base: &str, token: Option<&str>) -> Self {
+        Self {
+            client: Client::new(),
+            base: base.to_owned(),
+            token: token.map(str::to_owned),
+        }
+    }
+
+    pub fn request(&self, method: Method, path: &str) -> reqwest::RequestBuilder {
+        let builder = self.client.request(method, format!("{}{path}", self.base));
+        match &self.token {
+            Some(token) => builder.bearer_auth(token),
+            None => builder,
+        }
+    }
+
+    pub async fn send(&self, builder: reqwest::RequestBuilder) -> Reply {
+        let response = builder.send().await.unwrap();
+        let status = response.status();
+        let headers = response.headers().clone();
+        let text = response.text().await.unwrap();
+        let json = if text.is_empty() {
+            Value::Null
+        } else {
+            serde_json::from_str(&text).unwrap_or(Value::String(text))
+        };
+        Reply {
+            status,
+            headers,
+            json,
+        }
+    }
+
+    pub async fn get(&self, path: &str) -> Reply {
+        self.send(self.request(Method::GET, path)).await
+    }
+
+    pub async fn post(&self, path: &str, body: Value) -> Reply {
+        self.send(self.request(Method::POST, path).json(&body))
+            .await
+    }
+}
