@@ -34,6 +34,7 @@ pub struct CaptureRequest {
     pub marker: String,
     /// A robot position measured elsewhere, robot frame, mm. Absent: capture from the robot.
     #[serde(default)]
+    #[schema(min_items = 3, max_items = 3)]
     pub robot: Option<[f64; 3]>,
 }
 

@@ -16,8 +16,10 @@ pub struct PointInput {
     pub name: String,
     /// The marker in the user frame, mm; may be left out for `three_point` (origin, +X, XY).
     #[serde(default)]
+    #[schema(min_items = 3, max_items = 3)]
     pub user: Option<[f64; 3]>,
     /// The captured robot position, mm.
+    #[schema(min_items = 3, max_items = 3)]
     pub robot: [f64; 3],
 }
 
