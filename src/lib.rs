@@ -3,6 +3,7 @@
 pub mod api;
 pub mod auth;
 pub mod calib;
+pub mod charts;
 pub mod cli;
 pub mod config;
 pub mod contract;
@@ -12,4 +13,5 @@ pub mod robot;
 pub mod session;
 pub mod store;
 pub mod study;
+pub mod verify;
 pub mod web;

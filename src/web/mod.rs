@@ -7,6 +7,7 @@ mod drawing;
 mod error;
 mod health;
 mod home;
+mod layouts;
 mod live;
 mod login;
 mod pages;
@@ -86,6 +87,7 @@ pub fn router(state: AppState) -> Router {
         .route("/wizard/{id}/accept", post(wizard::result::accept))
         .route("/wizard/{id}/discard", post(wizard::result::discard))
         .route("/wizard/{id}/done", get(wizard::result::done))
+        .route("/layouts", get(layouts::page).post(layouts::create))
         .route(
             "/admin/tokens",
             get(admin_tokens::page).post(admin_tokens::create),
