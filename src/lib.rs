@@ -12,5 +12,6 @@ pub mod robot;
 pub mod session;
 pub mod store;
 pub mod study;
+pub mod verification;
 pub mod verify;
 pub mod web;

@@ -1,6 +1,7 @@
 // uframe: small live updates on top of plain form pages.
 // - live TCP position and still/moving state over server-sent events (capture screen)
 // - the live distance from the TCP to the predicted position of the current marker
+// - a verification run's live progress
 // - no double submission of a form while a capture or a move runs
 (function () {
   "use strict";
@@ -9,6 +10,23 @@
       form.querySelectorAll("button").forEach(function (b) { b.disabled = true; });
     });
   });
+
+  // A verification run's progress (cycle k of n, time left); the page reloads when it ends.
+  var run = document.getElementById("run-live");
+  if (run && run.dataset.run && window.EventSource) {
+    var progress = new EventSource("/verifications/" + run.dataset.run + "/live");
+    var clock = function (s) { var t = Math.max(0, Math.round(s)); return Math.floor(t / 60) + ":" + ("0" + t % 60).slice(-2); };
+    progress.addEventListener("progress", function (event) {
+      var l = JSON.parse(event.data);
+      if (l.finished) { progress.close(); window.location.reload(); return; }
+      if (!l.progress) { return; }
+      document.getElementById("run-cycle").textContent = l.progress.cycle;
+      document.getElementById("run-taken").textContent = l.progress.samples_done;
+      document.getElementById("run-progress").value = l.progress.samples_done;
+      document.getElementById("run-left").textContent = l.progress.time_left_s === null ? "—" : clock(l.progress.time_left_s);
+    });
+    window.addEventListener("pagehide", function () { progress.close(); });
+  }
 
   var live = document.getElementById("live");
   if (!live || !window.EventSource) { return; }

@@ -395,7 +395,7 @@ impl<'a> Context<'a> {
 }
 
 /// A method as stored (its serde name).
-fn parse_method(name: &str) -> Option<Method> {
+pub fn parse_method(name: &str) -> Option<Method> {
     serde_json::from_value(serde_json::Value::String(name.to_owned())).ok()
 }
 

@@ -103,6 +103,18 @@ impl Store {
         row.map(FrameVersion::try_from).transpose()
     }
 
+    /// The newest accepted frame of `robot` at any station: a reference run goes to the robot
+    /// coordinates above its markers.
+    pub async fn newest_frame_of_robot(&self, robot: &str) -> StoreResult<Option<FrameVersion>> {
+        let row: Option<FrameRow> = sqlx::query_as(&format!(
+            "{FRAME_SELECT} WHERE robot = ? ORDER BY accepted_at DESC, id DESC LIMIT 1"
+        ))
+        .bind(robot)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(FrameVersion::try_from).transpose()
+    }
+
     /// Accepts an open session: in one transaction, the next version number of its frame is
     /// inserted and the session is closed as accepted, pointing at it.
     pub async fn accept_calib_session(&self, new: NewFrameVersion<'_>) -> StoreResult<i64> {

@@ -10,6 +10,7 @@ mod captures;
 mod frames;
 mod layouts;
 mod users;
+mod verifications;
 
 use std::path::Path;
 use std::str::FromStr;
@@ -23,6 +24,9 @@ pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use users::User;
+pub use verifications::{
+    Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, VerificationRun, kind_name,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {

@@ -9,6 +9,7 @@ mod live;
 mod login;
 mod pages;
 mod static_files;
+mod verification;
 mod wizard;
 
 use std::net::SocketAddr;
@@ -44,6 +45,7 @@ pub struct AppState {
     pub settings: Arc<Settings>,
     pub fleet: Arc<Fleet>,
     pub login_limiter: Arc<LoginLimiter>,
+    pub verifier: crate::verification::Verifier,
 }
 
 impl AppState {
@@ -58,7 +60,9 @@ impl AppState {
 
 pub fn router(state: AppState) -> Router {
     // Server-sent events stay open for as long as the page does: no request timeout there.
-    let live = Router::new().route("/robots/{name}/live", get(live::tcp_events));
+    let live = Router::new()
+        .route("/robots/{name}/live", get(live::tcp_events))
+        .merge(verification::live());
     let pages = Router::new()
         .route("/", get(home::page))
         .route("/login", get(login::page).post(login::submit))
@@ -82,6 +86,7 @@ pub fn router(state: AppState) -> Router {
         .route("/wizard/{id}/accept", post(wizard::result::accept))
         .route("/wizard/{id}/discard", post(wizard::result::discard))
         .route("/wizard/{id}/done", get(wizard::result::done))
+        .merge(verification::pages())
         .route("/healthz", get(health::healthz))
         .route("/static/{*file}", get(static_files::serve))
         .layer(TimeoutLayer::with_status_code(
@@ -152,10 +157,21 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
             source,
         })?;
     let addr = listener.local_addr()?;
+    let fleet = Arc::new(fleet);
+    let verifier = crate::verification::Verifier::new(store.clone(), fleet.clone());
+    // No run's task outlives its process: mark those left running as interrupted.
+    verifier
+        .mark_interrupted()
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
     let state = AppState {
         store: store.clone(),
         settings: Arc::new(settings),
-        fleet: Arc::new(fleet),
+        fleet,
+        verifier,
         login_limiter: Arc::new(LoginLimiter::default()),
     };
     let app = router(state).into_make_service_with_connect_info::<SocketAddr>();

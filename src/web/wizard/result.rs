@@ -216,6 +216,9 @@ struct DonePage {
     station: String,
     frame_name: String,
     version: Option<i64>,
+    frame_version_id: Option<i64>,
+    /// The frame's newest completed verification: run id, RP_all and ratio as text.
+    verification: Option<(i64, String, Option<String>)>,
 }
 
 pub async fn done(
@@ -235,9 +238,26 @@ pub async fn done(
             .map(|f| f.version),
         None => None,
     };
+    // verification_results is the one source of "RP_all (if verified)".
+    let verification = match session.frame_version_id {
+        Some(frame_id) => state
+            .store
+            .latest_frame_verification(frame_id)
+            .await?
+            .map(|v| {
+                (
+                    v.run_id,
+                    mm(v.rp_all_mm),
+                    v.ratio_to_reference.map(|r| format!("{r:.2}")),
+                )
+            }),
+        None => None,
+    };
     let page = DonePage {
         chrome: Chrome::from(&user),
         session_id: id,
+        frame_version_id: session.frame_version_id,
+        verification,
         accepted: session.status == SessionStatus::Accepted,
         robot: session.robot,
         station: session.station,
