@@ -13,6 +13,7 @@ mod frames;
 mod idempotency;
 mod layouts;
 mod users;
+mod verifications;
 mod webhooks;
 
 use std::path::Path;
@@ -30,6 +31,9 @@ pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use users::User;
+pub use verifications::{
+    Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, VerificationRun, kind_name,
+};
 pub use webhooks::{AttemptOutcome, AttemptRow, DeliveryRow, DueDelivery, EventKind};
 
 #[derive(Debug, thiserror::Error)]
