@@ -8,6 +8,7 @@ pub mod config;
 pub mod contract;
 pub mod fleet;
 pub mod layouts;
+pub mod review;
 pub mod robot;
 pub mod session;
 pub mod store;

@@ -40,3 +40,20 @@
   window.addEventListener("pagehide", function () { source.close(); });
   source.onerror = function () { motion.textContent = "Connection lost: retrying…"; motion.className = "motion lost"; };
 })();
+
+// Copy buttons of the frame page: the Clipboard API where the page may use it (HTTPS or
+// localhost); otherwise the text is selected, for a long press or Ctrl+C.
+(function () {
+  "use strict";
+  document.querySelectorAll("button[data-copy]").forEach(function (button) {
+    var text = button.parentElement.querySelector(".copy-text");
+    button.addEventListener("click", function () {
+      var selectIt = function () { text.focus(); text.select(); button.textContent = "Selected: copy it"; };
+      if (navigator.clipboard && window.isSecureContext) {
+        navigator.clipboard.writeText(text.value).then(function () { button.textContent = "Copied"; }, selectIt);
+      } else {
+        selectIt();
+      }
+    });
+  });
+})();

@@ -34,7 +34,7 @@ pub struct NewFrameVersion<'a> {
 }
 
 #[derive(FromRow)]
-struct FrameRow {
+pub(super) struct FrameRow {
     id: i64,
     robot: String,
     station: String,
@@ -71,7 +71,8 @@ impl TryFrom<FrameRow> for FrameVersion {
     }
 }
 
-const FRAME_SELECT: &str = "SELECT id, robot, station, frame_name, version, matrix_json, method,
+pub(super) const FRAME_SELECT: &str =
+    "SELECT id, robot, station, frame_name, version, matrix_json, method,
         points, rms_mm, quality_json, session_id, accepted_by, accepted_at
     FROM frame_versions";
 

@@ -8,6 +8,7 @@ mod auth_sessions;
 mod calib_sessions;
 mod captures;
 mod frames;
+mod history;
 mod layouts;
 mod users;
 
@@ -22,6 +23,9 @@ pub use auth_sessions::AuthSession;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
+pub use history::{
+    CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, VerificationSummary,
+};
 pub use users::User;
 
 #[derive(Debug, thiserror::Error)]

@@ -8,6 +8,7 @@ mod home;
 mod live;
 mod login;
 mod pages;
+mod review;
 mod static_files;
 mod wizard;
 
@@ -89,6 +90,7 @@ pub fn router(state: AppState) -> Router {
             REQUEST_TIMEOUT,
         ));
     pages
+        .merge(review::routes())
         .merge(live)
         .fallback(|| async { WebError::NotFound("there is no such page".into()) })
         .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))

@@ -1,0 +1,80 @@
+//! One session as a supervisor reviews it: each step visit with its time, every capture with
+//! its raw burst, the fit and its quality, its verification runs and the frame it produced.
+
+use chrono::Utc;
+use serde::Serialize;
+
+use super::{ReviewError, ReviewResult};
+use crate::calib::Quality;
+use crate::session::{Step, StepTimes};
+use crate::store::{
+    CalibSession, CaptureRecord, FrameVersion, SolutionRecord, StepTime, Store, StoreError,
+    VerificationSummary,
+};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StepVisit {
+    pub step: Step,
+    pub started_at: String,
+    pub ended_at: Option<String>,
+    /// An open visit counts up to now.
+    pub seconds: f64,
+}
+
+pub struct SessionDetail {
+    pub session: CalibSession,
+    pub visits: Vec<StepVisit>,
+    pub times: StepTimes,
+    pub captures: Vec<CaptureRecord>,
+    pub solution: Option<SolutionRecord>,
+    /// The quality report of the latest fit, read from the stored solution.
+    pub quality: Option<Quality>,
+    pub verifications: Vec<VerificationSummary>,
+    pub frame: Option<FrameVersion>,
+}
+
+#[derive(serde::Deserialize)]
+struct StoredSolution {
+    quality: Quality,
+}
+
+pub async fn session_detail(store: &Store, id: i64) -> ReviewResult<SessionDetail> {
+    let session = store
+        .calib_session(id)
+        .await?
+        .ok_or(ReviewError::SessionNotFound(id))?;
+    let stored_visits = store.step_times(id).await?;
+    let now = Utc::now();
+    let visits = stored_visits
+        .iter()
+        .map(|v| StepVisit {
+            step: v.step,
+            started_at: v.started_at.clone(),
+            ended_at: v.ended_at.clone(),
+            seconds: StepTimes::new(std::slice::from_ref::<StepTime>(v), now).total_seconds,
+        })
+        .collect();
+    let solution = store.latest_solution(id).await?;
+    let quality = solution
+        .as_ref()
+        .map(|s| {
+            serde_json::from_str::<StoredSolution>(&s.result_json)
+                .map(|stored| stored.quality)
+                .map_err(|e| StoreError::Corrupt(format!("solutions.result_json of {}: {e}", s.id)))
+        })
+        .transpose()?;
+    let frame = match session.frame_version_id {
+        Some(frame_id) => store.frame_version(frame_id).await?,
+        None => None,
+    };
+    Ok(SessionDetail {
+        verifications: store.verifications_of(id, session.frame_version_id).await?,
+        times: StepTimes::new(&stored_visits, now),
+        captures: store.capture_records(id).await?,
+        session,
+        visits,
+        solution,
+        quality,
+        frame,
+    })
+}

@@ -1,0 +1,226 @@
+//! Drift: for each robot, station and frame name, its versions over time with the change from
+//! the previous version. A change beyond the configured thresholds means the cobot (or the
+//! table) was moved or bumped; a frame is due for calibration when its active version is
+//! older than the configured age, or when that version came from such a jump (the new
+//! position should be verified before it is trusted).
+
+use chrono::{DateTime, Utc};
+use serde::Serialize;
+
+use super::ReviewResult;
+use crate::calib::FrameDelta;
+use crate::config::Thresholds;
+use crate::store::{FrameVersion, Store, StoreResult, parse_time};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DriftVersion {
+    pub frame_version_id: i64,
+    pub version: i64,
+    pub accepted_at: String,
+    pub method: String,
+    pub points: i64,
+    /// From the previous version; none for the first.
+    pub change: Option<FrameDelta>,
+    /// The change exceeds a threshold: moved or bumped.
+    pub jump: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum DueReason {
+    /// The active version is older than the maximum age.
+    Age { age_days: f64, max_days: u32 },
+    /// The active version moved beyond a threshold from the one before it.
+    Jump { version: i64, change: FrameDelta },
+}
+
+impl DueReason {
+    /// What the drift page says.
+    pub fn text(&self) -> String {
+        match self {
+            DueReason::Age { age_days, max_days } => format!(
+                "the active version is {age_days:.0} days old (at most {max_days} days allowed)"
+            ),
+            DueReason::Jump { version, change } => format!(
+                "version {version} moved {:.2} mm and turned {:.3}° from the one before: \
+                 the cobot was moved or bumped; verify the frame",
+                change.translation_mm, change.rotation_deg
+            ),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameDrift {
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    /// Oldest first; the last one is active.
+    pub versions: Vec<DriftVersion>,
+    /// Age of the active version, days.
+    pub active_age_days: f64,
+    /// Empty when the frame is not due.
+    pub due: Vec<DueReason>,
+}
+
+/// Whether a change between versions means the cobot was moved or bumped: strictly more than
+/// a threshold, so a change of exactly the threshold is still normal repeatability.
+pub fn is_jump(change: &FrameDelta, thresholds: &Thresholds) -> bool {
+    change.translation_mm > thresholds.drift_translation_mm
+        || change.rotation_deg > thresholds.drift_rotation_deg
+}
+
+/// The drift of every frame in the store, as of `now`.
+pub async fn drift(
+    store: &Store,
+    thresholds: &Thresholds,
+    now: DateTime<Utc>,
+) -> ReviewResult<Vec<FrameDrift>> {
+    Ok(drift_report(
+        &store.all_frame_versions().await?,
+        thresholds,
+        now,
+    )?)
+}
+
+/// `versions` sorted by robot, station, frame name and version (as the store returns them).
+pub fn drift_report(
+    versions: &[FrameVersion],
+    thresholds: &Thresholds,
+    now: DateTime<Utc>,
+) -> StoreResult<Vec<FrameDrift>> {
+    let same_frame = |a: &FrameVersion, b: &FrameVersion| {
+        (&a.robot, &a.station, &a.frame_name) == (&b.robot, &b.station, &b.frame_name)
+    };
+    versions
+        .chunk_by(same_frame)
+        .map(|group| frame_drift(group, thresholds, now))
+        .collect()
+}
+
+fn frame_drift(
+    group: &[FrameVersion],
+    thresholds: &Thresholds,
+    now: DateTime<Utc>,
+) -> StoreResult<FrameDrift> {
+    let frames = group
+        .iter()
+        .map(FrameVersion::frame)
+        .collect::<StoreResult<Vec<_>>>()?;
+    let versions: Vec<DriftVersion> = group
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let change = i
+                .checked_sub(1)
+                .map(|previous| frames[previous].difference(&frames[i]));
+            DriftVersion {
+                frame_version_id: v.id,
+                version: v.version,
+                accepted_at: v.accepted_at.clone(),
+                method: v.method.clone(),
+                points: v.points,
+                jump: change.as_ref().is_some_and(|c| is_jump(c, thresholds)),
+                change,
+            }
+        })
+        .collect();
+    // `chunk_by` never yields an empty group.
+    let active = &group[group.len() - 1];
+    let age = now - parse_time(&active.accepted_at)?;
+    let active_age_days = age.num_milliseconds() as f64 / 86_400_000.0;
+    let mut due = Vec::new();
+    if active_age_days > f64::from(thresholds.max_frame_age_days) {
+        due.push(DueReason::Age {
+            age_days: active_age_days,
+            max_days: thresholds.max_frame_age_days,
+        });
+    }
+    if let Some(last) = versions.last().filter(|v| v.jump)
+        && let Some(change) = last.change
+    {
+        due.push(DueReason::Jump {
+            version: last.version,
+            change,
+        });
+    }
+    Ok(FrameDrift {
+        robot: active.robot.clone(),
+        station: active.station.clone(),
+        frame_name: active.frame_name.clone(),
+        versions,
+        active_age_days,
+        due,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Vector3};
+
+    fn version(n: i64, x_mm: f64, turn_deg: f64, at: &str) -> FrameVersion {
+        let frame = crate::calib::Frame::new(
+            Rotation3::from_axis_angle(&Vector3::z_axis(), turn_deg.to_radians()).into_inner(),
+            Vector3::new(400.0 + x_mm, 0.0, 0.0),
+        )
+        .unwrap();
+        FrameVersion {
+            id: n,
+            robot: "r".into(),
+            station: "s".into(),
+            frame_name: "f".into(),
+            version: n,
+            matrix: frame.rows(),
+            method: "best_fit".into(),
+            points: 5,
+            rms_mm: Some(0.1),
+            quality_json: "{}".into(),
+            session_id: None,
+            accepted_by: 1,
+            accepted_at: at.into(),
+        }
+    }
+
+    #[test]
+    fn a_jump_is_strictly_beyond_a_threshold() {
+        let t = Thresholds::default();
+        let at = "2025-01-01T00:00:00.000Z";
+        let now = parse_time("2025-01-02T00:00:00.000Z").unwrap();
+        let report = drift_report(
+            &[
+                version(1, 0.0, 0.0, at),
+                version(2, 0.25, 0.0, at),
+                // Exactly the 0.5 mm threshold: still normal.
+                version(3, 0.75, 0.0, at),
+                version(4, 0.75, 0.05, at),
+                version(5, 0.75, 0.2, at),
+            ],
+            &t,
+            now,
+        )
+        .unwrap();
+        let jumps: Vec<bool> = report[0].versions.iter().map(|v| v.jump).collect();
+        assert_eq!(jumps, [false, false, false, false, true]);
+        assert!(matches!(
+            report[0].due[..],
+            [DueReason::Jump { version: 5, .. }]
+        ));
+    }
+
+    #[test]
+    fn an_old_active_version_is_due() {
+        let t = Thresholds::default();
+        let report = drift_report(
+            &[version(1, 0.0, 0.0, "2025-01-01T00:00:00.000Z")],
+            &t,
+            parse_time("2025-04-02T00:00:00.000Z").unwrap(),
+        )
+        .unwrap();
+        assert!(matches!(
+            report[0].due[..],
+            [DueReason::Age { max_days: 90, .. }]
+        ));
+        assert!((report[0].active_age_days - 91.0).abs() < 1e-9);
+    }
+}

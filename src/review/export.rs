@@ -1,0 +1,156 @@
+//! The filtered history as CSV and JSON.
+//!
+//! CSV follows RFC 4180 (CRLF line ends, a header row, fields with a comma, quote or line
+//! break in double quotes, quotes doubled), starts with a UTF-8 byte order mark so spreadsheet
+//! programs read it as UTF-8, and puts units in the column names. A text cell that starts
+//! with `=`, `+`, `-`, `@`, a tab or a carriage return is prefixed with `'`: spreadsheets
+//! would run it as a formula (CSV injection through a frame or user name).
+
+use serde::Serialize;
+
+use super::HistoryEntry;
+use crate::session::Step;
+use crate::store::HistoryFilter;
+
+pub const CSV_HEADER: [&str; 19] = [
+    "session_id",
+    "created_at_utc",
+    "robot",
+    "station",
+    "frame_name",
+    "operator",
+    "method",
+    "layout",
+    "points",
+    "outcome",
+    "rms_mm",
+    "rp_all_mm",
+    "total_s",
+    "start_s",
+    "placement_s",
+    "capture_s",
+    "result_s",
+    "frame_version_id",
+    "verification_run_id",
+];
+
+enum Cell<'a> {
+    Text(&'a str),
+    /// Written as is: numbers are never formulas, and a minus sign must stay a minus.
+    Number(String),
+}
+
+pub fn history_csv(entries: &[HistoryEntry]) -> String {
+    let mut out = String::from("\u{feff}");
+    push_line(&mut out, CSV_HEADER.iter().map(|h| Cell::Text(h)));
+    for e in entries {
+        let r = &e.row;
+        let step = |step: Step| {
+            e.times
+                .steps
+                .iter()
+                .find(|s| s.step == step)
+                .map_or(0.0, |s| s.seconds)
+        };
+        let optional = |v: Option<f64>, decimals: usize| {
+            Cell::Number(v.map_or(String::new(), |v| format!("{v:.decimals$}")))
+        };
+        let id = |v: Option<i64>| Cell::Number(v.map_or(String::new(), |v| v.to_string()));
+        push_line(
+            &mut out,
+            [
+                Cell::Number(r.id.to_string()),
+                Cell::Text(&r.created_at),
+                Cell::Text(&r.robot),
+                Cell::Text(&r.station),
+                Cell::Text(&r.frame_name),
+                Cell::Text(&r.operator),
+                Cell::Text(&r.method),
+                Cell::Text(&r.layout),
+                Cell::Number(r.points.to_string()),
+                Cell::Text(r.outcome.as_str()),
+                optional(r.rms_mm, 4),
+                optional(r.rp_all_mm, 4),
+                Cell::Number(format!("{:.1}", e.times.total_seconds)),
+                Cell::Number(format!("{:.1}", step(Step::Start))),
+                Cell::Number(format!("{:.1}", step(Step::Placement))),
+                Cell::Number(format!("{:.1}", step(Step::Capture))),
+                Cell::Number(format!("{:.1}", step(Step::Result))),
+                id(r.frame_version_id),
+                id(r.verification_run_id),
+            ]
+            .into_iter(),
+        );
+    }
+    out
+}
+
+fn push_line<'a>(out: &mut String, cells: impl Iterator<Item = Cell<'a>>) {
+    for (i, cell) in cells.enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        match cell {
+            Cell::Number(text) => out.push_str(&text),
+            Cell::Text(text) => push_text(out, text),
+        }
+    }
+    out.push_str("\r\n");
+}
+
+fn push_text(out: &mut String, text: &str) {
+    let guarded = if text.starts_with(['=', '+', '-', '@', '\t', '\r']) {
+        format!("'{text}")
+    } else {
+        text.to_owned()
+    };
+    if guarded.contains([',', '"', '\n', '\r']) {
+        out.push('"');
+        out.push_str(&guarded.replace('"', "\"\""));
+        out.push('"');
+    } else {
+        out.push_str(&guarded);
+    }
+}
+
+#[derive(Serialize)]
+struct HistoryJson<'a> {
+    filter: &'a HistoryFilter,
+    count: usize,
+    /// Lengths in mm, times in seconds, timestamps UTC (RFC 3339).
+    units: &'static str,
+    sessions: &'a [HistoryEntry],
+}
+
+pub fn history_json(
+    filter: &HistoryFilter,
+    entries: &[HistoryEntry],
+) -> serde_json::Result<String> {
+    serde_json::to_string_pretty(&HistoryJson {
+        filter,
+        count: entries.len(),
+        units: "lengths mm, times s, timestamps UTC",
+        sessions: entries,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text(t: &str) -> String {
+        let mut out = String::new();
+        push_text(&mut out, t);
+        out
+    }
+
+    #[test]
+    fn quoting_and_the_formula_guard() {
+        assert_eq!(text("plain"), "plain");
+        assert_eq!(text("a,\"b\""), "\"a,\"\"b\"\"\"");
+        assert_eq!(text("=1+2"), "'=1+2");
+        assert_eq!(text("-x,y"), "\"'-x,y\"");
+        assert_eq!(text("@SUM(A1)"), "'@SUM(A1)");
+        assert_eq!(text("line\nbreak"), "\"line\nbreak\"");
+    }
+}

@@ -1,0 +1,84 @@
+//! The history: store rows with the time each session took (from `session::StepTimes`).
+
+use chrono::Utc;
+use serde::Serialize;
+
+use super::ReviewResult;
+use crate::session::StepTimes;
+use crate::store::{Cursor, HistoryFilter, HistoryRow, Store};
+
+/// Rows per page unless asked otherwise: a screenful on a tablet.
+pub const DEFAULT_PAGE_SIZE: i64 = 50;
+pub const MAX_PAGE_SIZE: i64 = 500;
+/// Rows read per query when everything is wanted (exports, statistics).
+const CHUNK: i64 = 1000;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct HistoryEntry {
+    #[serde(flatten)]
+    pub row: HistoryRow,
+    /// Seconds per step and in total; an open session counts up to now.
+    pub times: StepTimes,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct HistoryPage {
+    pub entries: Vec<HistoryEntry>,
+    /// Where the next (older) page starts; none on the last page.
+    pub next: Option<Cursor>,
+}
+
+/// One page of at most `limit` sessions (clamped to 1..=[`MAX_PAGE_SIZE`]) older than `after`.
+pub async fn history_page(
+    store: &Store,
+    filter: &HistoryFilter,
+    after: Option<&Cursor>,
+    limit: i64,
+) -> ReviewResult<HistoryPage> {
+    let limit = limit.clamp(1, MAX_PAGE_SIZE);
+    // One row more than shown tells whether there is a next page, so the last page never
+    // links to an empty one.
+    let mut rows = store.history_page(filter, after, limit + 1).await?;
+    let more = rows.len() as i64 > limit;
+    rows.truncate(limit as usize);
+    let next = more.then(|| rows.last().map(cursor_of)).flatten();
+    Ok(HistoryPage {
+        entries: with_times(store, rows).await?,
+        next,
+    })
+}
+
+/// Every session of the filter, newest first, read in keyset chunks.
+pub async fn all_history(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<HistoryEntry>> {
+    let mut all = Vec::new();
+    let mut after: Option<Cursor> = None;
+    loop {
+        let rows = store.history_page(filter, after.as_ref(), CHUNK).await?;
+        let done = (rows.len() as i64) < CHUNK;
+        after = rows.last().map(cursor_of);
+        all.extend(with_times(store, rows).await?);
+        if done {
+            return Ok(all);
+        }
+    }
+}
+
+fn cursor_of(row: &HistoryRow) -> Cursor {
+    Cursor {
+        created_at: row.created_at.clone(),
+        id: row.id,
+    }
+}
+
+async fn with_times(store: &Store, rows: Vec<HistoryRow>) -> ReviewResult<Vec<HistoryEntry>> {
+    let ids: Vec<i64> = rows.iter().map(|r| r.id).collect();
+    let mut visits = store.step_times_of(&ids).await?;
+    let now = Utc::now();
+    Ok(rows
+        .into_iter()
+        .map(|row| {
+            let times = StepTimes::new(&visits.remove(&row.id).unwrap_or_default(), now);
+            HistoryEntry { row, times }
+        })
+        .collect())
+}

@@ -1,0 +1,51 @@
+//! Supervisor review: the calibration history and what it adds up to. Functions here read the
+//! store and return plain, serialisable results, so the web pages, the exports and the REST
+//! API (`/api/v1/stats/times`, `/api/v1/stats/drift`) show the same numbers:
+//!
+//! - [`history_page`] / [`all_history`]: sessions newest first, filtered, in keyset pages;
+//! - [`times`]: calibration time per method, step, operator and week (the study's Figure 7);
+//! - [`methods`]: RMS and RP_all per layout and method (the study's Tables 4 and 5);
+//! - [`drift`]: the change between successive frame versions, jump flags, "calibration due";
+//! - [`session_detail`]: one session with its steps, captures, fit and verifications;
+//! - [`history_csv`] / [`history_json`] and [`frame_file`]: exports and vendor downloads.
+//!
+//! The figures themselves are pure functions of the rows ([`times_report`],
+//! [`compare_methods`], [`drift_report`]), tested without a database.
+
+mod detail;
+mod drift;
+mod export;
+mod files;
+mod history;
+mod methods;
+mod summary;
+mod times;
+
+pub use detail::{SessionDetail, StepVisit, session_detail};
+pub use drift::{DriftVersion, DueReason, FrameDrift, drift, drift_report, is_jump};
+pub use export::{CSV_HEADER, history_csv, history_json};
+pub use files::{FrameFile, FrameFileKind, frame_file};
+pub use history::{
+    DEFAULT_PAGE_SIZE, HistoryEntry, HistoryPage, MAX_PAGE_SIZE, all_history, history_page,
+};
+pub use methods::{LayoutComparison, MethodRow, compare_methods, methods};
+pub use summary::Summary;
+pub use times::{
+    MethodKey, MethodTimes, OperatorTimes, TimesReport, WeekTimes, times, times_report,
+};
+
+use crate::store::StoreError;
+pub use crate::store::{Cursor, HistoryFilter};
+
+/// Why a review could not be produced.
+#[derive(Debug, thiserror::Error)]
+pub enum ReviewError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("calibration session {0} does not exist")]
+    SessionNotFound(i64),
+    #[error("frame version {0} does not exist")]
+    FrameNotFound(i64),
+}
+
+pub type ReviewResult<T> = Result<T, ReviewError>;

@@ -1,0 +1,534 @@
+//! What supervisors read: the session history (filtered, newest first, keyset pages), every
+//! capture of a session with its burst, its latest fit, its verification runs, and the frame
+//! versions of each frame. Read-only: nothing here writes.
+
+use std::collections::HashMap;
+use std::str::FromStr;
+
+use chrono::NaiveDate;
+use nalgebra::Matrix4;
+use serde::{Deserialize, Deserializer, Serialize};
+use sqlx::{FromRow, QueryBuilder, Sqlite};
+
+use super::frames::FrameVersion;
+use super::{StepTime, Store, StoreError, StoreResult, parse_enum};
+use crate::calib::Frame;
+use crate::session::{CaptureSource, SessionStatus};
+
+/// Which sessions the history shows. Every field is optional; an empty value (a blank field
+/// of the filter form) means "any". The same filter serves the pages, the exports and the API.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct HistoryFilter {
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub robot: Option<String>,
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub station: Option<String>,
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub frame_name: Option<String>,
+    /// The operator's user name.
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub operator: Option<String>,
+    /// A method's stored name: `three_point`, `best_fit` or `affine`.
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub method: Option<String>,
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub outcome: Option<SessionStatus>,
+    /// First day included, UTC.
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub from: Option<NaiveDate>,
+    /// Last day included, UTC.
+    #[serde(
+        deserialize_with = "blank_is_none",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub to: Option<NaiveDate>,
+}
+
+/// Reads an optional value by its `FromStr`, a blank string being no value; the error names
+/// the bad text so the page can say what to fix.
+fn blank_is_none<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
+where
+    D: Deserializer<'de>,
+    T: FromStr,
+{
+    let text = Option::<String>::deserialize(d)?;
+    match text.as_deref().map(str::trim) {
+        None | Some("") => Ok(None),
+        Some(t) => t
+            .parse()
+            .map(Some)
+            .map_err(|_| serde::de::Error::custom(format!("{t:?} is not a valid value"))),
+    }
+}
+
+/// Where a history page starts: just after (older than) this session. Keyset pagination on
+/// (created_at, id) costs the same on page 1 and page 2 000, where OFFSET reads every row it
+/// skips, and a session added meanwhile never shifts a page.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Cursor {
+    pub created_at: String,
+    pub id: i64,
+}
+
+impl Serialize for Cursor {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.encode())
+    }
+}
+
+impl Cursor {
+    /// As it travels in a URL: `created_at~id`.
+    pub fn encode(&self) -> String {
+        format!("{}~{}", self.created_at, self.id)
+    }
+
+    pub fn decode(text: &str) -> Option<Cursor> {
+        let (created_at, id) = text.rsplit_once('~')?;
+        super::parse_time(created_at).ok()?;
+        Some(Cursor {
+            created_at: created_at.to_owned(),
+            id: id.parse().ok()?,
+        })
+    }
+}
+
+/// One line of the history.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HistoryRow {
+    pub id: i64,
+    pub created_at: String,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub operator: String,
+    pub method: String,
+    pub layout: String,
+    /// Markers of the session's layout.
+    pub points: i64,
+    pub outcome: SessionStatus,
+    /// RMS residual of the accepted frame, else of the latest fit, mm.
+    pub rms_mm: Option<f64>,
+    /// RP_all of the latest completed verification run of the session's frame version, mm.
+    pub rp_all_mm: Option<f64>,
+    pub verification_run_id: Option<i64>,
+    pub frame_version_id: Option<i64>,
+}
+
+#[derive(FromRow)]
+struct HistoryDbRow {
+    id: i64,
+    created_at: String,
+    robot: String,
+    station: String,
+    frame_name: String,
+    operator: String,
+    method: String,
+    layout: String,
+    points: i64,
+    status: String,
+    rms_mm: Option<f64>,
+    rp_all_mm: Option<f64>,
+    verification_run_id: Option<i64>,
+    frame_version_id: Option<i64>,
+}
+
+/// The latest completed (it has a result) verification run of the session's frame version.
+const LATEST_RUN: &str = "SELECT vr.id FROM verification_runs vr
+    JOIN verification_results res ON res.run_id = vr.id
+    WHERE vr.frame_version_id = s.frame_version_id ORDER BY vr.id DESC LIMIT 1";
+
+/// The history query of `filter`, from `after` on, at most `limit` rows; `prefix` is put in
+/// front (tests prefix `EXPLAIN QUERY PLAN`).
+fn history_query<'a>(
+    prefix: &str,
+    filter: &'a HistoryFilter,
+    after: Option<&'a Cursor>,
+    limit: i64,
+) -> QueryBuilder<'a, Sqlite> {
+    let mut q = QueryBuilder::new(format!(
+        "{prefix}SELECT s.id, s.created_at, s.robot, s.station, s.frame_name,
+            u.name AS operator, s.method, s.layout_name AS layout,
+            json_array_length(s.layout_markers_json) AS points, s.status,
+            COALESCE(f.rms_mm, (SELECT json_extract(so.result_json, '$.quality.rms_mm')
+                FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1)) AS rms_mm,
+            (SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN})) AS rp_all_mm,
+            ({LATEST_RUN}) AS verification_run_id,
+            s.frame_version_id
+         FROM calib_sessions s
+         JOIN users u ON u.id = s.operator_id
+         LEFT JOIN frame_versions f ON f.id = s.frame_version_id
+         WHERE 1 = 1"
+    ));
+    let mut equal = |column: &str, value: &'a Option<String>| {
+        if let Some(v) = value {
+            q.push(format!(" AND {column} = ")).push_bind(v.as_str());
+        }
+    };
+    equal("s.robot", &filter.robot);
+    equal("s.station", &filter.station);
+    equal("s.frame_name", &filter.frame_name);
+    equal("s.method", &filter.method);
+    if let Some(name) = &filter.operator {
+        // By id, so the (operator_id, created_at) index applies.
+        q.push(" AND s.operator_id = (SELECT id FROM users WHERE name = ")
+            .push_bind(name.as_str())
+            .push(")");
+    }
+    if let Some(outcome) = filter.outcome {
+        q.push(" AND s.status = ").push_bind(outcome.as_str());
+    }
+    if let Some(from) = filter.from {
+        q.push(" AND s.created_at >= ").push_bind(day_start(from));
+    }
+    if let Some(to) = filter.to {
+        let next = to.succ_opt().unwrap_or(to);
+        q.push(" AND s.created_at < ").push_bind(day_start(next));
+    }
+    if let Some(c) = after {
+        q.push(" AND (s.created_at, s.id) < (")
+            .push_bind(c.created_at.as_str())
+            .push(", ")
+            .push_bind(c.id)
+            .push(")");
+    }
+    q.push(" ORDER BY s.created_at DESC, s.id DESC LIMIT ")
+        .push_bind(limit);
+    q
+}
+
+/// Midnight UTC of `day`, as stored timestamps are written.
+fn day_start(day: NaiveDate) -> String {
+    super::format_time(day.and_time(chrono::NaiveTime::MIN).and_utc())
+}
+
+/// Every capture of a session, redone ones too, with its raw burst.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaptureRecord {
+    pub id: i64,
+    pub marker: String,
+    pub robot_mm: [f64; 3],
+    pub spread_mm: Option<f64>,
+    /// The burst's readings as stored (JSON), when it came from the robot.
+    pub burst_json: Option<String>,
+    pub source: CaptureSource,
+    pub captured_by: String,
+    pub captured_at: String,
+}
+
+#[derive(FromRow)]
+struct CaptureRecordRow {
+    id: i64,
+    marker: String,
+    x: f64,
+    y: f64,
+    z: f64,
+    spread_mm: Option<f64>,
+    burst_json: Option<String>,
+    source: String,
+    captured_by: String,
+    captured_at: String,
+}
+
+/// A stored fit of a session.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolutionRecord {
+    pub id: i64,
+    pub method: String,
+    /// `{"method", "frame", "quality"}` as the session stored it.
+    pub result_json: String,
+    pub created_at: String,
+}
+
+/// A verification run of a session or its frame version, with its latest status and result.
+#[derive(Clone, Debug, PartialEq, Serialize, FromRow)]
+pub struct VerificationSummary {
+    pub run_id: i64,
+    pub kind: String,
+    pub created_at: String,
+    /// The newest event's status (`running`, `completed`, …); none before the first event.
+    pub status: Option<String>,
+    pub rp_all_mm: Option<f64>,
+    pub ratio_to_reference: Option<f64>,
+}
+
+impl FrameVersion {
+    /// The stored matrix as a frame; a matrix that is not a rigid frame is corrupt data.
+    pub fn frame(&self) -> StoreResult<Frame> {
+        let m = Matrix4::from_fn(|r, c| self.matrix[r][c]);
+        Frame::from_matrix(&m).map_err(|e| {
+            StoreError::Corrupt(format!("frame_versions.matrix_json of {}: {e}", self.id))
+        })
+    }
+}
+
+impl Store {
+    /// A page of the history, newest first.
+    pub async fn history_page(
+        &self,
+        filter: &HistoryFilter,
+        after: Option<&Cursor>,
+        limit: i64,
+    ) -> StoreResult<Vec<HistoryRow>> {
+        let rows: Vec<HistoryDbRow> = history_query("", filter, after, limit)
+            .build_query_as()
+            .fetch_all(&self.pool)
+            .await?;
+        rows.into_iter()
+            .map(|r| {
+                Ok(HistoryRow {
+                    outcome: parse_enum("calib_sessions.status", &r.status)?,
+                    id: r.id,
+                    created_at: r.created_at,
+                    robot: r.robot,
+                    station: r.station,
+                    frame_name: r.frame_name,
+                    operator: r.operator,
+                    method: r.method,
+                    layout: r.layout,
+                    points: r.points,
+                    rms_mm: r.rms_mm,
+                    rp_all_mm: r.rp_all_mm,
+                    verification_run_id: r.verification_run_id,
+                    frame_version_id: r.frame_version_id,
+                })
+            })
+            .collect()
+    }
+
+    /// The step visits of many sessions in one query, by session id.
+    pub async fn step_times_of(&self, ids: &[i64]) -> StoreResult<HashMap<i64, Vec<StepTime>>> {
+        let mut visits: HashMap<i64, Vec<StepTime>> = HashMap::new();
+        if ids.is_empty() {
+            return Ok(visits);
+        }
+        let mut q = QueryBuilder::<Sqlite>::new(
+            "SELECT session_id, step, started_at, ended_at FROM session_steps WHERE session_id IN (",
+        );
+        let mut list = q.separated(", ");
+        for id in ids {
+            list.push_bind(*id);
+        }
+        q.push(") ORDER BY session_id, id");
+        let rows: Vec<(i64, String, String, Option<String>)> =
+            q.build_query_as().fetch_all(&self.pool).await?;
+        for (session_id, step, started_at, ended_at) in rows {
+            visits.entry(session_id).or_default().push(StepTime {
+                step: parse_enum("session_steps.step", &step)?,
+                started_at,
+                ended_at,
+            });
+        }
+        Ok(visits)
+    }
+
+    /// Every capture of the session in the order taken, redone ones included.
+    pub async fn capture_records(&self, session_id: i64) -> StoreResult<Vec<CaptureRecord>> {
+        let rows: Vec<CaptureRecordRow> = sqlx::query_as(
+            "SELECT c.id, c.marker, c.x, c.y, c.z, c.spread_mm, c.burst_json, c.source,
+                    u.name AS captured_by, c.captured_at
+             FROM captures c JOIN users u ON u.id = c.captured_by
+             WHERE c.session_id = ? ORDER BY c.id",
+        )
+        .bind(session_id)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter()
+            .map(|r| {
+                Ok(CaptureRecord {
+                    source: parse_enum("captures.source", &r.source)?,
+                    id: r.id,
+                    marker: r.marker,
+                    robot_mm: [r.x, r.y, r.z],
+                    spread_mm: r.spread_mm,
+                    burst_json: r.burst_json,
+                    captured_by: r.captured_by,
+                    captured_at: r.captured_at,
+                })
+            })
+            .collect()
+    }
+
+    /// The session's newest fit (the one its result screen showed).
+    pub async fn latest_solution(&self, session_id: i64) -> StoreResult<Option<SolutionRecord>> {
+        let row: Option<(i64, String, String, String)> = sqlx::query_as(
+            "SELECT id, method, result_json, created_at FROM solutions
+             WHERE session_id = ? ORDER BY id DESC LIMIT 1",
+        )
+        .bind(session_id)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(
+            row.map(|(id, method, result_json, created_at)| SolutionRecord {
+                id,
+                method,
+                result_json,
+                created_at,
+            }),
+        )
+    }
+
+    /// Verification runs made in the session or of the frame version it produced, newest first.
+    pub async fn verifications_of(
+        &self,
+        session_id: i64,
+        frame_version_id: Option<i64>,
+    ) -> StoreResult<Vec<VerificationSummary>> {
+        let rows = sqlx::query_as(
+            "SELECT vr.id AS run_id, vr.kind, vr.created_at,
+                (SELECT e.status FROM verification_events e WHERE e.run_id = vr.id
+                 ORDER BY e.id DESC LIMIT 1) AS status,
+                res.rp_all_mm, res.ratio_to_reference
+             FROM verification_runs vr
+             LEFT JOIN verification_results res ON res.run_id = vr.id
+             WHERE vr.session_id = ? OR vr.frame_version_id = ?
+             ORDER BY vr.id DESC",
+        )
+        .bind(session_id)
+        .bind(frame_version_id)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows)
+    }
+
+    /// Every version of one frame, oldest first.
+    pub async fn frame_versions_of(
+        &self,
+        robot: &str,
+        station: &str,
+        frame_name: &str,
+    ) -> StoreResult<Vec<FrameVersion>> {
+        self.frame_versions_where(Some((robot, station, frame_name)))
+            .await
+    }
+
+    /// Every version of every frame, by robot, station, frame name and version: drift's input.
+    pub async fn all_frame_versions(&self) -> StoreResult<Vec<FrameVersion>> {
+        self.frame_versions_where(None).await
+    }
+
+    async fn frame_versions_where(
+        &self,
+        frame: Option<(&str, &str, &str)>,
+    ) -> StoreResult<Vec<FrameVersion>> {
+        let mut q =
+            QueryBuilder::<Sqlite>::new(format!("{} WHERE 1 = 1", super::frames::FRAME_SELECT));
+        if let Some((robot, station, frame_name)) = frame {
+            q.push(" AND robot = ")
+                .push_bind(robot)
+                .push(" AND station = ")
+                .push_bind(station)
+                .push(" AND frame_name = ")
+                .push_bind(frame_name);
+        }
+        q.push(" ORDER BY robot, station, frame_name, version");
+        let rows: Vec<super::frames::FrameRow> = q.build_query_as().fetch_all(&self.pool).await?;
+        rows.into_iter().map(FrameVersion::try_from).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cursor_round_trips_and_junk_is_refused() {
+        let c = Cursor {
+            created_at: "2025-01-31T09:15:02.123Z".into(),
+            id: 42,
+        };
+        assert_eq!(Cursor::decode(&c.encode()), Some(c));
+        assert_eq!(Cursor::decode("yesterday~3"), None);
+        assert_eq!(Cursor::decode("2025-01-31T09:15:02.123Z~x"), None);
+    }
+
+    /// The plan of a history page for each single filter: read off an index, no sort, no scan
+    /// of the whole table (at 100 000 sessions a sort or a scan is what makes a page slow).
+    #[tokio::test]
+    async fn every_filter_reads_an_index_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("plan.db")).await.unwrap();
+        let text = |s: &str| Some(s.to_owned());
+        let day = NaiveDate::from_ymd_opt(2025, 1, 31);
+        let filters = [
+            HistoryFilter::default(),
+            HistoryFilter {
+                robot: text("r"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                station: text("s"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                frame_name: text("f"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                robot: text("r"),
+                station: text("s"),
+                frame_name: text("f"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                operator: text("o"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                method: text("best_fit"),
+                ..Default::default()
+            },
+            HistoryFilter {
+                outcome: Some(SessionStatus::Accepted),
+                ..Default::default()
+            },
+            HistoryFilter {
+                from: day,
+                to: day,
+                ..Default::default()
+            },
+        ];
+        let cursor = Cursor {
+            created_at: "2025-01-31T09:15:02.123Z".into(),
+            id: 42,
+        };
+        for filter in &filters {
+            let rows: Vec<(i64, i64, i64, String)> =
+                history_query("EXPLAIN QUERY PLAN ", filter, Some(&cursor), 50)
+                    .build_query_as()
+                    .fetch_all(&store.pool)
+                    .await
+                    .unwrap();
+            let plan: Vec<&str> = rows.iter().map(|r| r.3.as_str()).collect();
+            let joined = plan.join("\n");
+            assert!(!joined.contains("TEMP B-TREE"), "{filter:?}\n{joined}");
+            assert!(
+                plan.iter()
+                    .any(|p| p.starts_with("SEARCH s USING") || p.starts_with("SCAN s USING")),
+                "{filter:?}\n{joined}"
+            );
+            assert!(!plan.contains(&"SCAN s"), "{filter:?}\n{joined}");
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! `/frames/{id}`: a frame version's matrix, every vendor format with a copy button, its
+//! other versions, and the vendor files to download.
+
+use askama::Template;
+use axum::extract::{Path, State};
+use axum::http::header;
+use axum::response::{Html, IntoResponse, Response};
+
+use super::super::pages::Chrome;
+use super::super::{AppState, WebError, WebResult};
+use super::{supervisor, when};
+use crate::auth::CurrentUser;
+use crate::calib::{Formats, Vendor};
+use crate::review::{self, FrameFileKind, ReviewError};
+use crate::store::FrameVersion;
+
+struct VendorBlock {
+    name: String,
+    line: String,
+    fields: Vec<(&'static str, String)>,
+}
+
+#[derive(Template)]
+#[template(path = "frame.html")]
+struct FramePage {
+    chrome: Chrome,
+    id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+    version: i64,
+    accepted: String,
+    method: String,
+    rms: String,
+    session_id: Option<i64>,
+    matrix: Vec<Vec<String>>,
+    vendors: Vec<VendorBlock>,
+    downloads: Vec<(&'static str, &'static str)>,
+    versions: Vec<(i64, i64, String, bool)>,
+}
+
+async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
+    Ok(state
+        .store
+        .frame_version(id)
+        .await?
+        .ok_or(ReviewError::FrameNotFound(id))?)
+}
+
+/// mm and degrees to 3 decimals, metres, radians and quaternions to 6.
+fn field_value(field: &str, value: f64) -> String {
+    if field.contains("(mm)") || field.contains('°') {
+        format!("{value:.3}")
+    } else {
+        format!("{value:.6}")
+    }
+}
+
+pub async fn page(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let f = frame_version(&state, id).await?;
+    let frame = f.frame()?;
+    let formats = Formats::from_frame(&frame);
+    let versions = state
+        .store
+        .frame_versions_of(&f.robot, &f.station, &f.frame_name)
+        .await?;
+    let page = FramePage {
+        chrome: Chrome::from(&user),
+        id,
+        robot: f.robot.clone(),
+        station: f.station.clone(),
+        frame_name: f.frame_name.clone(),
+        version: f.version,
+        accepted: when(&f.accepted_at),
+        method: format!("{} · {} points", f.method, f.points),
+        rms: super::mm_or_dash(f.rms_mm),
+        session_id: f.session_id,
+        matrix: frame
+            .rows()
+            .iter()
+            .map(|row| row.iter().map(|v| format!("{v:.6}")).collect())
+            .collect(),
+        vendors: Vendor::ALL
+            .into_iter()
+            .map(|v| VendorBlock {
+                name: v.name().to_uppercase(),
+                line: formats.vendor_line(v),
+                fields: v
+                    .fields()
+                    .iter()
+                    .zip(formats.values(v))
+                    .map(|(field, value)| (*field, field_value(field, value)))
+                    .collect(),
+            })
+            .collect(),
+        downloads: FrameFileKind::ALL
+            .into_iter()
+            .map(|k| (k.name(), k.title()))
+            .collect(),
+        versions: versions
+            .iter()
+            .map(|v| (v.id, v.version, when(&v.accepted_at), v.id == id))
+            .collect(),
+    };
+    Ok(Html(page.render()?))
+}
+
+pub async fn download(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path((id, file)): Path<(i64, String)>,
+) -> WebResult<Response> {
+    supervisor(&user)?;
+    let kind = FrameFileKind::from_name(&file).ok_or_else(|| {
+        WebError::NotFound(format!(
+            "there is no download {file:?}; use one of {}",
+            FrameFileKind::ALL.map(|k| k.name()).join(", ")
+        ))
+    })?;
+    let f = frame_version(&state, id).await?;
+    let out = review::frame_file(kind, &f)?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "text/plain; charset=utf-8".to_owned()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{}\"", out.file_name),
+            ),
+        ],
+        out.body,
+    )
+        .into_response())
+}

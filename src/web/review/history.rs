@@ -1,0 +1,360 @@
+//! `/history` (filtered, keyset pages), its CSV and JSON exports, and `/history/{id}`.
+
+use askama::Template;
+use axum::extract::{Path, RawQuery, State};
+use axum::http::header;
+use axum::response::{Html, IntoResponse, Response};
+use serde::Deserialize;
+
+use super::super::pages::{Chrome, duration, mm};
+use super::super::{AppState, WebError, WebResult};
+use super::{encode, mm_or_dash, query, supervisor, when};
+use crate::auth::CurrentUser;
+use crate::review::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
+
+#[derive(Deserialize, Default)]
+#[serde(default)]
+struct PageQuery {
+    cursor: Option<String>,
+    limit: Option<i64>,
+}
+
+/// The filter form's current values (blank for "any").
+pub(super) struct FilterView {
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub operator: String,
+    pub method: String,
+    pub outcome: String,
+    pub from: String,
+    pub to: String,
+    pub robots: Vec<String>,
+    pub stations: Vec<String>,
+    pub methods: [&'static str; 3],
+    pub outcomes: [&'static str; 3],
+}
+
+impl FilterView {
+    pub fn new(state: &AppState, f: &HistoryFilter) -> Self {
+        let text = |v: &Option<String>| v.clone().unwrap_or_default();
+        let date = |d: Option<chrono::NaiveDate>| d.map(|d| d.to_string()).unwrap_or_default();
+        Self {
+            robot: text(&f.robot),
+            station: text(&f.station),
+            frame_name: text(&f.frame_name),
+            operator: text(&f.operator),
+            method: text(&f.method),
+            outcome: f.outcome.map(|o| o.as_str().to_owned()).unwrap_or_default(),
+            from: date(f.from),
+            to: date(f.to),
+            robots: state
+                .settings
+                .robots
+                .iter()
+                .map(|r| r.name.clone())
+                .collect(),
+            stations: state
+                .settings
+                .stations
+                .iter()
+                .map(|s| s.name.clone())
+                .collect(),
+            methods: ["three_point", "best_fit", "affine"],
+            outcomes: ["open", "accepted", "discarded"],
+        }
+    }
+}
+
+struct HistoryLine {
+    id: i64,
+    when: String,
+    operator: String,
+    robot: String,
+    station: String,
+    frame_name: String,
+    method: String,
+    points: i64,
+    rms: String,
+    rp_all: String,
+    run_id: Option<i64>,
+    total: String,
+    outcome: &'static str,
+}
+
+impl From<&HistoryEntry> for HistoryLine {
+    fn from(e: &HistoryEntry) -> Self {
+        let r = &e.row;
+        Self {
+            id: r.id,
+            when: when(&r.created_at),
+            operator: r.operator.clone(),
+            robot: r.robot.clone(),
+            station: r.station.clone(),
+            frame_name: r.frame_name.clone(),
+            method: r.method.clone(),
+            points: r.points,
+            rms: mm_or_dash(r.rms_mm),
+            rp_all: mm_or_dash(r.rp_all_mm),
+            run_id: r.verification_run_id,
+            total: duration(e.times.total_seconds),
+            outcome: r.outcome.as_str(),
+        }
+    }
+}
+
+#[derive(Template)]
+#[template(path = "history.html")]
+struct HistoryPage {
+    chrome: Chrome,
+    filter: FilterView,
+    show_outcome: bool,
+    lines: Vec<HistoryLine>,
+    /// The filter as a query string, for the export links.
+    query: String,
+    next: Option<String>,
+    paged: bool,
+}
+
+pub async fn page(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    RawQuery(raw): RawQuery,
+) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let filter: HistoryFilter = query(raw.as_deref())?;
+    let paging: PageQuery = query(raw.as_deref())?;
+    let cursor = paging
+        .cursor
+        .as_deref()
+        .map(|c| {
+            Cursor::decode(c).ok_or_else(|| {
+                WebError::BadRequest(format!("the page position {c:?} is not valid"))
+            })
+        })
+        .transpose()?;
+    let limit = paging.limit.unwrap_or(DEFAULT_PAGE_SIZE);
+    let page = review::history_page(&state.store, &filter, cursor.as_ref(), limit).await?;
+    let query = encode(&filter)?;
+    let next = page
+        .next
+        .map(|c| {
+            let link = [("cursor", c.encode()), ("limit", limit.to_string())];
+            Ok::<_, WebError>(format!("/history?{}&{}", query, encode(&link)?))
+        })
+        .transpose()?;
+    Ok(Html(
+        HistoryPage {
+            chrome: Chrome::from(&user),
+            filter: FilterView::new(&state, &filter),
+            show_outcome: true,
+            lines: page.entries.iter().map(HistoryLine::from).collect(),
+            query,
+            next,
+            paged: cursor.is_some(),
+        }
+        .render()?,
+    ))
+}
+
+/// `attachment` with a file name, so the browser saves the export.
+fn download(mime: &'static str, file_name: &str, body: String) -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, mime.to_owned()),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{file_name}\""),
+            ),
+        ],
+        body,
+    )
+        .into_response()
+}
+
+pub async fn csv(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    RawQuery(raw): RawQuery,
+) -> WebResult<Response> {
+    supervisor(&user)?;
+    let filter: HistoryFilter = query(raw.as_deref())?;
+    let entries = review::all_history(&state.store, &filter).await?;
+    Ok(download(
+        "text/csv; charset=utf-8",
+        "uframe-history.csv",
+        review::history_csv(&entries),
+    ))
+}
+
+pub async fn json(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    RawQuery(raw): RawQuery,
+) -> WebResult<Response> {
+    supervisor(&user)?;
+    let filter: HistoryFilter = query(raw.as_deref())?;
+    let entries = review::all_history(&state.store, &filter).await?;
+    let body = review::history_json(&filter, &entries)
+        .map_err(|e| WebError::Internal(format!("history JSON: {e}")))?;
+    Ok(download("application/json", "uframe-history.json", body))
+}
+
+struct VisitLine {
+    step: &'static str,
+    started: String,
+    ended: String,
+    time: String,
+}
+
+struct CaptureLine {
+    id: i64,
+    marker: String,
+    robot_mm: [String; 3],
+    spread: String,
+    source: &'static str,
+    by: String,
+    at: String,
+    burst: Option<String>,
+    readings: usize,
+}
+
+struct RunLine {
+    id: i64,
+    kind: String,
+    at: String,
+    status: String,
+    rp_all: String,
+    ratio: String,
+}
+
+struct QualityView {
+    rms: String,
+    max: String,
+    flatness: String,
+    points: Vec<(String, String, String)>,
+    notes: Vec<String>,
+    json: String,
+}
+
+#[derive(Template)]
+#[template(path = "history_detail.html")]
+struct DetailPage {
+    chrome: Chrome,
+    id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+    layout: String,
+    method: String,
+    operator: String,
+    created: String,
+    outcome: &'static str,
+    visits: Vec<VisitLine>,
+    total: String,
+    captures: Vec<CaptureLine>,
+    quality: Option<QualityView>,
+    runs: Vec<RunLine>,
+    frame: Option<(i64, i64)>,
+}
+
+pub async fn detail(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let d = review::session_detail(&state.store, id).await?;
+    let quality = d.quality.as_ref().map(|q| QualityView {
+        rms: mm(q.rms_mm),
+        max: mm(q.max_mm),
+        flatness: mm(q.flatness_mm),
+        points: d
+            .session
+            .markers
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let loo = q.loo_mm.as_ref().and_then(|l| l.get(i).copied().flatten());
+                (
+                    m.name.clone(),
+                    q.residuals_mm.get(i).map_or("—".into(), |v| mm(*v)),
+                    loo.map_or("—".into(), mm),
+                )
+            })
+            .collect(),
+        notes: q.notes.clone(),
+        json: d
+            .solution
+            .as_ref()
+            .map(|s| pretty(&s.result_json))
+            .unwrap_or_default(),
+    });
+    let page = DetailPage {
+        chrome: Chrome::from(&user),
+        id,
+        robot: d.session.robot.clone(),
+        station: d.session.station.clone(),
+        frame_name: d.session.frame_name.clone(),
+        layout: d.session.layout_name.clone(),
+        method: d.session.method.clone(),
+        operator: d.session.operator_name.clone(),
+        created: when(&d.session.created_at),
+        outcome: d.session.status.as_str(),
+        visits: d
+            .visits
+            .iter()
+            .map(|v| VisitLine {
+                step: v.step.title(),
+                started: when(&v.started_at),
+                ended: v.ended_at.as_deref().map_or("running".into(), when),
+                time: duration(v.seconds),
+            })
+            .collect(),
+        total: duration(d.times.total_seconds),
+        captures: d
+            .captures
+            .iter()
+            .map(|c| CaptureLine {
+                id: c.id,
+                marker: c.marker.clone(),
+                robot_mm: c.robot_mm.map(mm),
+                spread: mm_or_dash(c.spread_mm),
+                source: c.source.as_str(),
+                by: c.captured_by.clone(),
+                at: when(&c.captured_at),
+                readings: c
+                    .burst_json
+                    .as_deref()
+                    .and_then(|b| serde_json::from_str::<Vec<serde_json::Value>>(b).ok())
+                    .map_or(0, |r| r.len()),
+                burst: c.burst_json.as_deref().map(pretty),
+            })
+            .collect(),
+        quality,
+        runs: d
+            .verifications
+            .iter()
+            .map(|r| RunLine {
+                id: r.run_id,
+                kind: r.kind.clone(),
+                at: when(&r.created_at),
+                status: r.status.clone().unwrap_or_else(|| "created".into()),
+                rp_all: mm_or_dash(r.rp_all_mm),
+                ratio: r
+                    .ratio_to_reference
+                    .map_or("—".into(), |v| format!("{v:.2} × reference")),
+            })
+            .collect(),
+        frame: d.frame.as_ref().map(|f| (f.id, f.version)),
+    };
+    Ok(Html(page.render()?))
+}
+
+/// Stored JSON indented for reading; as stored when it does not parse.
+fn pretty(json: &str) -> String {
+    serde_json::from_str::<serde_json::Value>(json)
+        .ok()
+        .and_then(|v| serde_json::to_string_pretty(&v).ok())
+        .unwrap_or_else(|| json.to_owned())
+}

@@ -1,0 +1,302 @@
+//! `/times`, `/methods` and `/drift`: the figures of `review` as tables and SVG charts.
+
+use askama::Template;
+use axum::extract::{RawQuery, State};
+use axum::response::Html;
+use chrono::Utc;
+
+use super::super::pages::{Chrome, duration, mm};
+use super::super::{AppState, WebError, WebResult};
+use super::history::FilterView;
+use super::{mm_or_dash, query, supervisor, when};
+use crate::auth::CurrentUser;
+use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
+use crate::review::{self, HistoryFilter, Summary};
+
+/// A chart that cannot be drawn from stored figures is a server fault.
+fn chart_failed(e: ChartError) -> WebError {
+    WebError::Internal(e.to_string())
+}
+
+/// `m:ss ± m:ss (n = 4)`.
+fn spread(s: &Summary) -> String {
+    format!("{} ± {} (n = {})", duration(s.mean), duration(s.sd), s.n)
+}
+
+struct StepRow {
+    method: String,
+    cells: Vec<String>,
+    total: String,
+}
+
+#[derive(Template)]
+#[template(path = "times.html")]
+struct TimesPage {
+    chrome: Chrome,
+    filter: FilterView,
+    show_outcome: bool,
+    chart: Option<String>,
+    step_titles: Vec<&'static str>,
+    steps: Vec<StepRow>,
+    operators: Vec<(String, String, String)>,
+    trend: Option<String>,
+    weeks: Vec<(String, String)>,
+}
+
+pub async fn times(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    RawQuery(raw): RawQuery,
+) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let filter: HistoryFilter = query(raw.as_deref())?;
+    let report = review::times(&state.store, &filter).await?;
+    let chart = (!report.by_method.is_empty())
+        .then(|| {
+            BarChart {
+                title: "Calibration time per method (mean ± sd)".into(),
+                x_label: "method".into(),
+                y_label: "calibration time (s)".into(),
+                bars: report
+                    .by_method
+                    .iter()
+                    .map(|m| Bar {
+                        label: m.method.label(),
+                        mean: m.total_s.mean,
+                        sd: m.total_s.sd,
+                    })
+                    .collect(),
+            }
+            .svg()
+        })
+        .transpose()
+        .map_err(chart_failed)?;
+    let trend = (!report.by_week.is_empty())
+        .then(|| {
+            LineChart {
+                title: "Mean calibration time per week".into(),
+                x_label: "week (from Monday, UTC)".into(),
+                y_label: "calibration time (s)".into(),
+                x_labels: report
+                    .by_week
+                    .iter()
+                    .map(|w| w.week_start.format("%m-%d").to_string())
+                    .collect(),
+                series: vec![LineSeries {
+                    name: "mean time (s)".into(),
+                    values: report.by_week.iter().map(|w| w.total_s.mean).collect(),
+                }],
+                threshold: None,
+            }
+            .svg()
+        })
+        .transpose()
+        .map_err(chart_failed)?;
+    let step_titles = crate::session::Step::ALL
+        .iter()
+        .map(|s| s.title())
+        .collect();
+    let page = TimesPage {
+        chrome: Chrome::from(&user),
+        filter: FilterView::new(&state, &filter),
+        show_outcome: false,
+        chart,
+        step_titles,
+        steps: report
+            .by_method
+            .iter()
+            .map(|m| StepRow {
+                method: m.method.label(),
+                cells: m.steps.iter().map(|s| spread(&s.seconds)).collect(),
+                total: spread(&m.total_s),
+            })
+            .collect(),
+        operators: report
+            .by_operator
+            .iter()
+            .map(|o| (o.operator.clone(), o.method.label(), spread(&o.total_s)))
+            .collect(),
+        trend,
+        weeks: report
+            .by_week
+            .iter()
+            .map(|w| (w.week_start.to_string(), spread(&w.total_s)))
+            .collect(),
+    };
+    Ok(Html(page.render()?))
+}
+
+struct MethodLine {
+    method: String,
+    sessions: usize,
+    rms: String,
+    rp_all: String,
+    verified: usize,
+    time: String,
+}
+
+#[derive(Template)]
+#[template(path = "methods.html")]
+struct MethodsPage {
+    chrome: Chrome,
+    filter: FilterView,
+    show_outcome: bool,
+    layouts: Vec<(String, Vec<MethodLine>)>,
+}
+
+pub async fn methods(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    RawQuery(raw): RawQuery,
+) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let filter: HistoryFilter = query(raw.as_deref())?;
+    let comparison = review::methods(&state.store, &filter).await?;
+    let page = MethodsPage {
+        chrome: Chrome::from(&user),
+        filter: FilterView::new(&state, &filter),
+        show_outcome: false,
+        layouts: comparison
+            .into_iter()
+            .map(|l| {
+                let lines = l
+                    .rows
+                    .iter()
+                    .map(|r| MethodLine {
+                        method: r.method.label(),
+                        sessions: r.sessions,
+                        rms: mm_or_dash(r.mean_rms_mm),
+                        rp_all: match (r.mean_rp_all_mm, r.rp_all_sd_mm) {
+                            (Some(mean), Some(sd)) => format!("{} ± {} mm", mm(mean), mm(sd)),
+                            _ => "—".into(),
+                        },
+                        verified: r.verified,
+                        time: r.mean_time_s.map_or("—".into(), duration),
+                    })
+                    .collect();
+                (l.layout, lines)
+            })
+            .collect(),
+    };
+    Ok(Html(page.render()?))
+}
+
+struct VersionLine {
+    id: i64,
+    version: i64,
+    accepted: String,
+    method: String,
+    moved: String,
+    turned: String,
+    jump: bool,
+}
+
+struct FrameBlock {
+    robot: String,
+    station: String,
+    frame_name: String,
+    active_id: i64,
+    age: String,
+    due: Vec<String>,
+    versions: Vec<VersionLine>,
+    charts: Vec<String>,
+}
+
+#[derive(Template)]
+#[template(path = "drift.html")]
+struct DriftPage {
+    chrome: Chrome,
+    translation_mm: String,
+    rotation_deg: String,
+    max_age_days: u32,
+    frames: Vec<FrameBlock>,
+}
+
+pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
+    supervisor(&user)?;
+    let t = &state.settings.thresholds;
+    let report = review::drift(&state.store, t, Utc::now()).await?;
+    let mut frames = Vec::with_capacity(report.len());
+    for f in report {
+        let changed: Vec<_> = f
+            .versions
+            .iter()
+            .filter_map(|v| v.change.map(|c| (v, c)))
+            .collect();
+        let mut charts = Vec::new();
+        if !changed.is_empty() {
+            let x_labels: Vec<String> = changed
+                .iter()
+                .map(|(v, _)| format!("v{} {}", v.version, v.accepted_at.get(..10).unwrap_or("")))
+                .collect();
+            let chart = |title: &str, unit: &str, values: Vec<f64>, limit: f64| LineChart {
+                title: format!("{} · {}: {title}", f.robot, f.frame_name),
+                x_label: "version".into(),
+                y_label: format!("change from previous version ({unit})"),
+                x_labels: x_labels.clone(),
+                series: vec![LineSeries {
+                    name: format!("{title} ({unit})"),
+                    values,
+                }],
+                threshold: Some(Threshold {
+                    value: limit,
+                    label: format!("moved or bumped above {limit} {unit}"),
+                }),
+            };
+            charts.push(
+                chart(
+                    "translation",
+                    "mm",
+                    changed.iter().map(|(_, c)| c.translation_mm).collect(),
+                    t.drift_translation_mm,
+                )
+                .svg()
+                .map_err(chart_failed)?,
+            );
+            charts.push(
+                chart(
+                    "rotation",
+                    "°",
+                    changed.iter().map(|(_, c)| c.rotation_deg).collect(),
+                    t.drift_rotation_deg,
+                )
+                .svg()
+                .map_err(chart_failed)?,
+            );
+        }
+        frames.push(FrameBlock {
+            active_id: f.versions.last().map_or(0, |v| v.frame_version_id),
+            age: format!("{:.0} days", f.active_age_days.floor()),
+            due: f.due.iter().map(|d| d.text()).collect(),
+            versions: f
+                .versions
+                .iter()
+                .map(|v| VersionLine {
+                    id: v.frame_version_id,
+                    version: v.version,
+                    accepted: when(&v.accepted_at),
+                    method: format!("{} · {} points", v.method, v.points),
+                    moved: v
+                        .change
+                        .map_or("—".into(), |c| format!("{} mm", mm(c.translation_mm))),
+                    turned: v
+                        .change
+                        .map_or("—".into(), |c| format!("{:.3}°", c.rotation_deg)),
+                    jump: v.jump,
+                })
+                .collect(),
+            robot: f.robot,
+            station: f.station,
+            frame_name: f.frame_name,
+            charts,
+        });
+    }
+    let page = DriftPage {
+        chrome: Chrome::from(&user),
+        translation_mm: mm(t.drift_translation_mm),
+        rotation_deg: format!("{:.3}", t.drift_rotation_deg),
+        max_age_days: t.max_frame_age_days,
+        frames,
+    };
+    Ok(Html(page.render()?))
+}
