@@ -3,26 +3,28 @@ use serde::{Deserialize, Serialize};
 use crate::calib::{self, CalibError, Formats, Frame, Limits, Method, Point, Quality, Solution};
 
 /// `{"method": ..., "points": [{"name", "user": [x, y, z], "robot": [x, y, z]}, ...]}`, mm.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolveRequest {
     pub method: Method,
     pub points: Vec<PointInput>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PointInput {
     pub name: String,
     /// The marker in the user frame, mm; may be left out for `three_point` (origin, +X, XY).
     #[serde(default)]
+    #[schema(min_items = 3, max_items = 3)]
     pub user: Option<[f64; 3]>,
     /// The captured robot position, mm.
+    #[schema(min_items = 3, max_items = 3)]
     pub robot: [f64; 3],
 }
 
 /// The frame, its quality and every vendor format.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SolveResponse {
     pub method: Method,
     pub frame: Frame,
@@ -33,7 +35,7 @@ pub struct SolveResponse {
     pub affine: Option<AffineReport>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct AffineReport {
     /// [A | b] as a homogeneous 4 × 4 matrix, row-major; `frame` is the nearest rigid frame.
     pub matrix: [[f64; 4]; 4],
