@@ -9,6 +9,7 @@ pub mod config;
 pub mod contract;
 pub mod fleet;
 pub mod layouts;
+pub mod review;
 pub mod robot;
 pub mod session;
 pub mod store;

@@ -10,6 +10,7 @@ mod auth_sessions;
 mod calib_sessions;
 mod captures;
 mod frames;
+mod history;
 mod idempotency;
 mod layouts;
 mod users;
@@ -29,6 +30,9 @@ pub use auth_sessions::AuthSession;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
+pub use history::{
+    CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, VerificationSummary,
+};
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use users::User;
 pub use verifications::{

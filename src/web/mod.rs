@@ -11,6 +11,7 @@ mod layouts;
 mod live;
 mod login;
 mod pages;
+mod review;
 mod static_files;
 mod verification;
 mod wizard;
@@ -108,6 +109,7 @@ pub fn router(state: AppState) -> Router {
         ));
     // The API has its own body limit, whose refusal is a problem+json 413.
     let web = pages
+        .merge(review::routes())
         .merge(live)
         .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES));
     web.merge(api::router(&state))
