@@ -171,6 +171,20 @@ async fn a_reference_run_measures_the_simulators_repeatability_and_keeps_its_dat
     let after = browser.get("/robots/sim-1/reference").await;
     assert_eq!(testid(&after.html, "reference-date"), today);
     assert_eq!(mm_of(testid(&after.html, "reference-rp")), rp_all);
+
+    // From now on the wizard's verdict compares with the measured reference, and says so.
+    let next = browser.start_session("iso5-close", "table-B").await;
+    browser.action(next, "placement").await;
+    for marker in FIVE {
+        browser.guide_and_capture(next, marker, marker).await;
+    }
+    let result = browser.action(next, "finish").await;
+    assert_eq!(mm_of(testid(&result.html, "reference-rp")), rp_all);
+    let source = testid(&result.html, "reference-source");
+    assert_eq!(
+        source,
+        format!("(measured by reference run #{id} on {today})")
+    );
     server.stop().await.unwrap();
 }
 
@@ -226,6 +240,15 @@ async fn a_frame_fixed_verification_shows_its_figures_next_to_the_reference() {
         done.html
     );
     assert!(done.html.contains(&format!("/verifications/{id}")));
+    // And so does the frame's page.
+    let frame_page = browser.get(&format!("/frames/{frame}")).await;
+    assert_eq!(frame_page.status, StatusCode::OK, "{}", frame_page.html);
+    assert!(
+        frame_page.html.contains("data-testid=\"verified\""),
+        "{}",
+        frame_page.html
+    );
+    assert!(frame_page.html.contains(&format!("/verifications/{id}")));
 
     // A hold-out check on a marker the fit has not seen, guided by the simulator.
     let csrf = browser.csrf().await;

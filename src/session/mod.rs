@@ -85,7 +85,11 @@ pub struct SessionResult {
     /// moved from it.
     pub previous: Option<(FrameVersion, calib::FrameDelta)>,
     pub times: StepTimes,
+    /// The repeatability the verdict compares with, mm: the robot's newest reference run, or
+    /// its configured value while it has none.
     pub reference_rp_mm: f64,
+    /// Where `reference_rp_mm` comes from, in words for the result screen.
+    pub reference_source: String,
 }
 
 impl<'a> Context<'a> {
@@ -294,7 +298,21 @@ impl<'a> Context<'a> {
         let solution = self.solve(&state)?;
         let session = &state.session;
         let robot = self.robot(&session.robot)?;
-        let reference_rp_mm = robot.settings.reference_rp_mm;
+        let (reference_rp_mm, reference_source) =
+            match self.store.latest_reference_run(&session.robot).await? {
+                Some((run, result)) => (
+                    result.rp_all_mm,
+                    format!(
+                        "measured by reference run #{} on {}",
+                        run.id,
+                        date_of(&result.computed_at)
+                    ),
+                ),
+                None => (
+                    robot.settings.reference_rp_mm,
+                    "configured value: no reference run yet".to_string(),
+                ),
+            };
         let verdict = Verdict::new(
             &solution,
             &state.analysis,
@@ -320,6 +338,7 @@ impl<'a> Context<'a> {
             previous,
             times,
             reference_rp_mm,
+            reference_source,
         })
     }
 
@@ -444,4 +463,9 @@ fn is_valid_frame_name(name: &str) -> bool {
 /// The fitted points of a session, for callers that show them (result drawing).
 pub fn fitted_points(state: &SessionState) -> Vec<Point> {
     analysis::points(&state.session.markers, &state.captures)
+}
+
+/// The day of an RFC 3339 timestamp (`2026-12-13T09:15:02.123Z` → `2026-12-13`).
+fn date_of(timestamp: &str) -> &str {
+    timestamp.split('T').next().unwrap_or(timestamp)
 }

@@ -37,6 +37,8 @@ struct FramePage {
     vendors: Vec<VendorBlock>,
     downloads: Vec<(&'static str, &'static str)>,
     versions: Vec<(i64, i64, String, bool)>,
+    /// The newest completed verification: run id, RP_all (mm), ratio to the reference, date.
+    verified: Option<(i64, String, String, String)>,
 }
 
 async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
@@ -77,6 +79,17 @@ pub async fn page(
         frame_name: f.frame_name.clone(),
         version: f.version,
         accepted: when(&f.accepted_at),
+        verified: state.store.latest_frame_verification(id).await?.map(|v| {
+            let ratio = v
+                .ratio_to_reference
+                .map_or("—".into(), |r| format!("{r:.2}"));
+            (
+                v.run_id,
+                format!("{:.2}", v.rp_all_mm),
+                ratio,
+                when(&v.computed_at),
+            )
+        }),
         method: format!("{} · {} points", f.method, f.points),
         rms: super::mm_or_dash(f.rms_mm),
         session_id: f.session_id,

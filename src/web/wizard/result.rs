@@ -46,6 +46,7 @@ struct ResultPage {
     max: String,
     flatness: String,
     reference_rp: String,
+    reference_source: String,
     outlier: Option<String>,
     notes: Vec<String>,
     moved: Option<(i64, String, String)>,
@@ -153,6 +154,7 @@ pub async fn page(
         max: mm(quality.max_mm),
         flatness: mm(quality.flatness_mm),
         reference_rp: mm(result.reference_rp_mm),
+        reference_source: result.reference_source.clone(),
         outlier,
         notes: quality.notes.clone(),
         moved: result.previous.as_ref().map(|(frame, delta)| {
