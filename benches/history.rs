@@ -3,7 +3,8 @@
 //! step visits each), then times the first page, filtered pages, a deep cursor page, the
 //! full CSV export and the times report. Prints the median and the slowest of several runs.
 //!
-//! `cargo bench --bench history` (`-- 20000` seeds fewer sessions).
+//! `cargo bench --bench history` (`-- 20000` seeds fewer sessions; under `cargo test` it seeds
+//! 2 000, as a smoke test).
 
 use std::future::Future;
 use std::time::{Duration, Instant};
@@ -17,10 +18,12 @@ const STATIONS: [&str; 3] = ["station-1", "station-2", "station-3"];
 const PAGE: i64 = 50;
 
 fn main() {
+    // `cargo bench` passes --bench; `cargo test --all-targets` runs this as a quick smoke test.
+    let benching = std::env::args().any(|a| a == "--bench");
     let sessions: usize = std::env::args()
         .skip(1)
         .find_map(|a| a.parse().ok())
-        .unwrap_or(100_000);
+        .unwrap_or(if benching { 100_000 } else { 2_000 });
     let runtime = tokio::runtime::Runtime::new().expect("a tokio runtime");
     runtime.block_on(run(sessions));
 }
@@ -166,7 +169,8 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
         // A cheap deterministic spread of robots, operators, methods and outcomes.
         let h = i.wrapping_mul(2_654_435_761) % 1_000_003;
         let (robot, station, frame) = (h % 4, (h / 4) % 3, (h / 12) % 3);
-        let three_point = h % 5 < 2;
+        // Independent of the operator (h % 20), so every operator has both methods.
+        let three_point = (h / 20) % 5 < 2;
         let status = match h % 10 {
             0..=6 => "accepted",
             7 | 8 => "discarded",
