@@ -60,3 +60,12 @@ pub fn duration(seconds: f64) -> String {
     let total = seconds.round().max(0.0) as u64;
     format!("{}:{:02}", total / 60, total % 60)
 }
+
+/// A vendor pose value: mm and degrees to 3 decimals; metres, radians and quaternions to 6.
+pub fn vendor_value(field: &str, value: f64) -> String {
+    if field.contains("(mm)") || field.contains('°') {
+        format!("{value:.3}")
+    } else {
+        format!("{value:.6}")
+    }
+}

@@ -49,15 +49,6 @@ async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
         .ok_or(ReviewError::FrameNotFound(id))?)
 }
 
-/// mm and degrees to 3 decimals, metres, radians and quaternions to 6.
-fn field_value(field: &str, value: f64) -> String {
-    if field.contains("(mm)") || field.contains('°') {
-        format!("{value:.3}")
-    } else {
-        format!("{value:.6}")
-    }
-}
-
 pub async fn page(
     State(state): State<AppState>,
     user: CurrentUser,
@@ -107,7 +98,7 @@ pub async fn page(
                     .fields()
                     .iter()
                     .zip(formats.values(v))
-                    .map(|(field, value)| (*field, field_value(field, value)))
+                    .map(|(field, value)| (*field, super::super::pages::vendor_value(field, value)))
                     .collect(),
             })
             .collect(),

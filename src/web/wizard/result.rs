@@ -65,15 +65,6 @@ fn vendor_for(brand: Brand) -> Vendor {
     }
 }
 
-/// Vendor values: metres and radians to 6 decimals, mm and degrees to 3, quaternions to 6.
-fn vendor_value(field: &str, value: f64) -> String {
-    if field.contains("(mm)") || field.contains('°') {
-        format!("{value:.3}")
-    } else {
-        format!("{value:.6}")
-    }
-}
-
 pub async fn page(
     State(state): State<AppState>,
     user: CurrentUser,
@@ -136,7 +127,7 @@ pub async fn page(
                 .fields()
                 .iter()
                 .zip(values)
-                .map(|(field, value)| (*field, vendor_value(field, value)))
+                .map(|(field, value)| (*field, super::super::pages::vendor_value(field, value)))
                 .collect(),
         },
         drawing,
