@@ -3,7 +3,8 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use crate::config::{BackendKind, RobotSettings, Settings};
+use crate::config::{RobotSettings, Settings};
+use crate::robot::ros::RosRobot;
 use crate::robot::sim::{SimConfig, SimRobot};
 use crate::robot::{RobotBackend, RobotError};
 
@@ -30,14 +31,21 @@ impl Fleet {
         }
     }
 
-    /// Builds every configured robot's backend.
+    /// Builds every configured robot's backend; ROS robots start connecting in the background
+    /// (a Tokio runtime must be running).
     pub fn from_settings(settings: &Settings) -> Result<Self, RobotError> {
         let robots = settings
             .robots
             .iter()
             .map(|robot| {
-                let backend: Arc<dyn RobotBackend> = match robot.backend {
-                    BackendKind::Sim => Arc::new(SimRobot::new(SimConfig {
+                let ros = robot.ros_config().map_err(|e| RobotError::Invalid {
+                    robot: robot.name.clone(),
+                    message: e.to_string(),
+                })?;
+                // Only simulator robots have no ROS configuration.
+                let backend: Arc<dyn RobotBackend> = match ros {
+                    Some(ros) => Arc::new(RosRobot::connect(ros)),
+                    None => Arc::new(SimRobot::new(SimConfig {
                         name: robot.name.clone(),
                         ..robot.sim.clone()
                     })?),

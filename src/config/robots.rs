@@ -3,7 +3,12 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ConfigError, invalid};
+use crate::robot::ros::config::validate_topic;
+use crate::robot::ros::{RosConfig, RosTransport, RosTuning};
 use crate::robot::sim::SimConfig;
+
+/// ROS's own default master.
+const DEFAULT_MASTER_URI: &str = "http://127.0.0.1:11311";
 
 /// The vendor whose frame format the result screen shows for this robot.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, utoipa::ToSchema)]
@@ -22,6 +27,10 @@ pub enum BackendKind {
     /// The built-in simulator (`[robots.sim]` holds its settings).
     #[default]
     Sim,
+    /// Native ROS 1 through the ROS master at `master_uri`.
+    Ros1,
+    /// rosbridge v2 over the websocket at `url`.
+    Rosbridge,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -39,6 +48,20 @@ pub struct RobotSettings {
     /// The robot's own positioning repeatability (mm) until a reference run measures it.
     #[serde(default = "default_reference_rp_mm")]
     pub reference_rp_mm: f64,
+    /// ROS 1 master (`backend = "ros1"`), e.g. `http://127.0.0.1:11311`.
+    pub master_uri: Option<String>,
+    /// rosbridge websocket (`backend = "rosbridge"`), e.g. `ws://127.0.0.1:9090`.
+    pub url: Option<String>,
+    /// ROS backends: `geometry_msgs/PoseStamped`, the TCP in the robot base frame (metres).
+    pub pose_topic: Option<String>,
+    /// ROS backends: `geometry_msgs/PoseStamped` motion targets; without it uframe cannot move
+    /// the robot.
+    pub goal_topic: Option<String>,
+    /// ROS backends: `std_msgs/Float64`, the probe reading along the tool axis (metres).
+    pub probe_topic: Option<String>,
+    /// ROS timings and tolerances (`[robots.ros]`); their defaults when absent.
+    #[serde(default)]
+    pub ros: RosTuning,
 }
 
 fn default_brand() -> Brand {
@@ -58,7 +81,79 @@ impl RobotSettings {
             backend: BackendKind::Sim,
             sim: SimConfig::default(),
             reference_rp_mm: default_reference_rp_mm(),
+            master_uri: None,
+            url: None,
+            pose_topic: None,
+            goal_topic: None,
+            probe_topic: None,
+            ros: RosTuning::default(),
         }
+    }
+
+    /// The ROS backend's configuration of a `ros1` or `rosbridge` robot; `None` for others.
+    pub fn ros_config(&self) -> Result<Option<RosConfig>, ConfigError> {
+        let fail = |key: &str, message: String| {
+            invalid(
+                &format!("robots.{key}"),
+                format!("robot {}: {message}", self.name),
+            )
+        };
+        let transport = match self.backend {
+            BackendKind::Sim => return Ok(None),
+            BackendKind::Ros1 => RosTransport::Ros1 {
+                master_uri: self
+                    .master_uri
+                    .clone()
+                    .unwrap_or_else(|| DEFAULT_MASTER_URI.into()),
+            },
+            BackendKind::Rosbridge => RosTransport::Rosbridge {
+                url: self.url.clone().ok_or_else(|| {
+                    fail(
+                        "url",
+                        "a rosbridge robot needs url = \"ws://host:9090\"".into(),
+                    )
+                })?,
+            },
+        };
+        match &transport {
+            RosTransport::Ros1 { master_uri } if !master_uri.starts_with("http://") => {
+                return Err(fail(
+                    "master_uri",
+                    format!("{master_uri:?} is not an http:// URI like {DEFAULT_MASTER_URI}"),
+                ));
+            }
+            RosTransport::Rosbridge { url }
+                if !(url.starts_with("ws://") || url.starts_with("wss://")) =>
+            {
+                return Err(fail("url", format!("{url:?} is not a ws:// or wss:// URL")));
+            }
+            _ => {}
+        }
+        let pose_topic = self.pose_topic.clone().ok_or_else(|| {
+            fail(
+                "pose_topic",
+                "a ROS robot needs pose_topic (geometry_msgs/PoseStamped of the TCP)".into(),
+            )
+        })?;
+        let topics = [
+            ("pose_topic", Some(&pose_topic)),
+            ("goal_topic", self.goal_topic.as_ref()),
+            ("probe_topic", self.probe_topic.as_ref()),
+        ];
+        for (key, topic) in topics {
+            if let Some(topic) = topic {
+                validate_topic(key, topic).map_err(|m| fail(key, m))?;
+            }
+        }
+        self.ros.validate().map_err(|m| fail("ros", m))?;
+        Ok(Some(RosConfig {
+            name: self.name.clone(),
+            transport,
+            pose_topic,
+            goal_topic: self.goal_topic.clone(),
+            probe_topic: self.probe_topic.clone(),
+            tuning: self.ros.clone(),
+        }))
     }
 
     pub(super) fn validate(&self) -> Result<(), ConfigError> {
@@ -71,6 +166,7 @@ impl RobotSettings {
                 ),
             ));
         }
+        self.ros_config()?;
         self.sim
             .validate()
             .map_err(|message| invalid("robots.sim", format!("robot {}: {message}", self.name)))

@@ -4,6 +4,7 @@
 //!
 //! Positions are in the robot base frame, in millimetres; orientations are unit quaternions.
 
+pub mod ros;
 pub mod sim;
 
 use std::time::SystemTime;
@@ -82,6 +83,43 @@ pub struct Capture {
     pub spread_mm: f64,
     /// Every reading of the burst, kept for the record.
     pub readings: Vec<TcpReading>,
+}
+
+impl Capture {
+    /// Averages a burst of readings. Refuses it as [`RobotError::Moving`] when the robot moved
+    /// during it or its readings spread more than `burst` allows; every backend captures
+    /// through this, so "still" means the same on the simulator and on a real robot.
+    pub fn from_burst(
+        robot: &str,
+        readings: Vec<TcpReading>,
+        saw_motion: bool,
+        burst: &BurstSpec,
+    ) -> Result<Self, RobotError> {
+        if readings.is_empty() {
+            return Err(RobotError::Invalid {
+                robot: robot.to_string(),
+                message: "a capture needs at least one reading".into(),
+            });
+        }
+        let mean =
+            readings.iter().map(|r| r.position_mm).sum::<Vector3<f64>>() / readings.len() as f64;
+        let spread_mm = readings
+            .iter()
+            .map(|r| (r.position_mm - mean).norm())
+            .fold(0.0, f64::max);
+        if saw_motion || spread_mm > burst.max_spread_mm {
+            return Err(RobotError::Moving {
+                robot: robot.to_string(),
+                spread_mm,
+                limit_mm: burst.max_spread_mm,
+            });
+        }
+        Ok(Self {
+            position_mm: mean,
+            spread_mm,
+            readings,
+        })
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -359,24 +359,7 @@ impl RobotBackend for SimRobot {
             let position = inner.live_reported(now) + inner.noise.normal3(&sigma);
             readings.push(reading(position));
         }
-        let mean =
-            readings.iter().map(|r| r.position_mm).sum::<Vector3<f64>>() / readings.len() as f64;
-        let spread = readings
-            .iter()
-            .map(|r| (r.position_mm - mean).norm())
-            .fold(0.0, f64::max);
-        if saw_motion || spread > burst.max_spread_mm {
-            return Err(RobotError::Moving {
-                robot: self.config.name.clone(),
-                spread_mm: spread,
-                limit_mm: burst.max_spread_mm,
-            });
-        }
-        Ok(Capture {
-            position_mm: mean,
-            spread_mm: spread,
-            readings,
-        })
+        Capture::from_burst(&self.config.name, readings, saw_motion, &burst)
     }
 
     async fn move_linear(

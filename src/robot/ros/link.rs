@@ -1,0 +1,316 @@
+//! The connection to a ROS robot, written once against roslibrust's generic topic traits.
+//!
+//! One task per robot owns the node handle (dropping it would shut the ROS node down), keeps
+//! the connection up, and reconnects with backoff when it fails. Each subscription drains in
+//! its own task into a "latest value" channel, so a slow reader never stalls the stream and
+//! a `Lagged` error is only a warning. Motion goals are re-sent until the pose shows the robot
+//! took them, because the first message on a new ROS connection can be lost.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use nalgebra::{UnitQuaternion, Vector3};
+use roslibrust::{Publish, RosMessageType, Subscribe, TopicProvider};
+use tokio::sync::watch;
+use tokio::task::JoinSet;
+
+use super::config::RosConfig;
+use super::convert;
+use super::msgs::{geometry_msgs, std_msgs};
+use super::transport::Transport;
+use crate::robot::{ConnectionState, RobotState, TcpReading};
+
+/// How far back the pose history reaches when deciding whether the robot moves.
+const STILL_WINDOW: Duration = Duration::from_millis(250);
+/// How often the link checks staleness and re-sends goals.
+const TICK: Duration = Duration::from_millis(100);
+/// A failing subscription is retried after this pause rather than in a busy loop.
+const ERROR_PAUSE: Duration = Duration::from_millis(20);
+/// Repeated warnings of one kind are logged at most this often.
+const WARN_EVERY: Duration = Duration::from_secs(5);
+
+/// The latest TCP pose, with when it arrived.
+#[derive(Clone, Debug)]
+pub struct PoseSample {
+    pub reading: TcpReading,
+    pub received: Instant,
+    /// The pose moved more than the still tolerance over the last 0.25 s.
+    pub moving: bool,
+}
+
+/// The latest probe reading, mm, with when it arrived.
+#[derive(Clone, Copy, Debug)]
+pub struct ProbeSample {
+    pub mm: f64,
+    pub received: Instant,
+}
+
+/// The motion goal in force, if any.
+#[derive(Clone, Debug)]
+pub struct Goal {
+    pub id: u64,
+    pub target_mm: Vector3<f64>,
+    pub orientation: UnitQuaternion<f64>,
+    /// The pose shows the robot took the goal: it is not re-sent any more.
+    pub taken: bool,
+}
+
+/// What the backend and the link share: the link writes the readings, the backend the goal.
+pub struct Shared {
+    pub config: RosConfig,
+    pub state: watch::Sender<RobotState>,
+    pub pose: watch::Sender<Option<PoseSample>>,
+    pub probe: watch::Sender<Option<ProbeSample>>,
+    pub goal: watch::Sender<Option<Goal>>,
+}
+
+impl Shared {
+    pub fn new(config: RosConfig) -> Self {
+        let reason = format!("connecting to {}", config.transport.describe());
+        Self {
+            config,
+            state: watch::Sender::new(RobotState {
+                connection: ConnectionState::Lost { reason },
+                tcp: None,
+                moving: false,
+            }),
+            pose: watch::Sender::new(None),
+            probe: watch::Sender::new(None),
+            goal: watch::Sender::new(None),
+        }
+    }
+
+    fn set_connection(&self, connection: ConnectionState) {
+        self.state.send_if_modified(|state| {
+            let changed = state.connection != connection;
+            state.connection = connection.clone();
+            changed
+        });
+    }
+}
+
+/// Keeps the robot connected for as long as the backend lives (the backend aborts it).
+pub async fn run<T: Transport>(transport: T, shared: Arc<Shared>) {
+    let tuning = shared.config.tuning.clone();
+    let mut attempt = 0;
+    loop {
+        let connected = tokio::time::timeout(tuning.connect_timeout(), transport.connect()).await;
+        let reason = match connected {
+            Err(_) => format!(
+                "{} did not answer within {:.1} s",
+                shared.config.transport.describe(),
+                tuning.connect_timeout_s
+            ),
+            Ok(Err(reason)) => reason,
+            Ok(Ok(ros)) => {
+                let (reason, had_poses) = serve(&ros, &shared).await;
+                if had_poses {
+                    attempt = 0;
+                }
+                reason
+            }
+        };
+        attempt += 1;
+        tracing::warn!(robot = %shared.config.name, attempt, %reason, "ROS link down; retrying");
+        shared.set_connection(ConnectionState::Reconnecting {
+            attempt,
+            reason: reason.clone(),
+        });
+        tokio::time::sleep(tuning.backoff(attempt)).await;
+    }
+}
+
+/// Serves one connection until it fails; returns why, and whether any pose arrived.
+async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool) {
+    let config = &shared.config;
+    let tuning = &config.tuning;
+    let mut drains = JoinSet::new();
+
+    let poses =
+        match subscribe::<R, geometry_msgs::PoseStamped>(ros, shared, &config.pose_topic).await {
+            Ok(subscriber) => subscriber,
+            Err(reason) => return (reason, false),
+        };
+    let pose_shared = shared.clone();
+    let mut history = VecDeque::new();
+    drains.spawn(drain(
+        poses,
+        shared.clone(),
+        config.pose_topic.clone(),
+        move |msg| record_pose(&pose_shared, &mut history, &msg),
+    ));
+
+    if let Some(topic) = &config.probe_topic {
+        let probes = match subscribe::<R, std_msgs::Float64>(ros, shared, topic).await {
+            Ok(subscriber) => subscriber,
+            Err(reason) => return (reason, false),
+        };
+        let probe_shared = shared.clone();
+        drains.spawn(drain(probes, shared.clone(), topic.clone(), move |msg| {
+            probe_shared.probe.send_replace(Some(ProbeSample {
+                mm: convert::probe_from_msg(&msg),
+                received: Instant::now(),
+            }));
+            Ok(())
+        }));
+    }
+
+    let goals = match &config.goal_topic {
+        Some(topic) => {
+            let advertised = tokio::time::timeout(
+                tuning.connect_timeout(),
+                ros.advertise::<geometry_msgs::PoseStamped>(topic.as_str()),
+            )
+            .await;
+            match advertised {
+                Ok(Ok(publisher)) => Some((publisher, topic)),
+                Ok(Err(e)) => return (format!("cannot advertise {topic}: {e}"), false),
+                Err(_) => return (format!("advertising {topic} timed out"), false),
+            }
+        }
+        None => None,
+    };
+
+    let linked_at = Instant::now();
+    let mut goal_changes = shared.goal.subscribe();
+    let mut sent: Option<(u64, Instant)> = None;
+    let mut seq = 0u32;
+    let mut ticker = tokio::time::interval(TICK);
+    loop {
+        tokio::select! {
+            _ = ticker.tick() => {}
+            _ = goal_changes.changed() => {}
+        }
+        // Only poses of this connection count: an old one says nothing about the link now.
+        let last_pose = shared
+            .pose
+            .borrow()
+            .as_ref()
+            .map(|p| p.received)
+            .filter(|at| *at >= linked_at);
+        let silent_for = last_pose.unwrap_or(linked_at).elapsed();
+        if silent_for > tuning.reconnect_after() {
+            return (
+                format!(
+                    "no pose on {} for {:.1} s: is the robot's driver running and publishing \
+                     geometry_msgs/PoseStamped there?",
+                    config.pose_topic,
+                    silent_for.as_secs_f64()
+                ),
+                last_pose.is_some(),
+            );
+        }
+        if silent_for > tuning.max_pose_age() {
+            shared.set_connection(ConnectionState::Lost {
+                reason: format!(
+                    "no pose on {} for {:.1} s",
+                    config.pose_topic,
+                    silent_for.as_secs_f64()
+                ),
+            });
+        }
+
+        let goal = shared.goal.borrow().clone();
+        if let (Some((publisher, topic)), Some(goal)) = (&goals, goal) {
+            let due = match sent {
+                Some((id, at)) => id != goal.id || at.elapsed() >= tuning.goal_resend(),
+                None => true,
+            };
+            if !goal.taken && due {
+                seq = seq.wrapping_add(1);
+                let msg =
+                    convert::goal_msg(&goal.target_mm, &goal.orientation, &tuning.base_frame, seq);
+                if let Err(e) = publisher.publish(&msg).await {
+                    tracing::warn!(robot = %config.name, %topic, error = %e, "publishing a motion goal failed; will re-send");
+                }
+                sent = Some((goal.id, Instant::now()));
+            }
+        }
+    }
+}
+
+async fn subscribe<R: TopicProvider, M: RosMessageType>(
+    ros: &R,
+    shared: &Shared,
+    topic: &str,
+) -> Result<R::Subscriber<M>, String> {
+    match tokio::time::timeout(
+        shared.config.tuning.connect_timeout(),
+        ros.subscribe::<M>(topic),
+    )
+    .await
+    {
+        Ok(Ok(subscriber)) => Ok(subscriber),
+        Ok(Err(e)) => Err(format!("cannot subscribe to {topic}: {e}")),
+        Err(_) => Err(format!("subscribing to {topic} timed out")),
+    }
+}
+
+/// Reads a subscription for as long as the connection lives, handing each message to
+/// `accept`. Errors (a lagging reader, a message that does not decode) are warnings.
+async fn drain<M, S, F>(mut subscriber: S, shared: Arc<Shared>, topic: String, mut accept: F)
+where
+    M: RosMessageType,
+    S: Subscribe<M>,
+    F: FnMut(M) -> Result<(), String>,
+{
+    let mut last_warning: Option<Instant> = None;
+    let mut warn = |what: String| {
+        if last_warning.is_none_or(|at| at.elapsed() >= WARN_EVERY) {
+            tracing::warn!(robot = %shared.config.name, %topic, "{what}; reading on");
+            last_warning = Some(Instant::now());
+        }
+    };
+    loop {
+        match subscriber.next().await {
+            Ok(msg) => {
+                if let Err(why) = accept(msg) {
+                    warn(format!("ignored a message: {why}"));
+                }
+            }
+            Err(e) => {
+                warn(format!("subscription error: {e}"));
+                tokio::time::sleep(ERROR_PAUSE).await;
+            }
+        }
+    }
+}
+
+/// Stores a pose as the latest one and updates the live state: connected, where, moving.
+fn record_pose(
+    shared: &Shared,
+    history: &mut VecDeque<(Instant, Vector3<f64>)>,
+    msg: &geometry_msgs::PoseStamped,
+) -> Result<(), String> {
+    let (position_mm, orientation) = convert::pose_from_msg(msg)?;
+    let now = Instant::now();
+    while history
+        .front()
+        .is_some_and(|(at, _)| now.duration_since(*at) > STILL_WINDOW)
+    {
+        history.pop_front();
+    }
+    history.push_back((now, position_mm));
+    let tolerance = shared.config.tuning.still_tolerance_mm;
+    let moving = history
+        .iter()
+        .any(|(_, p)| (p - position_mm).norm() > tolerance);
+    // Reception time, not the header stamp: the robot's clock need not agree with ours.
+    let reading = TcpReading {
+        position_mm,
+        orientation,
+        at: SystemTime::now(),
+    };
+    shared.pose.send_replace(Some(PoseSample {
+        reading: reading.clone(),
+        received: now,
+        moving,
+    }));
+    shared.state.send_modify(|state| {
+        state.connection = ConnectionState::Connected;
+        state.tcp = Some(reading);
+        state.moving = moving;
+    });
+    Ok(())
+}

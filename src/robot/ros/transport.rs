@@ -1,0 +1,100 @@
+//! The two ways to reach a ROS robot. Both give a roslibrust [`TopicProvider`], and the link
+//! (`link.rs`) is written once against that trait; tests plug in roslibrust's mock.
+
+use std::future::Future;
+
+use roslibrust::TopicProvider;
+
+use super::config::{RosConfig, RosTransport};
+
+/// Something that can open a connection to the ROS graph.
+pub trait Transport: Send + Sync + 'static {
+    /// The node handle. The link keeps it for as long as the connection lives: dropping the
+    /// last handle shuts the ROS node down.
+    type Ros: TopicProvider + Send + Sync + 'static;
+
+    /// Connects once. The caller bounds it with the configured timeout.
+    fn connect(&self) -> impl Future<Output = Result<Self::Ros, String>> + Send;
+}
+
+/// Native ROS 1: registers a node with the ROS master and talks TCPROS to the publishers.
+pub struct Ros1 {
+    pub master_uri: String,
+    pub node_name: String,
+}
+
+impl Transport for Ros1 {
+    type Ros = roslibrust::ros1::NodeHandle;
+
+    async fn connect(&self) -> Result<Self::Ros, String> {
+        roslibrust::ros1::NodeHandle::new(&self.master_uri, &self.node_name)
+            .await
+            .map_err(|e| {
+                format!(
+                    "the ROS master at {} refused the node: {e}",
+                    self.master_uri
+                )
+            })
+    }
+}
+
+/// rosbridge v2 over a websocket.
+pub struct Rosbridge {
+    pub url: String,
+    /// roslibrust's client would otherwise wait for ever on a server that does not answer.
+    pub timeout: std::time::Duration,
+}
+
+impl Transport for Rosbridge {
+    type Ros = roslibrust::rosbridge::ClientHandle;
+
+    async fn connect(&self) -> Result<Self::Ros, String> {
+        let options =
+            roslibrust::rosbridge::ClientHandleOptions::new(self.url.clone()).timeout(self.timeout);
+        roslibrust::rosbridge::ClientHandle::new_with_options(options)
+            .await
+            .map_err(|e| format!("the rosbridge server at {} did not answer: {e}", self.url))
+    }
+}
+
+/// The ROS node name of robot `robot`: `uframe_` and the name with anything ROS does not allow
+/// in a name replaced by `_`.
+pub fn node_name(robot: &str) -> String {
+    let cleaned: String = robot
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    format!("/uframe_{cleaned}")
+}
+
+/// Which transport a configuration asks for.
+pub enum Configured {
+    Ros1(Ros1),
+    Rosbridge(Rosbridge),
+}
+
+impl Configured {
+    pub fn from_config(config: &RosConfig) -> Self {
+        match &config.transport {
+            RosTransport::Ros1 { master_uri } => Self::Ros1(Ros1 {
+                master_uri: master_uri.clone(),
+                node_name: node_name(&config.name),
+            }),
+            RosTransport::Rosbridge { url } => Self::Rosbridge(Rosbridge {
+                url: url.clone(),
+                timeout: config.tuning.connect_timeout(),
+            }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn node_names_are_valid_ros_names() {
+        assert_eq!(node_name("sawyer-1"), "/uframe_sawyer_1");
+        assert_eq!(node_name("cell 4.b"), "/uframe_cell_4_b");
+    }
+}
