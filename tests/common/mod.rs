@@ -4,6 +4,7 @@
 
 pub mod api;
 pub mod fake_robot;
+pub mod ros;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -52,10 +53,19 @@ pub async fn start(database: &Path, robot: Arc<FakeRobot>) -> TestServer {
 pub async fn start_on_simulator(database: &Path) -> (RunningServer, String) {
     let mut settings = settings(database);
     settings.robots[0].sim.time_scale = 0.0;
-    let fleet = Fleet::from_settings(&settings).expect("simulator starts");
-    let server = web::start(settings, fleet).await.expect("server starts");
-    let base = format!("http://{}", server.addr);
+    let (server, base, _) = start_with(settings).await;
     (server, base)
+}
+
+/// The server with these settings' robots, as `uframe serve` builds them; also returns the
+/// fleet, so a test can act as the robot's surroundings (move it onto a marker).
+pub async fn start_with(settings: Settings) -> (RunningServer, String, Fleet) {
+    let fleet = Fleet::from_settings(&settings).expect("the robots start");
+    let server = web::start(settings, fleet.clone())
+        .await
+        .expect("server starts");
+    let base = format!("http://{}", server.addr);
+    (server, base, fleet)
 }
 
 pub fn db_path(dir: &tempfile::TempDir) -> PathBuf {

@@ -60,7 +60,8 @@ pub struct RosTuning {
     pub move_timeout_s: f64,
     /// The TCP has arrived when it is this close to the goal, mm.
     pub arrive_tolerance_mm: f64,
-    /// The robot stands still when its pose moved less than this over the last 0.25 s, mm.
+    /// The robot stands still when its poses of the last 0.25 s lie within this of their
+    /// mean, mm.
     pub still_tolerance_mm: f64,
     /// `header.frame_id` of the motion goals: the robot's base frame.
     pub base_frame: String,

@@ -292,10 +292,11 @@ fn record_pose(
         history.pop_front();
     }
     history.push_back((now, position_mm));
-    let tolerance = shared.config.tuning.still_tolerance_mm;
+    // The same measure as a capture burst's spread, so reading noise alone is not motion.
+    let mean = history.iter().map(|(_, p)| p).sum::<Vector3<f64>>() / history.len() as f64;
     let moving = history
         .iter()
-        .any(|(_, p)| (p - position_mm).norm() > tolerance);
+        .any(|(_, p)| (p - mean).norm() > shared.config.tuning.still_tolerance_mm);
     // Reception time, not the header stamp: the robot's clock need not agree with ours.
     let reading = TcpReading {
         position_mm,
