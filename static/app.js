@@ -42,7 +42,7 @@
     document.getElementById("tcp-y").textContent = fmt(s.y);
     document.getElementById("tcp-z").textContent = fmt(s.z);
     if (!s.connected) {
-      motion.textContent = "Robot not connected"; motion.className = "motion lost";
+      motion.textContent = "Robot not connected" + (s.reason ? ": " + s.reason : ""); motion.className = "motion lost";
     } else if (s.moving) {
       motion.textContent = "Moving: wait"; motion.className = "motion moving";
     } else {

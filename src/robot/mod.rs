@@ -35,6 +35,16 @@ pub enum ConnectionState {
     Reconnecting { attempt: u32, reason: String },
 }
 
+impl ConnectionState {
+    /// Why the robot is not connected; `None` while it is.
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            Self::Connected => None,
+            Self::Lost { reason } | Self::Reconnecting { reason, .. } => Some(reason),
+        }
+    }
+}
+
 /// One reading of the tool centre point.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TcpReading {

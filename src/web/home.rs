@@ -3,6 +3,7 @@ use axum::extract::State;
 use axum::response::Html;
 
 use super::pages::Chrome;
+use super::robots::{RobotStatus, statuses};
 use super::{AppState, WebResult};
 use crate::auth::CurrentUser;
 use crate::store::CalibSession;
@@ -12,6 +13,7 @@ use crate::store::CalibSession;
 struct HomePage {
     chrome: Chrome,
     open: Vec<CalibSession>,
+    robot_status: Vec<RobotStatus>,
 }
 
 /// The operator's start: a new calibration, or resume one that is still open.
@@ -21,6 +23,7 @@ pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult
         HomePage {
             chrome: Chrome::from(&user),
             open,
+            robot_status: statuses(&state.fleet),
         }
         .render()?,
     ))

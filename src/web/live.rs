@@ -12,7 +12,7 @@ use tokio_stream::wrappers::WatchStream;
 
 use super::{AppState, WebError};
 use crate::auth::CurrentUser;
-use crate::robot::{ConnectionState, RobotState};
+use crate::robot::RobotState;
 
 /// Tablets need no more than ten updates a second.
 const MIN_INTERVAL: Duration = Duration::from_millis(100);
@@ -25,6 +25,8 @@ struct LiveTcp {
     z: Option<f64>,
     moving: bool,
     connected: bool,
+    /// Why the robot is not connected.
+    reason: Option<String>,
 }
 
 impl From<&RobotState> for LiveTcp {
@@ -35,7 +37,8 @@ impl From<&RobotState> for LiveTcp {
             y: p.map(|p| p.y),
             z: p.map(|p| p.z),
             moving: state.moving,
-            connected: matches!(state.connection, ConnectionState::Connected),
+            connected: state.connection.reason().is_none(),
+            reason: state.connection.reason().map(str::to_string),
         }
     }
 }

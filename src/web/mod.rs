@@ -12,6 +12,7 @@ mod live;
 mod login;
 mod pages;
 mod review;
+mod robots;
 mod static_files;
 mod verification;
 mod wizard;

@@ -4,6 +4,7 @@ use axum::response::{Html, Redirect};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, StepMark, step_marks};
+use super::super::robots::{RobotStatus, statuses};
 use super::super::{AppState, WebResult};
 use crate::auth::{CsrfForm, CurrentUser, HasCsrf, Role};
 use crate::layouts::{Layout, RECOMMENDED};
@@ -16,6 +17,7 @@ struct StartPage {
     chrome: Chrome,
     steps: Vec<StepMark>,
     robots: Vec<String>,
+    robot_status: Vec<RobotStatus>,
     stations: Vec<String>,
     layouts: Vec<Layout>,
     recommended: &'static str,
@@ -32,6 +34,7 @@ pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult
             .iter()
             .map(|r| r.settings.name.clone())
             .collect(),
+        robot_status: statuses(&state.fleet),
         stations: state
             .settings
             .stations
