@@ -9,6 +9,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::calib::CalibError;
+use crate::review::ReviewError;
 use crate::robot::RobotError;
 use crate::session::SessionError;
 use crate::store::StoreError;
@@ -168,5 +169,20 @@ impl From<SessionError> for ApiError {
             E::CannotMove(_) => (StatusCode::CONFLICT, "cannot_move"),
         };
         Self::new(status, code, detail)
+    }
+}
+
+impl From<ReviewError> for ApiError {
+    fn from(e: ReviewError) -> Self {
+        let detail = e.to_string();
+        match e {
+            ReviewError::Store(store) => store.into(),
+            ReviewError::SessionNotFound(_) => {
+                Self::new(StatusCode::NOT_FOUND, "session_not_found", detail)
+            }
+            ReviewError::FrameNotFound(_) => {
+                Self::new(StatusCode::NOT_FOUND, "frame_not_found", detail)
+            }
+        }
     }
 }

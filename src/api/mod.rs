@@ -18,6 +18,7 @@ mod frames;
 mod idempotency;
 mod json;
 pub mod metrics;
+mod query;
 mod session_view;
 mod sessions;
 pub mod webhooks;

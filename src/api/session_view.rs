@@ -5,6 +5,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::calib::PairDistance;
+use crate::review::HistoryEntry;
 use crate::session::{CaptureSource, SessionState, SessionStatus, Step};
 use crate::store::CalibSession;
 
@@ -43,6 +44,27 @@ impl From<&CalibSession> for SessionSummary {
             created_at: s.created_at.clone(),
             updated_at: s.updated_at.clone(),
             frame_version_id: s.frame_version_id,
+        }
+    }
+}
+
+/// A line of the history, as the session list shows it.
+impl From<&HistoryEntry> for SessionSummary {
+    fn from(e: &HistoryEntry) -> Self {
+        let r = &e.row;
+        Self {
+            id: r.id,
+            robot: r.robot.clone(),
+            station: r.station.clone(),
+            frame_name: r.frame_name.clone(),
+            layout: r.layout.clone(),
+            method: r.method.clone(),
+            status: r.outcome,
+            step: r.step,
+            operator: r.operator.clone(),
+            created_at: r.created_at.clone(),
+            updated_at: r.updated_at.clone(),
+            frame_version_id: r.frame_version_id,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! A session started here stands at Capture at once (the caller has placed the markers).
 
 use axum::Json;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, State};
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -11,10 +11,11 @@ use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::frames::{FrameView, frame_view};
 use super::json::ApiJson;
+use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
 use crate::contract::SolveResponse;
+use crate::review::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
 use crate::session::{StartRequest, StepTimes, Verdict};
-use crate::store::SessionFilter;
 use crate::web::AppState;
 
 #[derive(Deserialize, ToSchema)]
@@ -74,22 +75,12 @@ pub struct PreviousFrame {
     pub rotation_deg: f64,
 }
 
-#[derive(Deserialize, IntoParams)]
+/// The paging half of the session list's query; the filter half is the history's
+/// [`HistoryFilter`].
+#[derive(Deserialize, IntoParams, Default)]
+#[serde(default)]
 #[into_params(parameter_in = Query)]
-pub struct SessionQuery {
-    pub robot: Option<String>,
-    pub station: Option<String>,
-    pub frame_name: Option<String>,
-    /// The operator's user name (a token's sessions are its creator's).
-    pub operator: Option<String>,
-    /// `three_point`, `best_fit` or `affine`.
-    pub method: Option<String>,
-    /// `open`, `accepted` or `discarded`.
-    pub outcome: Option<String>,
-    /// Created at or after: RFC 3339 or a date (`2025-01-31`, from its start, UTC).
-    pub from: Option<String>,
-    /// Created before: RFC 3339, or a date (to its end, UTC).
-    pub to: Option<String>,
+pub struct PageQuery {
     /// The previous page's `next_cursor`.
     pub cursor: Option<String>,
     /// Page size, 1–200 (default 50).
@@ -104,7 +95,6 @@ pub struct SessionPage {
     pub next_cursor: Option<String>,
 }
 
-const DEFAULT_PAGE: i64 = 50;
 const MAX_PAGE: i64 = 200;
 
 /// Starts a calibration session; it stands at Capture, with its markers.
@@ -141,8 +131,8 @@ pub async fn create(
     Ok((StatusCode::CREATED, Json(view)))
 }
 
-/// Sessions, newest first, filtered like the history, one page at a time.
-#[utoipa::path(get, path = "/sessions", tag = "sessions", params(SessionQuery),
+/// Sessions, newest first, filtered and paged by the supervisor history's own query.
+#[utoipa::path(get, path = "/sessions", tag = "sessions", params(HistoryFilter, PageQuery),
     responses(
         (status = 200, description = "One page of sessions", body = SessionPage),
         (status = 400, description = "A bad filter or cursor", body = Problem, content_type = "application/problem+json"),
@@ -152,75 +142,41 @@ pub async fn create(
 pub async fn list(
     State(state): State<AppState>,
     _caller: Reader,
-    Query(q): Query<SessionQuery>,
+    ApiQuery(filter): ApiQuery<HistoryFilter>,
+    ApiQuery(paging): ApiQuery<PageQuery>,
 ) -> ApiResult<Json<SessionPage>> {
-    let limit = q.limit.unwrap_or(DEFAULT_PAGE);
+    let limit = paging.limit.unwrap_or(DEFAULT_PAGE_SIZE);
     if !(1..=MAX_PAGE).contains(&limit) {
         return Err(ApiError::bad_request(
             "invalid_query",
             format!("limit must be 1 to {MAX_PAGE}, not {limit}"),
         ));
     }
-    let before_id = q
-        .cursor
-        .as_deref()
-        .map(|c| {
-            c.parse::<i64>().map_err(|_| {
-                ApiError::bad_request(
-                    "invalid_cursor",
-                    format!("cursor {c:?} is not one this server gave"),
-                )
-            })
-        })
-        .transpose()?;
-    let filter = SessionFilter {
-        robot: q.robot,
-        station: q.station,
-        frame_name: q.frame_name,
-        operator: q.operator,
-        method: q.method,
-        outcome: q.outcome,
-        from: q
-            .from
-            .as_deref()
-            .map(|t| bound("from", t, false))
-            .transpose()?,
-        to: q.to.as_deref().map(|t| bound("to", t, true)).transpose()?,
-        before_id,
-    };
-    let sessions = state.store.list_calib_sessions(&filter, limit + 1).await?;
-    let more = sessions.len() as i64 > limit;
-    let items: Vec<SessionSummary> = sessions
-        .iter()
-        .take(limit as usize)
-        .map(SessionSummary::from)
-        .collect();
-    let next_cursor = more
-        .then(|| items.last().map(|s| s.id.to_string()))
-        .flatten();
-    Ok(Json(SessionPage { items, next_cursor }))
+    let after = paging.cursor.as_deref().map(decode_cursor).transpose()?;
+    let page = review::history_page(&state.store, &filter, after.as_ref(), limit).await?;
+    Ok(Json(SessionPage {
+        items: page.entries.iter().map(SessionSummary::from).collect(),
+        next_cursor: page.next.as_ref().map(encode_cursor),
+    }))
 }
 
-/// A time bound as stored (UTC RFC 3339 with milliseconds); a bare date means its start, or
-/// for the upper bound the start of the next day, so `to=2025-01-31` includes that day.
-fn bound(name: &str, text: &str, upper: bool) -> ApiResult<String> {
-    if let Ok(t) = chrono::DateTime::parse_from_rfc3339(text) {
-        return Ok(crate::store::format_time(t.with_timezone(&chrono::Utc)));
-    }
-    let date = chrono::NaiveDate::parse_from_str(text, "%Y-%m-%d").map_err(|_| {
-        ApiError::bad_request(
-            "invalid_query",
-            format!("{name}={text:?} is neither an RFC 3339 time nor a date like 2025-01-31"),
-        )
-    })?;
-    let day = if upper {
-        date.succ_opt().unwrap_or(date)
-    } else {
-        date
-    };
-    Ok(crate::store::format_time(
-        day.and_time(chrono::NaiveTime::MIN).and_utc(),
-    ))
+/// The history's keyset position, hex-encoded: opaque, so clients pass it back rather than
+/// build one, and safe in a URL as it is.
+fn encode_cursor(cursor: &Cursor) -> String {
+    hex::encode(cursor.encode())
+}
+
+fn decode_cursor(text: &str) -> ApiResult<Cursor> {
+    hex::decode(text)
+        .ok()
+        .and_then(|bytes| String::from_utf8(bytes).ok())
+        .and_then(|plain| Cursor::decode(&plain))
+        .ok_or_else(|| {
+            ApiError::bad_request(
+                "invalid_cursor",
+                format!("cursor {text:?} is not one this server gave"),
+            )
+        })
 }
 
 /// A session with its markers, captures, distance check and predictions.

@@ -182,6 +182,8 @@ mod tests {
                 layout: "l".into(),
                 points,
                 outcome: SessionStatus::Accepted,
+                step: Step::Result,
+                updated_at: at.into(),
                 rms_mm: None,
                 rp_all_mm: None,
                 verification_run_id: None,

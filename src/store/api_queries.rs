@@ -1,11 +1,10 @@
-//! The REST API's list queries: active frames, a frame's versions, sessions filtered like the
-//! history with keyset (cursor) pagination, and the totals that `/metrics` reports.
+//! The REST API's list queries: active frames, a frame's versions, and the totals that
+//! `/metrics` reports. (Sessions are listed through the history's query, `history.rs`.)
 
 use sqlx::{QueryBuilder, Sqlite};
 
-use super::calib_sessions::{CalibSessionRow, SESSION_SELECT};
 use super::frames::{FRAME_SELECT, FrameRow};
-use super::{CalibSession, FrameVersion, Store, StoreResult};
+use super::{FrameVersion, Store, StoreResult};
 
 /// Optional filters of the active frames; `None` matches everything.
 #[derive(Clone, Debug, Default)]
@@ -13,24 +12,6 @@ pub struct FrameFilter {
     pub robot: Option<String>,
     pub station: Option<String>,
     pub frame_name: Option<String>,
-}
-
-/// Optional filters of the session list; times are stored RFC 3339 text, compared as text.
-#[derive(Clone, Debug, Default)]
-pub struct SessionFilter {
-    pub robot: Option<String>,
-    pub station: Option<String>,
-    pub frame_name: Option<String>,
-    pub operator: Option<String>,
-    pub method: Option<String>,
-    /// `open`, `accepted` or `discarded`.
-    pub outcome: Option<String>,
-    /// Created at or after.
-    pub from: Option<String>,
-    /// Created before.
-    pub to: Option<String>,
-    /// Only sessions with an id below this one (the previous page's last id).
-    pub before_id: Option<i64>,
 }
 
 /// Row counts for the metrics endpoint: they cover the wizard and the API alike and survive
@@ -80,37 +61,6 @@ impl Store {
         .fetch_all(&self.pool)
         .await?;
         rows.into_iter().map(FrameVersion::try_from).collect()
-    }
-
-    /// Sessions matching `filter`, newest first, at most `limit`.
-    pub async fn list_calib_sessions(
-        &self,
-        filter: &SessionFilter,
-        limit: i64,
-    ) -> StoreResult<Vec<CalibSession>> {
-        let mut q: QueryBuilder<Sqlite> = QueryBuilder::new(SESSION_SELECT);
-        q.push(" WHERE 1 = 1");
-        for (column, op, value) in [
-            ("s.robot", "=", &filter.robot),
-            ("s.station", "=", &filter.station),
-            ("s.frame_name", "=", &filter.frame_name),
-            ("u.name", "=", &filter.operator),
-            ("s.method", "=", &filter.method),
-            ("s.status", "=", &filter.outcome),
-            ("s.created_at", ">=", &filter.from),
-            ("s.created_at", "<", &filter.to),
-        ] {
-            if let Some(value) = value {
-                q.push(format!(" AND {column} {op} "))
-                    .push_bind(value.clone());
-            }
-        }
-        if let Some(before) = filter.before_id {
-            q.push(" AND s.id < ").push_bind(before);
-        }
-        q.push(" ORDER BY s.id DESC LIMIT ").push_bind(limit);
-        let rows: Vec<CalibSessionRow> = q.build_query_as().fetch_all(&self.pool).await?;
-        rows.into_iter().map(CalibSession::try_from).collect()
     }
 
     pub async fn totals(&self) -> StoreResult<Totals> {

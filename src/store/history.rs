@@ -3,9 +3,10 @@
 //! versions of each frame. Read-only: nothing here writes.
 
 use std::collections::HashMap;
+use std::fmt;
 use std::str::FromStr;
 
-use chrono::NaiveDate;
+use chrono::{DateTime, NaiveDate, Utc};
 use nalgebra::Matrix4;
 use serde::{Deserialize, Deserializer, Serialize};
 use sqlx::{FromRow, QueryBuilder, Sqlite};
@@ -13,12 +14,14 @@ use sqlx::{FromRow, QueryBuilder, Sqlite};
 use super::frames::FrameVersion;
 use super::{StepTime, Store, StoreError, StoreResult, parse_enum};
 use crate::calib::Frame;
-use crate::session::{CaptureSource, SessionStatus};
+use crate::session::{CaptureSource, SessionStatus, Step};
 
 /// Which sessions the history shows. Every field is optional; an empty value (a blank field
-/// of the filter form) means "any". The same filter serves the pages, the exports and the API.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// of the filter form) means "any". The same filter serves the pages, the exports and the API
+/// (whose query parameters it documents).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, utoipa::IntoParams)]
 #[serde(default)]
+#[into_params(parameter_in = Query)]
 pub struct HistoryFilter {
     #[serde(
         deserialize_with = "blank_is_none",
@@ -47,23 +50,81 @@ pub struct HistoryFilter {
         skip_serializing_if = "Option::is_none"
     )]
     pub method: Option<String>,
+    /// `open`, `accepted` or `discarded`.
     #[serde(
         deserialize_with = "blank_is_none",
         skip_serializing_if = "Option::is_none"
     )]
     pub outcome: Option<SessionStatus>,
-    /// First day included, UTC.
+    /// Created at or after: a date (`2025-01-31`, from its start, UTC) or an RFC 3339 time.
     #[serde(
         deserialize_with = "blank_is_none",
         skip_serializing_if = "Option::is_none"
     )]
-    pub from: Option<NaiveDate>,
-    /// Last day included, UTC.
+    #[param(value_type = Option<String>)]
+    pub from: Option<TimeBound>,
+    /// Created before: an RFC 3339 time, or a date (that day included, UTC).
     #[serde(
         deserialize_with = "blank_is_none",
         skip_serializing_if = "Option::is_none"
     )]
-    pub to: Option<NaiveDate>,
+    #[param(value_type = Option<String>)]
+    pub to: Option<TimeBound>,
+}
+
+/// One end of the history's time range: a whole day (UTC), as the filter form's date fields
+/// give it, or an instant, as a machine gives it (RFC 3339).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeBound {
+    Day(NaiveDate),
+    At(DateTime<Utc>),
+}
+
+impl TimeBound {
+    /// The earliest stored time the range includes, when this bound is its start.
+    fn start(self) -> String {
+        match self {
+            TimeBound::Day(day) => day_start(day),
+            TimeBound::At(at) => super::format_time(at),
+        }
+    }
+
+    /// The earliest stored time past the range, when this bound is its end: a day includes
+    /// itself, an instant does not.
+    fn end(self) -> String {
+        match self {
+            TimeBound::Day(day) => day_start(day.succ_opt().unwrap_or(day)),
+            TimeBound::At(at) => super::format_time(at),
+        }
+    }
+}
+
+impl FromStr for TimeBound {
+    type Err = ();
+    fn from_str(text: &str) -> Result<Self, ()> {
+        if let Ok(day) = NaiveDate::parse_from_str(text, "%Y-%m-%d") {
+            return Ok(TimeBound::Day(day));
+        }
+        DateTime::parse_from_rfc3339(text)
+            .map(|at| TimeBound::At(at.with_timezone(&Utc)))
+            .map_err(|_| ())
+    }
+}
+
+/// As it was given: `2025-01-31`, or the instant in the stored form.
+impl fmt::Display for TimeBound {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TimeBound::Day(day) => write!(f, "{day}"),
+            TimeBound::At(at) => f.write_str(&super::format_time(*at)),
+        }
+    }
+}
+
+impl Serialize for TimeBound {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 /// Reads an optional value by its `FromStr`, a blank string being no value; the error names
@@ -128,6 +189,9 @@ pub struct HistoryRow {
     /// Markers of the session's layout.
     pub points: i64,
     pub outcome: SessionStatus,
+    /// Where an open session stands.
+    pub step: Step,
+    pub updated_at: String,
     /// RMS residual of the accepted frame, else of the latest fit, mm.
     pub rms_mm: Option<f64>,
     /// RP_all of the latest completed verification run of the session's frame version, mm.
@@ -148,6 +212,8 @@ struct HistoryDbRow {
     layout: String,
     points: i64,
     status: String,
+    step: String,
+    updated_at: String,
     rms_mm: Option<f64>,
     rp_all_mm: Option<f64>,
     verification_run_id: Option<i64>,
@@ -170,7 +236,7 @@ fn history_query<'a>(
     let mut q = QueryBuilder::new(format!(
         "{prefix}SELECT s.id, s.created_at, s.robot, s.station, s.frame_name,
             u.name AS operator, s.method, s.layout_name AS layout,
-            json_array_length(s.layout_markers_json) AS points, s.status,
+            json_array_length(s.layout_markers_json) AS points, s.status, s.step, s.updated_at,
             COALESCE(f.rms_mm, (SELECT json_extract(so.result_json, '$.quality.rms_mm')
                 FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1)) AS rms_mm,
             (SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN})) AS rp_all_mm,
@@ -200,11 +266,10 @@ fn history_query<'a>(
         q.push(" AND s.status = ").push_bind(outcome.as_str());
     }
     if let Some(from) = filter.from {
-        q.push(" AND s.created_at >= ").push_bind(day_start(from));
+        q.push(" AND s.created_at >= ").push_bind(from.start());
     }
     if let Some(to) = filter.to {
-        let next = to.succ_opt().unwrap_or(to);
-        q.push(" AND s.created_at < ").push_bind(day_start(next));
+        q.push(" AND s.created_at < ").push_bind(to.end());
     }
     if let Some(c) = after {
         q.push(" AND (s.created_at, s.id) < (")
@@ -299,6 +364,8 @@ impl Store {
             .map(|r| {
                 Ok(HistoryRow {
                     outcome: parse_enum("calib_sessions.status", &r.status)?,
+                    step: parse_enum("calib_sessions.step", &r.step)?,
+                    updated_at: r.updated_at,
                     id: r.id,
                     created_at: r.created_at,
                     robot: r.robot,
@@ -463,6 +530,19 @@ mod tests {
         assert_eq!(Cursor::decode("2025-01-31T09:15:02.123Z~x"), None);
     }
 
+    #[test]
+    fn a_day_bound_covers_the_day_and_an_instant_bound_is_exact() {
+        let day: TimeBound = "2025-01-31".parse().unwrap();
+        assert_eq!(day.start(), "2025-01-31T00:00:00.000Z");
+        assert_eq!(day.end(), "2025-02-01T00:00:00.000Z");
+        let at: TimeBound = "2025-01-31T10:15:00+01:00".parse().unwrap();
+        assert_eq!(at.start(), "2025-01-31T09:15:00.000Z");
+        assert_eq!(at.end(), at.start());
+        assert_eq!(at.to_string(), "2025-01-31T09:15:00.000Z");
+        assert_eq!(day.to_string(), "2025-01-31");
+        assert!("yesterday".parse::<TimeBound>().is_err());
+    }
+
     /// The plan of a history page for each single filter: read off an index, no sort, no scan
     /// of the whole table (at 100 000 sessions a sort or a scan is what makes a page slow).
     #[tokio::test]
@@ -470,7 +550,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(&dir.path().join("plan.db")).await.unwrap();
         let text = |s: &str| Some(s.to_owned());
-        let day = NaiveDate::from_ymd_opt(2025, 1, 31);
+        let day = NaiveDate::from_ymd_opt(2025, 1, 31).map(TimeBound::Day);
         let filters = [
             HistoryFilter::default(),
             HistoryFilter {

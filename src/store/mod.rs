@@ -24,14 +24,15 @@ use std::time::Duration;
 use chrono::{DateTime, SecondsFormat, Utc};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 
-pub use api_queries::{FrameFilter, SessionFilter, Totals};
+pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use auth_sessions::AuthSession;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use history::{
-    CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, VerificationSummary,
+    CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, TimeBound,
+    VerificationSummary,
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use users::User;

@@ -38,7 +38,8 @@ pub(super) struct FilterView {
 impl FilterView {
     pub fn new(state: &AppState, f: &HistoryFilter) -> Self {
         let text = |v: &Option<String>| v.clone().unwrap_or_default();
-        let date = |d: Option<chrono::NaiveDate>| d.map(|d| d.to_string()).unwrap_or_default();
+        let date =
+            |d: Option<crate::store::TimeBound>| d.map(|d| d.to_string()).unwrap_or_default();
         Self {
             robot: text(&f.robot),
             station: text(&f.station),
