@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use assert_cmd::Command;
 use async_trait::async_trait;
-use common::api::{Api, Reply, admin, create_token};
+use common::api::{Api, Reply, admin, assert_problem, create_token};
 use common::{Browser, FakeRobot, field};
 use nalgebra::Vector3;
 use reqwest::{Method, StatusCode};
@@ -47,23 +47,6 @@ async fn fixture(dir: &tempfile::TempDir) -> Fixture {
         anonymous,
         server,
     }
-}
-
-fn assert_problem(reply: &Reply, status: StatusCode, code: &str) {
-    assert_eq!(reply.status, status, "{}", reply.json);
-    assert_eq!(
-        reply.headers["content-type"], "application/problem+json",
-        "{}",
-        reply.json
-    );
-    assert_eq!(reply.code(), code, "{}", reply.json);
-    assert_eq!(
-        reply.json["type"],
-        format!("https://uframe.dev/problems/{code}")
-    );
-    assert_eq!(reply.json["status"], status.as_u16());
-    assert!(reply.json["title"].is_string());
-    assert!(!reply.json["detail"].as_str().unwrap().is_empty());
 }
 
 fn five_point_solve() -> Value {
@@ -814,4 +797,33 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
         .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     server.server.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn a_revoked_token_cannot_replay_an_idempotent_answer() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fixture(&dir).await;
+    let create = || {
+        f.write
+            .request(Method::POST, "/api/v1/sessions")
+            .header("Idempotency-Key", "start-1")
+            .json(&json!({"robot": "sim-1", "station": "station-1", "frame_name": "t", "layout": "three-point"}))
+    };
+    let first = f.write.send(create()).await;
+    assert_eq!(first.status, StatusCode::CREATED, "{}", first.json);
+    let replayed = f.write.send(create()).await;
+    assert_eq!(replayed.headers["idempotent-replayed"], "true");
+    assert_eq!(replayed.json, first.json);
+
+    // Token 2 is the writer (created second).
+    let csrf = field(&f.admin.get("/admin/tokens").await.html, "csrf");
+    let revoked = f
+        .admin
+        .post("/admin/tokens/2/revoke", &[("csrf", &csrf)])
+        .await;
+    assert_eq!(revoked.status, StatusCode::OK);
+    let after = f.write.send(create()).await;
+    assert_problem(&after, StatusCode::UNAUTHORIZED, "unauthorized");
+    assert!(after.headers.get("idempotent-replayed").is_none());
+    f.server.server.stop().await.unwrap();
 }

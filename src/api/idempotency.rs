@@ -3,17 +3,19 @@
 //! again (marked `Idempotent-Replayed: true`) without running the request twice, so a MES that
 //! retries after a timeout never captures twice. A key reused for another body is a 422; a
 //! retry while the first request still runs is a 409. Server faults (5xx) are not kept, so
-//! they can be retried.
+//! they can be retried. The credential is checked before anything is claimed or replayed, so
+//! a token revoked (or a browser session ended) since the first answer gets a 401, never
+//! the stored answer.
 
 use axum::body::{Body, to_bytes};
-use axum::extract::{Request, State};
+use axum::extract::{FromRequestParts, Request, State};
 use axum::http::{HeaderValue, Method, StatusCode, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use sha2::{Digest, Sha256};
 
 use super::BODY_LIMIT_BYTES;
-use super::auth::credential_hash;
+use super::auth::{Caller, credential_hash};
 use super::error::ApiError;
 use crate::store::{IdempotencyClaim, StoredResponse};
 use crate::web::AppState;
@@ -51,7 +53,12 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
             .into_response()
         })?;
     let route = format!("POST {}", request.uri().path());
-    let (parts, body) = request.into_parts();
+    let (mut parts, body) = request.into_parts();
+    let caller = Caller::from_request_parts(&mut parts, state)
+        .await
+        .map_err(IntoResponse::into_response)?;
+    // The handler's extractor takes this one instead of looking the credential up again.
+    parts.extensions.insert(caller);
     let bytes = to_bytes(body, BODY_LIMIT_BYTES)
         .await
         .map_err(|_| ApiError::too_large(BODY_LIMIT_BYTES).into_response())?;

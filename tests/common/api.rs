@@ -44,6 +44,24 @@ impl Reply {
     }
 }
 
+/// An RFC 9457 problem document with this status and code, and every member set.
+pub fn assert_problem(reply: &Reply, status: StatusCode, code: &str) {
+    assert_eq!(reply.status, status, "{}", reply.json);
+    assert_eq!(
+        reply.headers["content-type"], "application/problem+json",
+        "{}",
+        reply.json
+    );
+    assert_eq!(reply.code(), code, "{}", reply.json);
+    assert_eq!(
+        reply.json["type"],
+        format!("https://uframe.dev/problems/{code}")
+    );
+    assert_eq!(reply.json["status"], status.as_u16());
+    assert!(reply.json["title"].is_string());
+    assert!(!reply.json["detail"].as_str().unwrap().is_empty());
+}
+
 pub struct Api {
     pub client: Client,
     pub base: String,
@@ -93,3 +111,4 @@ impl Api {
             .await
     }
 }
+
