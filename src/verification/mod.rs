@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::watch;
 
 pub use error::VerificationError;
-pub use report::{Reference, RunReport, RunVerdict, day};
+pub use report::{Reference, RunReport, RunVerdict, RunView, day};
 
 use crate::calib::{Frame, Limits};
 use crate::fleet::{Fleet, FleetRobot};
@@ -512,6 +512,21 @@ impl Verifier {
     pub async fn report(&self, id: i64) -> Result<RunReport> {
         let run = self.run(id).await?;
         report::build(&self.store, run).await
+    }
+
+    /// The run as its page and the API show it, the live progress and last error included.
+    pub async fn view(&self, id: i64) -> Result<RunView> {
+        let report = self.report(id).await?;
+        let live = self.live(id).map(|rx| rx.borrow().clone());
+        let error = live
+            .as_ref()
+            .and_then(|l| l.error.clone())
+            .or_else(|| self.last_error(id));
+        Ok(RunView {
+            report,
+            live,
+            error,
+        })
     }
 
     /// The hold-out check: guide the tip onto an extra marker (the simulator does it itself

@@ -81,6 +81,15 @@ pub struct RunReport {
 }
 
 impl RunReport {
+    /// The reference run's RP at pose `index` of this run's result, mm, when the reference
+    /// ran the same poses (the "RP reference" column of Tables 4/5).
+    pub fn reference_rp_mm(&self, index: usize) -> Option<f64> {
+        self.reference_result
+            .as_ref()
+            .and_then(|r| r.poses.get(index))
+            .map(|p| p.repeatability.rp_mm)
+    }
+
     pub fn verdict(&self, thresholds: &Thresholds) -> Option<RunVerdict> {
         let result = self.result.as_ref()?;
         let ratio = result.ratio_to_reference?;
@@ -111,6 +120,16 @@ impl RunReport {
         };
         Some(RunVerdict { level, text })
     }
+}
+
+/// Everything a screen shows of a run: its report, the progress while its task runs in this
+/// server, and why it last stopped when an error stopped it.
+#[derive(Clone, Debug)]
+pub struct RunView {
+    pub report: RunReport,
+    /// `None` when no task drives the run (finished, stopped, or left by a restart).
+    pub live: Option<super::Live>,
+    pub error: Option<String>,
 }
 
 /// The reference part of a stored `result_json`.

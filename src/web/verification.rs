@@ -24,7 +24,7 @@ use super::wizard::ActionForm;
 use super::{AppState, WebError, WebResult};
 use crate::auth::{CsrfForm, CurrentUser, HasCsrf};
 use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
-use crate::verification::{Live, Mode, RunReport, VerificationError, day};
+use crate::verification::{Live, Mode, RunReport, RunView, VerificationError, day};
 use crate::verify::{ISO_CYCLES, VerifyError};
 
 /// Progress needs no more than ten updates a second on a tablet.
@@ -280,13 +280,6 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
     let Some(result) = &report.result else {
         return Ok(None);
     };
-    let reference_rp = |i: usize| {
-        report
-            .reference_result
-            .as_ref()
-            .and_then(|r| r.poses.get(i))
-            .map(|p| mm(p.repeatability.rp_mm))
-    };
     let is_reference = report.run.kind == "reference";
     let mut series = Vec::new();
     if let Some(reference) = &report.reference_result {
@@ -330,7 +323,7 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
             .enumerate()
             .map(|(i, p)| PoseRow {
                 name: p.name.clone(),
-                reference_rp: reference_rp(i),
+                reference_rp: report.reference_rp_mm(i).map(mm),
                 rp: mm(p.repeatability.rp_mm),
                 ap: p.repeatability.ap_mm.map_or("—".into(), mm),
                 n: p.repeatability.n,
@@ -345,8 +338,11 @@ pub async fn run_page(
     user: CurrentUser,
     Path(id): Path<i64>,
 ) -> WebResult<Response> {
-    let report = state.verifier.report(id).await?;
-    let live: Option<Live> = state.verifier.live(id).map(|rx| rx.borrow().clone());
+    let RunView {
+        report,
+        live,
+        error,
+    } = state.verifier.view(id).await?;
     let progress = live.as_ref().and_then(|l| l.progress.clone());
     let page = RunPage {
         chrome: Chrome::from(&user),
@@ -364,9 +360,7 @@ pub async fn run_page(
             .map_or("—".into(), duration),
         taken: report.samples_taken,
         total: report.samples_total,
-        error: live
-            .and_then(|l| l.error)
-            .or_else(|| state.verifier.last_error(id)),
+        error,
         figures: figures(&state, &report)?,
     };
     Ok(Html(page.render()?).into_response())
