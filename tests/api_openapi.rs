@@ -14,8 +14,7 @@ use serde_json::{Value, json};
 
 const METHODS: [&str; 5] = ["get", "post", "put", "patch", "delete"];
 
-/// The contract of issue 5 that this server implements (verifications, reference runs and the
-/// stats routes belong to other work).
+/// The contract of issue 5.
 const CONTRACT: &[(&str, &str)] = &[
     ("post", "/api/v1/solve"),
     ("post", "/api/v1/convert"),
@@ -37,6 +36,11 @@ const CONTRACT: &[(&str, &str)] = &[
     ("post", "/api/v1/frames/{id}/transform"),
     ("get", "/api/v1/openapi.json"),
     ("get", "/api/v1/webhooks/deliveries"),
+    ("post", "/api/v1/frames/{id}/verifications"),
+    ("get", "/api/v1/verifications/{id}"),
+    ("post", "/api/v1/robots/{name}/reference-runs"),
+    ("get", "/api/v1/stats/times"),
+    ("get", "/api/v1/stats/drift"),
 ];
 
 fn refs(value: &Value, out: &mut BTreeSet<String>) {
@@ -139,6 +143,9 @@ async fn every_route_is_in_the_openapi_document_and_nothing_else() {
         "Problem",
         "SessionView",
         "FrameView",
+        "VerificationView",
+        "TimesReport",
+        "DriftReport",
     ] {
         assert!(schemas.contains_key(name), "no schema {name}");
     }

@@ -13,6 +13,8 @@ use crate::review::ReviewError;
 use crate::robot::RobotError;
 use crate::session::SessionError;
 use crate::store::StoreError;
+use crate::verification::VerificationError;
+use crate::verify::VerifyError;
 
 /// Where the problem types live; `<base><code>` is each error's `type`.
 pub const PROBLEM_BASE: &str = "https://uframe.dev/problems/";
@@ -184,5 +186,36 @@ impl From<ReviewError> for ApiError {
                 Self::new(StatusCode::NOT_FOUND, "frame_not_found", detail)
             }
         }
+    }
+}
+
+/// What a robot cannot do, and a run that does not fit (cycles out of range, no markers
+/// known), are 422s the operator can act on; faults in stored runs are the server's.
+impl From<VerificationError> for ApiError {
+    fn from(e: VerificationError) -> Self {
+        use VerificationError as E;
+        let detail = e.to_string();
+        let (status, code) = match e {
+            E::Store(store) => return store.into(),
+            E::Robot(robot) | E::Verify(VerifyError::Robot(robot)) => return robot.into(),
+            E::Verify(VerifyError::Teach { .. } | VerifyError::Calib(_) | VerifyError::Sink(_)) => {
+                return Self::internal(detail);
+            }
+            E::NotFound(_) => (StatusCode::NOT_FOUND, "verification_not_found"),
+            E::NoSuchFrame(_) => (StatusCode::NOT_FOUND, "frame_not_found"),
+            E::NotSimulated(_) => (StatusCode::NOT_FOUND, "not_simulated"),
+            E::UnknownRobot(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unknown_robot"),
+            E::NoFrame(_) => (StatusCode::UNPROCESSABLE_ENTITY, "no_frame"),
+            E::NoLayout(_) => (StatusCode::UNPROCESSABLE_ENTITY, "no_layout"),
+            E::BadInput(_) | E::Verify(VerifyError::InvalidSpec { .. }) => {
+                (StatusCode::UNPROCESSABLE_ENTITY, "invalid_input")
+            }
+            E::Verify(VerifyError::Unable { .. }) => {
+                (StatusCode::UNPROCESSABLE_ENTITY, "robot_unable")
+            }
+            E::WrongState { .. } => (StatusCode::CONFLICT, "wrong_state"),
+            E::Verify(VerifyError::Resume { .. }) => (StatusCode::CONFLICT, "resume_mismatch"),
+        };
+        Self::new(status, code, detail)
     }
 }

@@ -21,6 +21,8 @@ pub mod metrics;
 mod query;
 mod session_view;
 mod sessions;
+mod stats;
+mod verifications;
 pub mod webhooks;
 
 use std::sync::Arc;
@@ -62,6 +64,8 @@ pub const BODY_LIMIT_BYTES: usize = 256 * 1024;
         (name = "catalog", description = "Robots, stations and layouts"),
         (name = "sessions", description = "Calibration sessions: the headless wizard"),
         (name = "frames", description = "Accepted frame versions"),
+        (name = "verification", description = "ISO 9283 verification and reference runs"),
+        (name = "stats", description = "The supervisor's figures: calibration times, drift"),
         (name = "webhooks", description = "The webhook outbox"),
         (name = "meta", description = "This document"),
     )
@@ -101,6 +105,11 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(frames::get))
         .routes(routes!(frames::versions))
         .routes(routes!(frames::transform))
+        .routes(routes!(verifications::start_frame))
+        .routes(routes!(verifications::start_reference))
+        .routes(routes!(verifications::get))
+        .routes(routes!(stats::times))
+        .routes(routes!(stats::drift))
         .routes(routes!(deliveries::list))
         .routes(routes!(openapi_json))
 }

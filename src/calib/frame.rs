@@ -14,7 +14,7 @@ pub struct Frame {
 }
 
 /// How far one frame is from another: what drift and "moved since last time" report.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct FrameDelta {
     /// Distance between the two origins, mm.
     pub translation_mm: f64,

@@ -12,7 +12,7 @@ use crate::calib::FrameDelta;
 use crate::config::Thresholds;
 use crate::store::{FrameVersion, Store, StoreResult, parse_time};
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct DriftVersion {
     pub frame_version_id: i64,
     pub version: i64,
@@ -25,7 +25,7 @@ pub struct DriftVersion {
     pub jump: bool,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(tag = "reason", rename_all = "snake_case")]
 pub enum DueReason {
     /// The active version is older than the maximum age.
@@ -50,7 +50,7 @@ impl DueReason {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FrameDrift {
     pub robot: String,
     pub station: String,

@@ -12,7 +12,7 @@ use crate::session::{SessionStatus, Step};
 use crate::store::{HistoryFilter, Store, parse_time};
 
 /// A method as operators experience it: the fit and how many points it takes.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
 pub struct MethodKey {
     pub method: String,
     pub points: i64,
@@ -32,14 +32,14 @@ impl MethodKey {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct StepSummary {
     pub step: Step,
     /// Seconds.
     pub seconds: Summary,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct MethodTimes {
     pub method: MethodKey,
     /// Whole session, seconds.
@@ -48,21 +48,22 @@ pub struct MethodTimes {
     pub steps: Vec<StepSummary>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct OperatorTimes {
     pub operator: String,
     pub method: MethodKey,
     pub total_s: Summary,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WeekTimes {
     /// The Monday of the ISO week, UTC.
+    #[schema(value_type = String, format = Date)]
     pub week_start: NaiveDate,
     pub total_s: Summary,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TimesReport {
     pub by_method: Vec<MethodTimes>,
     /// Per operator and method (times of different methods do not compare).

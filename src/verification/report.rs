@@ -11,7 +11,7 @@ use crate::store::{RunState, Store, StoreError, VerificationRun};
 use crate::verify::{RunKind, RunResult};
 
 /// The repeatability a run is compared with.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(tag = "source", rename_all = "snake_case")]
 pub enum Reference {
     /// The robot's newest completed reference run.
@@ -58,7 +58,7 @@ pub fn day(at: &str) -> &str {
 }
 
 /// Green, amber or red, with the sentence the operator reads.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct RunVerdict {
     /// `green`, `amber` or `red` (the wizard's CSS classes).
     pub level: &'static str,

@@ -50,7 +50,7 @@ pub struct Pose {
 }
 
 /// How the arrival is measured.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Measurement {
     /// The single-axis proximity probe (the study's set-up).

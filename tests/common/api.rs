@@ -2,7 +2,7 @@
 
 use reqwest::header::HeaderMap;
 use reqwest::{Client, Method, StatusCode};
-use serde_json::Value;
+use serde_json::{Value, json};
 
 use super::{ADMIN_PASSWORD, Browser, field};
 
@@ -112,3 +112,41 @@ impl Api {
     }
 }
 
+/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
+/// controls, then captured from the robot), accepts it and returns the frame version's id.
+pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
+    let created = api
+        .post(
+            "/api/v1/sessions",
+            json!({"robot": "sim-1", "station": "station-1", "frame_name": frame_name, "layout": layout}),
+        )
+        .await;
+    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
+    let id = created.json["id"].as_i64().unwrap();
+    let markers: Vec<String> = created.json["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap().to_owned())
+        .collect();
+    for marker in &markers {
+        for step in ["sim/guide", "captures"] {
+            let r = api
+                .post(
+                    &format!("/api/v1/sessions/{id}/{step}"),
+                    json!({"marker": marker}),
+                )
+                .await;
+            assert!(r.status.is_success(), "{step} {marker}: {}", r.json);
+        }
+    }
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    let accepted = api
+        .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
+        .await;
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    accepted.json["id"].as_i64().unwrap()
+}

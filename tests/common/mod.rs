@@ -50,8 +50,13 @@ pub async fn start(database: &Path, robot: Arc<FakeRobot>) -> TestServer {
 
 /// The server as `uframe serve` builds it from settings: the real simulator, at full speed.
 pub async fn start_on_simulator(database: &Path) -> (RunningServer, String) {
+    start_on_simulator_at(database, 0.0).await
+}
+
+/// The same at `time_scale` (0: instantaneous; a little more to watch a run mid-way).
+pub async fn start_on_simulator_at(database: &Path, time_scale: f64) -> (RunningServer, String) {
     let mut settings = settings(database);
-    settings.robots[0].sim.time_scale = 0.0;
+    settings.robots[0].sim.time_scale = time_scale;
     let fleet = Fleet::from_settings(&settings).expect("simulator starts");
     let server = web::start(settings, fleet).await.expect("server starts");
     let base = format!("http://{}", server.addr);
