@@ -2,7 +2,7 @@
 
 use reqwest::header::HeaderMap;
 use reqwest::{Client, Method, StatusCode};
-use serde_json::Value;
+use serde_json::{Value, json};
 
 use super::{ADMIN_PASSWORD, Browser, field};
 
@@ -42,6 +42,24 @@ impl Reply {
     pub fn code(&self) -> &str {
         self.json["code"].as_str().unwrap_or("")
     }
+}
+
+/// An RFC 9457 problem document with this status and code, and every member set.
+pub fn assert_problem(reply: &Reply, status: StatusCode, code: &str) {
+    assert_eq!(reply.status, status, "{}", reply.json);
+    assert_eq!(
+        reply.headers["content-type"], "application/problem+json",
+        "{}",
+        reply.json
+    );
+    assert_eq!(reply.code(), code, "{}", reply.json);
+    assert_eq!(
+        reply.json["type"],
+        format!("https://uframe.dev/problems/{code}")
+    );
+    assert_eq!(reply.json["status"], status.as_u16());
+    assert!(reply.json["title"].is_string());
+    assert!(!reply.json["detail"].as_str().unwrap().is_empty());
 }
 
 pub struct Api {
@@ -92,4 +110,43 @@ impl Api {
         self.send(self.request(Method::POST, path).json(&body))
             .await
     }
+}
+
+/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
+/// controls, then captured from the robot), accepts it and returns the frame version's id.
+pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
+    let created = api
+        .post(
+            "/api/v1/sessions",
+            json!({"robot": "sim-1", "station": "station-1", "frame_name": frame_name, "layout": layout}),
+        )
+        .await;
+    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
+    let id = created.json["id"].as_i64().unwrap();
+    let markers: Vec<String> = created.json["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap().to_owned())
+        .collect();
+    for marker in &markers {
+        for step in ["sim/guide", "captures"] {
+            let r = api
+                .post(
+                    &format!("/api/v1/sessions/{id}/{step}"),
+                    json!({"marker": marker}),
+                )
+                .await;
+            assert!(r.status.is_success(), "{step} {marker}: {}", r.json);
+        }
+    }
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    let accepted = api
+        .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
+        .await;
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    accepted.json["id"].as_i64().unwrap()
 }
