@@ -321,6 +321,24 @@ async fn progress_while_a_run_is_under_way() {
         "{mid}"
     );
     assert!(mid["result"].is_null() && mid["verdict"].is_null());
+    // One run drives the robot at a time.
+    let second = c
+        .write
+        .post(
+            &format!("/api/v1/frames/{frame}/verifications"),
+            json!({"cycles": 3}),
+        )
+        .await;
+    assert_eq!(second.status, StatusCode::CONFLICT, "{}", second.json);
+    assert_eq!(second.json["code"], "robot_busy");
+    assert!(
+        second.json["detail"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("verification run {id}")),
+        "{}",
+        second.json
+    );
     // Until completed, with the configured reference (no reference run was made).
     let run = until_stopped(&c.read, id).await;
     assert_eq!(run["state"], "completed", "{run}");

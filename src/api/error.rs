@@ -214,6 +214,7 @@ impl From<VerificationError> for ApiError {
                 (StatusCode::UNPROCESSABLE_ENTITY, "robot_unable")
             }
             E::WrongState { .. } => (StatusCode::CONFLICT, "wrong_state"),
+            E::RobotBusy { .. } => (StatusCode::CONFLICT, "robot_busy"),
             E::Verify(VerifyError::Resume { .. }) => (StatusCode::CONFLICT, "resume_mismatch"),
         };
         Self::new(status, code, detail)

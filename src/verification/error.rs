@@ -26,6 +26,12 @@ pub enum VerificationError {
         state: &'static str,
         wanted: String,
     },
+    /// One run drives a robot at a time: two would send it to different poses at once.
+    #[error(
+        "robot {robot} is already running verification run {run}: wait for it to finish, or \
+         cancel it first"
+    )]
+    RobotBusy { robot: String, run: i64 },
     #[error("robot {0} is not the simulator: guide the tip onto the marker by hand, then check")]
     NotSimulated(String),
     #[error("{0}")]

@@ -55,6 +55,7 @@ pub struct Live {
 
 /// A run whose task is alive.
 struct LiveRun {
+    robot: String,
     control: watch::Sender<RunControl>,
     live: watch::Receiver<Live>,
     /// Held while a status event is written: an operator's pause or resume and the task's
@@ -233,6 +234,7 @@ impl Verifier {
             )));
         }
         verify::check(backend.as_ref(), &spec)?;
+        self.check_idle(robot)?;
         let id = self
             .store
             .create_verification_run(NewVerificationRun {
@@ -251,6 +253,22 @@ impl Verifier {
         );
         self.spawn(id, robot, spec, Vec::new(), backend);
         Ok(id)
+    }
+
+    /// Refuses a second run on a robot that a live run drives.
+    fn check_idle(&self, robot: &str) -> Result<()> {
+        let busy = self.runs.lock().ok().and_then(|runs| {
+            runs.iter()
+                .find(|(_, run)| run.robot == robot)
+                .map(|(id, _)| *id)
+        });
+        match busy {
+            Some(run) => Err(VerificationError::RobotBusy {
+                robot: robot.to_owned(),
+                run,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// The run's task: drives the robot, commits each sample, and at the end writes its final
@@ -282,6 +300,7 @@ impl Verifier {
             runs.insert(
                 id,
                 LiveRun {
+                    robot: robot.to_owned(),
                     control,
                     live: live_rx,
                     events: events.clone(),
@@ -452,6 +471,7 @@ impl Verifier {
             return Err(wrong_state(&run, "resumed"));
         }
         let backend = self.robot(&run.robot)?.backend.clone();
+        self.check_idle(&run.robot)?;
         let taken = self.store.verification_samples(id).await?;
         verify::check(backend.as_ref(), &run.spec)?;
         run.spec.check_taken(&taken)?;

@@ -54,9 +54,11 @@ impl From<VerificationError> for WebError {
         match e {
             E::NotFound(_) | E::NoSuchFrame(_) => WebError::NotFound(message),
             E::UnknownRobot(_) | E::BadInput(_) => WebError::BadRequest(message),
-            E::NoFrame(_) | E::NoLayout(_) | E::WrongState { .. } | E::NotSimulated(_) => {
-                WebError::Conflict(message)
-            }
+            E::NoFrame(_)
+            | E::NoLayout(_)
+            | E::WrongState { .. }
+            | E::RobotBusy { .. }
+            | E::NotSimulated(_) => WebError::Conflict(message),
             E::Verify(VerifyError::InvalidSpec { .. }) => WebError::BadRequest(message),
             E::Verify(VerifyError::Robot(robot)) | E::Robot(robot) => robot.into(),
             E::Verify(VerifyError::Unable { .. } | VerifyError::Resume { .. }) => {
