@@ -209,6 +209,54 @@ mod tests {
     }
 
     #[test]
+    fn the_example_ros_robot_uncommented_is_a_valid_ros1_robot_with_the_default_timings() {
+        let start = EXAMPLE_TOML.find("#[[robots]]").expect("the ROS example");
+        let uncommented: String = EXAMPLE_TOML[..start]
+            .lines()
+            .chain(EXAMPLE_TOML[start..].lines().map(|l| &l[1..]))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let settings = Settings::from_toml(&uncommented).expect("uncommented example parses");
+        settings.validate().expect("uncommented example is valid");
+        let ros = settings.robots[1]
+            .ros_config()
+            .unwrap()
+            .expect("a ROS robot");
+        assert_eq!(
+            ros.transport,
+            crate::robot::ros::RosTransport::Ros1 {
+                master_uri: "http://127.0.0.1:11311".into()
+            }
+        );
+        assert_eq!(ros.goal_topic.as_deref(), Some("/cobot/goal"));
+        assert_eq!(ros.tuning, crate::robot::ros::RosTuning::default());
+    }
+
+    #[test]
+    fn a_ros_robot_without_its_topics_or_with_a_bad_url_is_refused_by_key() {
+        for (robot, key) in [
+            ("backend = \"ros1\"", "pose_topic"),
+            ("backend = \"rosbridge\"\npose_topic = \"/p\"", "url"),
+            (
+                "backend = \"rosbridge\"\nurl = \"http://x\"\npose_topic = \"/p\"",
+                "url",
+            ),
+            ("backend = \"ros1\"\npose_topic = \"p\"", "pose_topic"),
+            (
+                "backend = \"ros1\"\npose_topic = \"/p\"\n[robots.ros]\nmax_pose_age_s = -1",
+                "ros",
+            ),
+        ] {
+            let toml = format!("[[robots]]\nname = \"r\"\n{robot}\n");
+            let err = match Settings::from_toml(&toml) {
+                Err(e) => e,
+                Ok(s) => s.validate().expect_err(&toml).to_string(),
+            };
+            assert!(err.contains(key), "{toml}: {err}");
+        }
+    }
+
+    #[test]
     fn the_example_parses_and_validates() {
         let settings = Settings::from_toml(EXAMPLE_TOML).expect("example parses");
         settings.validate().expect("example is valid");
