@@ -182,32 +182,27 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
             _ = ticker.tick() => {}
             _ = goal_changes.changed() => {}
         }
-        // Only poses of this connection count: an old one says nothing about the link now.
-        let last_pose = shared
-            .pose
-            .borrow()
-            .as_ref()
-            .map(|p| p.received)
-            .filter(|at| *at >= linked_at);
-        let silent_for = last_pose.unwrap_or(linked_at).elapsed();
-        if silent_for > tuning.reconnect_after() {
+        let last_pose = shared.pose.borrow().as_ref().map(|p| p.received);
+        // Whether to rebuild the link counts only poses of this connection; the operator is
+        // told how long the robot has been silent across reconnections.
+        let link_silent_for = last_pose
+            .filter(|at| *at >= linked_at)
+            .unwrap_or(linked_at)
+            .elapsed();
+        let silent_s = last_pose.unwrap_or(linked_at).elapsed().as_secs_f64();
+        if link_silent_for > tuning.reconnect_after() {
             return (
                 format!(
-                    "no pose on {} for {:.1} s: is the robot's driver running and publishing \
-                     geometry_msgs/PoseStamped there?",
-                    config.pose_topic,
-                    silent_for.as_secs_f64()
+                    "no pose on {} for {silent_s:.1} s: is the robot's driver running and \
+                     publishing geometry_msgs/PoseStamped there?",
+                    config.pose_topic
                 ),
-                last_pose.is_some(),
+                last_pose.is_some_and(|at| at >= linked_at),
             );
         }
-        if silent_for > tuning.max_pose_age() {
+        if link_silent_for > tuning.max_pose_age() {
             shared.set_connection(ConnectionState::Lost {
-                reason: format!(
-                    "no pose on {} for {:.1} s",
-                    config.pose_topic,
-                    silent_for.as_secs_f64()
-                ),
+                reason: format!("no pose on {} for {silent_s:.1} s", config.pose_topic),
             });
         }
 

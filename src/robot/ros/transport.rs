@@ -53,7 +53,15 @@ impl Transport for Rosbridge {
             roslibrust::rosbridge::ClientHandleOptions::new(self.url.clone()).timeout(self.timeout);
         roslibrust::rosbridge::ClientHandle::new_with_options(options)
             .await
-            .map_err(|e| format!("the rosbridge server at {} did not answer: {e}", self.url))
+            .map_err(|e| match e {
+                // roslibrust retries a refused connection until its timeout.
+                roslibrust::Error::Timeout(_) => format!(
+                    "the rosbridge server at {} did not answer within {:.1} s",
+                    self.url,
+                    self.timeout.as_secs_f64()
+                ),
+                other => format!("the rosbridge server at {}: {other}", self.url),
+            })
     }
 }
 

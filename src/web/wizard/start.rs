@@ -16,8 +16,9 @@ use crate::store::{format_time, parse_time};
 struct StartPage {
     chrome: Chrome,
     steps: Vec<StepMark>,
-    robots: Vec<String>,
     robot_status: Vec<RobotStatus>,
+    /// The robot picked at first: the first one that is connected.
+    preselected: String,
     stations: Vec<String>,
     layouts: Vec<Layout>,
     recommended: &'static str,
@@ -26,15 +27,18 @@ struct StartPage {
 
 pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
     user.require(Role::Operator)?;
+    let robot_status = statuses(&state.fleet);
+    let preselected = robot_status
+        .iter()
+        .find(|r| r.connected)
+        .or(robot_status.first())
+        .map(|r| r.name.clone())
+        .unwrap_or_default();
     let page = StartPage {
         chrome: Chrome::from(&user),
         steps: step_marks(Step::Start),
-        robots: state
-            .fleet
-            .iter()
-            .map(|r| r.settings.name.clone())
-            .collect(),
-        robot_status: statuses(&state.fleet),
+        robot_status,
+        preselected,
         stations: state
             .settings
             .stations
