@@ -27,7 +27,7 @@ const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 fn true_frame() -> Frame {
     Frame::new(
         Rotation3::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians()).into_inner(),
-        Vector3::new(420.0, -110.0, 20.0),
+        Vector3::new(420.0, -110.0, 0.0),
     )
     .expect("a rotation")
 }
@@ -133,8 +133,9 @@ async fn capture(api: &Api, robot: &dyn RobotBackend, id: i64, session: &Value, 
     );
 }
 
-/// Solves and accepts; checks the frame found is the driver's table frame.
-async fn solve_and_accept(api: &Api, id: i64) {
+/// Solves and accepts; checks the frame found is the driver's table frame. Returns the
+/// accepted frame version's id.
+async fn solve_and_accept(api: &Api, id: i64) -> i64 {
     let solved = api
         .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
         .await;
@@ -153,7 +154,10 @@ async fn solve_and_accept(api: &Api, id: i64) {
     let accepted = api
         .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
         .await;
-    assert!(accepted.status.is_success(), "{}", accepted.json);
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    accepted.json["id"]
+        .as_i64()
+        .expect("the frame version's id")
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -185,12 +189,46 @@ async fn five_point_calibration_through_a_real_ros_graph() {
     for marker in FIVE {
         capture(&api, robot.as_ref(), id, &session, marker).await;
     }
-    solve_and_accept(&api, id).await;
+    let frame = solve_and_accept(&api, id).await;
+
+    // An ISO 9283 verification of the new frame runs on the real robot too: goals out, poses
+    // and probe readings in.
+    let started = api
+        .post(
+            &format!("/api/v1/frames/{frame}/verifications"),
+            json!({"cycles": 2, "mode": "fixed"}),
+        )
+        .await;
+    assert_eq!(started.status, StatusCode::ACCEPTED, "{}", started.json);
+    let run = started.json["id"].as_i64().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let done = loop {
+        let r = api.get(&format!("/api/v1/verifications/{run}")).await;
+        if !matches!(r.json["state"].as_str(), Some("running" | "paused")) {
+            break r.json;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the run did not finish: {}",
+            r.json
+        );
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    assert_eq!(done["state"], "completed", "{done}");
+    let rp_all = done["result"]["rp_all_mm"].as_f64().unwrap();
+    // The driver goes exactly where it is sent; its probe reads with 0.01 mm noise.
+    assert!(rp_all > 0.0 && rp_all < 0.1, "RP_all {rp_all} mm: {done}");
+    // The probe stands off the table by the runner's standoff: AP is near zero.
+    for pose in done["result"]["poses"].as_array().unwrap() {
+        let ap = pose["ap_mm"].as_f64().unwrap();
+        assert!(ap.abs() < 0.1, "AP {ap} mm: {pose}");
+    }
 
     // The probe reads the tip's height above the table, metres on the wire, mm here.
     let z = robot.tcp().await.unwrap().position_mm.z;
     let probe = robot.read_probe().await.unwrap();
     assert!((probe - z).abs() < 0.1, "probe {probe} mm at z {z} mm");
+    assert!(probe > 0.5, "the tip is above the table: {probe} mm");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

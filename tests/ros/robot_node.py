@@ -59,7 +59,7 @@ def main():
         msg.pose.orientation.x = 1.0
         msg.pose.orientation.w = 0.0
         pose_pub.publish(msg)
-        probe_pub.publish(Float64(data=position[2] - table_z))
+        probe_pub.publish(Float64(data=position[2] - table_z + random.gauss(0.0, noise)))
         seq += 1
         try:
             rate.sleep()
