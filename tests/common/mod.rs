@@ -4,6 +4,7 @@
 
 pub mod api;
 pub mod fake_robot;
+pub mod rosbridge_server;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
