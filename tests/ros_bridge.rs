@@ -1,0 +1,280 @@
+//! The ROS backend over rosbridge v2: roslibrust's real client on a real websocket, against a
+//! test server that plays the robot (`common/rosbridge_server.rs`). No ROS installation is
+//! needed, so these tests always run.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+
+use common::rosbridge_server::{
+    ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde_json::Value;
+use uframe::robot::ros::{RosConfig, RosRobot, RosTransport, RosTuning};
+use uframe::robot::{BurstSpec, ConnectionState, RobotBackend, RobotError};
+
+const POSE: &str = "/arm/tcp_pose";
+const GOAL: &str = "/arm/goal";
+const PROBE: &str = "/arm/probe";
+/// Not the default `base`, so a goal with the default frame would not be followed.
+const BASE: &str = "ur_base";
+
+/// Short timings so an outage and its recovery fit in a few seconds.
+fn tuning() -> RosTuning {
+    RosTuning {
+        max_pose_age_s: 0.2,
+        connect_timeout_s: 0.5,
+        reconnect_after_s: 1.0,
+        max_backoff_s: 0.5,
+        goal_resend_s: 0.1,
+        move_timeout_s: 5.0,
+        base_frame: BASE.into(),
+        ..RosTuning::default()
+    }
+}
+
+/// The tool points down (180° about X) and is turned 20° about Z: not the identity, so a
+/// mangled quaternion shows.
+fn tool_down() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 20f64.to_radians())
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
+}
+
+fn arm(start_m: Vector3<f64>, speed_m_s: f64) -> ArmSetup {
+    ArmSetup {
+        pose_topic: POSE.into(),
+        goal_topic: GOAL.into(),
+        probe_topic: PROBE.into(),
+        base_frame: BASE.into(),
+        start_m,
+        orientation: tool_down(),
+        speed_m_s,
+        probe_m: 0.0123,
+    }
+}
+
+fn ros_config(url: String) -> RosConfig {
+    RosConfig {
+        name: "ur-ros".into(),
+        transport: RosTransport::Rosbridge { url },
+        pose_topic: POSE.into(),
+        goal_topic: Some(GOAL.into()),
+        probe_topic: Some(PROBE.into()),
+        tuning: tuning(),
+    }
+}
+
+fn connection(robot: &dyn RobotBackend) -> ConnectionState {
+    robot.watch().borrow().connection.clone()
+}
+
+/// Polls `done` every 10 ms; panics with `what` after `limit`.
+async fn wait_until(what: &str, limit: Duration, mut done: impl FnMut() -> bool) {
+    let deadline = Instant::now() + limit;
+    while !done() {
+        assert!(Instant::now() < deadline, "timed out waiting until {what}");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+async fn connected(robot: &dyn RobotBackend) {
+    wait_until("the robot connects", Duration::from_secs(3), || {
+        connection(robot) == ConnectionState::Connected
+    })
+    .await;
+}
+
+fn op_on(server: &RosbridgeServer, connection: usize, op: &str, topic: &str) -> Option<Value> {
+    server
+        .ops_named(op)
+        .into_iter()
+        .find(|o| o.connection == connection && o.json["topic"] == topic)
+        .map(|o| o.json)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_rosbridge_robot_reads_mm_moves_despite_a_lost_goal_and_reads_its_probe() {
+    let server = RosbridgeServer::start(arm(Vector3::new(0.4, -0.1, 0.05), 0.2)).await;
+    let robot = RosRobot::connect(ros_config(server.url()));
+    connected(&robot).await;
+    let caps = robot.capabilities();
+    assert!(caps.can_move && caps.has_probe && !caps.simulated && !caps.external_3d);
+
+    // What the client asked the server for, on its one connection, with the ROS types. The
+    // first pose can arrive before the probe subscription and the advertisement.
+    wait_until("the link is set up", Duration::from_secs(1), || {
+        op_on(&server, 0, "advertise", GOAL).is_some()
+    })
+    .await;
+    assert_eq!(server.connections_accepted(), 1);
+    let pose_sub = op_on(&server, 0, "subscribe", POSE).expect("subscribed to the pose");
+    assert_eq!(pose_sub["type"], POSE_TYPE);
+    let probe_sub = op_on(&server, 0, "subscribe", PROBE).expect("subscribed to the probe");
+    assert_eq!(probe_sub["type"], FLOAT64_TYPE);
+    let advert = op_on(&server, 0, "advertise", GOAL).expect("advertised the goal topic");
+    assert_eq!(advert["type"], POSE_TYPE);
+
+    // Metres on the wire, millimetres in uframe; the orientation passes through.
+    let tcp = robot.tcp().await.unwrap();
+    assert!(
+        (tcp.position_mm - Vector3::new(400.0, -100.0, 50.0)).norm() < 1e-9,
+        "{:?}",
+        tcp.position_mm
+    );
+    assert!(tcp.orientation.angle_to(&tool_down()) < 1e-9);
+    assert!(robot.is_still().await.unwrap());
+    let capture = robot.capture(BurstSpec::default()).await.unwrap();
+    assert_eq!(capture.readings.len(), 10);
+    assert!((capture.position_mm - Vector3::new(400.0, -100.0, 50.0)).norm() < 1e-9);
+    assert!(capture.spread_mm < 1e-9);
+
+    // The server loses the first goal; the backend re-sends it until the robot moves.
+    let target = Vector3::new(450.0, -60.0, 80.0);
+    let started = Instant::now();
+    robot.move_linear(target, 200.0).await.unwrap();
+    let moved_in = started.elapsed();
+    assert!(
+        (server.position_m() * 1000.0 - target).norm() <= 0.2,
+        "{:?}",
+        server.position_m()
+    );
+    assert!((robot.tcp().await.unwrap().position_mm - target).norm() <= 0.2);
+    let goals = server.goals();
+    assert!(goals.len() >= 2, "the lost goal was sent again: {goals:?}");
+    assert!(!goals[0].followed && goals[1].followed, "{goals:?}");
+    for goal in &goals {
+        assert_eq!(goal.connection, 0);
+        assert!(
+            (goal.position_m - target / 1000.0).norm() < 1e-12,
+            "{goal:?}"
+        );
+        assert_eq!(goal.frame_id, BASE);
+        let stamp = &goal.msg["header"]["stamp"];
+        assert!(stamp["secs"].as_u64().unwrap() > 1_600_000_000, "{stamp}");
+        assert!(stamp["nsecs"].as_u64().unwrap() < 1_000_000_000, "{stamp}");
+        let orientation = goal_orientation(goal).expect("a quaternion");
+        assert!(
+            orientation.angle_to(&tool_down()) < 1e-9,
+            "keeps the orientation"
+        );
+    }
+    let publish = op_on(&server, 0, "publish", GOAL).unwrap();
+    assert_eq!(publish["type"], POSE_TYPE);
+    // ~71 mm at 200 mm/s plus the re-send and the still window: not the 5 s timeout.
+    assert!(moved_in < Duration::from_secs(2), "{moved_in:?}");
+    // Arrived: the goal is withdrawn and no longer sent.
+    let sent = server.goals().len();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    assert_eq!(server.goals().len(), sent);
+
+    assert!((robot.read_probe().await.unwrap() - 12.3).abs() < 1e-9);
+    server.set_probe_m(0.0305);
+    let deadline = Instant::now() + Duration::from_secs(1);
+    let mut probe_mm = robot.read_probe().await.unwrap();
+    while (probe_mm - 30.5).abs() > 1e-9 {
+        assert!(
+            Instant::now() < deadline,
+            "the probe still reads {probe_mm} mm"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+        probe_mm = robot.read_probe().await.unwrap();
+    }
+
+    // Dropping the robot ends the ROS node: it unsubscribes, unadvertises and disconnects.
+    drop(robot);
+    wait_until("the client hangs up", Duration::from_secs(2), || {
+        server.open_connections() == 0
+    })
+    .await;
+    assert!(op_on(&server, 0, "unsubscribe", POSE).is_some());
+    assert!(op_on(&server, 0, "unsubscribe", PROBE).is_some());
+    assert!(op_on(&server, 0, "unadvertise", GOAL).is_some());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same_port() {
+    let server = RosbridgeServer::start(arm(Vector3::new(0.3, 0.2, 0.1), 0.2)).await;
+    let url = server.url();
+    let robot = RosRobot::connect(ros_config(url.clone()));
+    connected(&robot).await;
+    assert!(robot.capture(BurstSpec::default()).await.is_ok());
+
+    server.outage().await;
+    let down_at = Instant::now();
+    let mut first = ConnectionState::Connected;
+    wait_until("the robot shows the outage", Duration::from_secs(1), || {
+        first = connection(&robot);
+        first != ConnectionState::Connected
+    })
+    .await;
+    assert!(
+        matches!(&first, ConnectionState::Lost { reason } if reason.contains(POSE)),
+        "{first:?}"
+    );
+    for err in [
+        robot.capture(BurstSpec::default()).await.unwrap_err(),
+        robot.tcp().await.unwrap_err(),
+        robot
+            .move_linear(Vector3::new(300.0, 200.0, 120.0), 100.0)
+            .await
+            .unwrap_err(),
+    ] {
+        assert!(matches!(err, RobotError::NotConnected { .. }), "{err}");
+    }
+
+    // The link gives up on the silent connection, then retries with backoff and says where.
+    wait_until(
+        "a reconnection attempt fails on the server that is down",
+        Duration::from_secs(4),
+        || {
+            matches!(connection(&robot), ConnectionState::Reconnecting { attempt, reason }
+                if attempt >= 2 && reason.contains(&url))
+        },
+    )
+    .await;
+    assert!(
+        down_at.elapsed() >= Duration::from_secs(1),
+        "not before reconnect_after_s"
+    );
+    assert!(matches!(
+        robot.capture(BurstSpec::default()).await.unwrap_err(),
+        RobotError::NotConnected { .. }
+    ));
+
+    let before = server.connections_accepted();
+    server.recover().await;
+    let back_at = Instant::now();
+    connected(&robot).await;
+    // The backoff is capped at 0.5 s and each attempt at 0.5 s.
+    assert!(
+        back_at.elapsed() < Duration::from_secs(2),
+        "{:?}",
+        back_at.elapsed()
+    );
+    let capture = robot.capture(BurstSpec::default()).await.unwrap();
+    assert!((capture.position_mm - Vector3::new(300.0, 200.0, 100.0)).norm() < 1e-9);
+    assert!(server.connections_accepted() > before);
+    let renewed = server
+        .ops_named("subscribe")
+        .into_iter()
+        .filter(|o| o.connection >= before && o.json["topic"] == POSE)
+        .count();
+    assert!(
+        renewed >= 1,
+        "subscribed to the pose again after the outage"
+    );
+
+    // The client the link dropped during the outage comes back too (roslibrust's own
+    // reconnect holds it until the server answers), re-subscribes, then unsubscribes: in the
+    // end one pose subscription and one connection remain.
+    wait_until("stale clients let go", Duration::from_secs(3), || {
+        server.subscribers(POSE) == 1 && server.open_connections() == 1
+    })
+    .await;
+    // And it moves again on the new connection (whose first goal is lost again).
+    let target = Vector3::new(320.0, 190.0, 100.0);
+    robot.move_linear(target, 200.0).await.unwrap();
+    assert!((server.position_m() * 1000.0 - target).norm() <= 0.2);
+}
