@@ -7,11 +7,15 @@ mod common;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
+use common::api::{Api, admin, create_token};
 use common::rosbridge_server::{
     ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
 };
-use nalgebra::{UnitQuaternion, Vector3};
-use serde_json::Value;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use uframe::config::{BackendKind, RobotSettings};
+use uframe::fleet::Fleet;
 use uframe::robot::ros::{RosConfig, RosRobot, RosTransport, RosTuning};
 use uframe::robot::{BurstSpec, ConnectionState, RobotBackend, RobotError};
 
@@ -277,4 +281,182 @@ async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same
     let target = Vector3::new(320.0, 190.0, 100.0);
     robot.move_linear(target, 200.0).await.unwrap();
     assert!((server.position_m() * 1000.0 - target).norm() <= 0.2);
+}
+
+/// p_robot = R · p_user + t, for the frame the test hides from uframe.
+struct TrueFrame {
+    rotation: Matrix3<f64>,
+    translation_mm: Vector3<f64>,
+}
+
+impl TrueFrame {
+    fn robot_mm(&self, user_mm: Vector3<f64>) -> Vector3<f64> {
+        self.rotation * user_mm + self.translation_mm
+    }
+}
+
+fn vec3(v: &Value) -> Vector3<f64> {
+    let a = v.as_array().expect("an [x, y, z] array");
+    Vector3::new(
+        a[0].as_f64().unwrap(),
+        a[1].as_f64().unwrap(),
+        a[2].as_f64().unwrap(),
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
+    // A table turned 30° about the robot's Z and tilted 1.5° about X, away from the base.
+    let truth = TrueFrame {
+        rotation: *(Rotation3::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), 1.5f64.to_radians()))
+        .matrix(),
+        translation_mm: Vector3::new(520.0, -140.0, 35.0),
+    };
+    let server = RosbridgeServer::start(arm(Vector3::new(0.5, -0.1, 0.08), 0.5)).await;
+
+    // Configured as `uframe serve` reads it, built as it builds the fleet.
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = common::settings(&common::db_path(&dir));
+    settings.robots = vec![RobotSettings {
+        name: "ur-ros".into(),
+        backend: BackendKind::Rosbridge,
+        url: Some(server.url()),
+        pose_topic: Some(POSE.into()),
+        goal_topic: Some(GOAL.into()),
+        probe_topic: Some(PROBE.into()),
+        ros: tuning(),
+        ..RobotSettings::default_sim()
+    }];
+    settings.validate().expect("valid settings");
+    let fleet = Fleet::from_settings(&settings).expect("the fleet builds");
+    let robot = fleet.get("ur-ros").unwrap().backend.clone();
+    let web = uframe::web::start(settings, fleet)
+        .await
+        .expect("server starts");
+    let base = format!("http://{}", web.addr);
+    let browser = admin(&base).await;
+    let api = Api::new(&base, Some(&create_token(&browser, "mes", "write").await));
+    connected(robot.as_ref()).await;
+
+    let robots = api.get("/api/v1/robots").await;
+    assert_eq!(robots.status, StatusCode::OK, "{}", robots.json);
+    let view = &robots.json[0];
+    assert_eq!(view["name"], "ur-ros");
+    assert_eq!(view["backend"], "rosbridge");
+    assert_eq!(view["connection"]["state"], "connected", "{view}");
+    assert!(view["connection"]["reason"].is_null());
+    assert_eq!(view["capabilities"]["can_move"], true);
+    assert_eq!(view["capabilities"]["has_probe"], true);
+    assert_eq!(view["capabilities"]["simulated"], false);
+    assert!((vec3(&view["tcp_mm"]) - Vector3::new(500.0, -100.0, 80.0)).norm() < 1e-6);
+
+    let created = api
+        .post(
+            "/api/v1/sessions",
+            json!({"robot": "ur-ros", "station": "station-1", "frame_name": "table-R", "layout": "iso5-close"}),
+        )
+        .await;
+    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
+    let id = created.json["id"].as_i64().unwrap();
+    let markers: Vec<(String, Vector3<f64>)> = created.json["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| (m["name"].as_str().unwrap().to_owned(), vec3(&m["user_mm"])))
+        .collect();
+    assert_eq!(markers.len(), 5);
+    // The simulator's guide route does not exist for a real robot.
+    let guide = api
+        .post(
+            &format!("/api/v1/sessions/{id}/sim/guide"),
+            json!({"marker": "P1"}),
+        )
+        .await;
+    assert_eq!(guide.status, StatusCode::NOT_FOUND, "{}", guide.json);
+
+    for (i, (name, user_mm)) in markers.iter().enumerate() {
+        let target = truth.robot_mm(*user_mm);
+        robot.move_linear(target, 250.0).await.unwrap();
+        let captured = api
+            .post(
+                &format!("/api/v1/sessions/{id}/captures"),
+                json!({"marker": name}),
+            )
+            .await;
+        assert_eq!(captured.status, StatusCode::CREATED, "{}", captured.json);
+        let capture = &captured.json["markers"][i]["capture"];
+        assert_eq!(captured.json["markers"][i]["name"], name.as_str());
+        assert_eq!(capture["source"], "backend");
+        let robot_mm = vec3(&capture["robot_mm"]);
+        assert!(
+            (robot_mm - target).norm() <= 0.2,
+            "{name}: {robot_mm:?} vs {target:?}"
+        );
+        assert!(captured.json["wrong_marker"].is_null(), "{}", captured.json);
+    }
+
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    let rms = solved.json["solution"]["quality"]["rms_mm"]
+        .as_f64()
+        .unwrap();
+    assert!(rms < 0.01, "rms {rms} mm");
+    let accepted = api
+        .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
+        .await;
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    let m = &accepted.json["matrix"];
+    let at = |r: usize, c: usize| m[r][c].as_f64().unwrap();
+    let rotation = Matrix3::from_fn(at);
+    let translation = Vector3::new(at(0, 3), at(1, 3), at(2, 3));
+    let off_mm = (translation - truth.translation_mm).norm();
+    let off_deg = Rotation3::from_matrix_unchecked(rotation.transpose() * truth.rotation)
+        .angle()
+        .to_degrees();
+    assert!(off_mm < 0.01, "origin off by {off_mm} mm");
+    assert!(off_deg < 0.001, "axes off by {off_deg}°");
+
+    // The robots list shows an outage, with its reason, and a capture is refused.
+    server.outage().await;
+    let mut shown = Value::Null;
+    let deadline = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < deadline {
+        shown = api.get("/api/v1/robots").await.json[0]["connection"].clone();
+        if shown["state"] != "connected" {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert!(
+        shown["state"] == "lost" || shown["state"] == "reconnecting",
+        "{shown}"
+    );
+    assert!(
+        shown["reason"].as_str().is_some_and(|r| r.contains(POSE)),
+        "{shown}"
+    );
+    let again = api
+        .post(
+            "/api/v1/sessions",
+            json!({"robot": "ur-ros", "station": "station-1", "frame_name": "table-R", "layout": "iso5-close"}),
+        )
+        .await;
+    let id = again.json["id"].as_i64().unwrap();
+    let refused = api
+        .post(
+            &format!("/api/v1/sessions/{id}/captures"),
+            json!({"marker": "P1"}),
+        )
+        .await;
+    assert_eq!(
+        refused.status,
+        StatusCode::SERVICE_UNAVAILABLE,
+        "{}",
+        refused.json
+    );
+    assert_eq!(refused.code(), "robot_not_connected");
+    web.stop().await.unwrap();
 }
