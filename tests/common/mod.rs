@@ -5,6 +5,7 @@
 pub mod api;
 pub mod fake_robot;
 pub mod ros;
+pub mod rosbridge_server;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
