@@ -216,8 +216,16 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
                 seq = seq.wrapping_add(1);
                 let msg =
                     convert::goal_msg(&goal.target_mm, &goal.orientation, &tuning.base_frame, seq);
-                if let Err(e) = publisher.publish(&msg).await {
-                    tracing::warn!(robot = %config.name, %topic, error = %e, "publishing a motion goal failed; will re-send");
+                // roslibrust's publish has no timeout of its own and can wait out an outage.
+                let published =
+                    tokio::time::timeout(tuning.connect_timeout(), publisher.publish(&msg)).await;
+                let failure = match published {
+                    Ok(Ok(())) => None,
+                    Ok(Err(e)) => Some(e.to_string()),
+                    Err(_) => Some("timed out".to_string()),
+                };
+                if let Some(error) = failure {
+                    tracing::warn!(robot = %config.name, %topic, %error, "publishing a motion goal failed; will re-send");
                 }
                 sent = Some((goal.id, Instant::now()));
             }
