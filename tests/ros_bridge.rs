@@ -7,7 +7,7 @@ mod common;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-use common::api::{Api, admin, create_token};
+use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
 use common::rosbridge_server::{
     ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
 };
@@ -351,15 +351,8 @@ async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
     assert_eq!(view["capabilities"]["simulated"], false);
     assert!((vec3(&view["tcp_mm"]) - Vector3::new(500.0, -100.0, 80.0)).norm() < 1e-6);
 
-    let created = api
-        .post(
-            "/api/v1/sessions",
-            json!({"robot": "ur-ros", "station": "station-1", "frame_name": "table-R", "layout": "iso5-close"}),
-        )
-        .await;
-    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
-    let id = created.json["id"].as_i64().unwrap();
-    let markers: Vec<(String, Vector3<f64>)> = created.json["markers"]
+    let (id, created) = create_session(&api, "ur-ros", "iso5-close", "table-R").await;
+    let markers: Vec<(String, Vector3<f64>)> = created["markers"]
         .as_array()
         .unwrap()
         .iter()
@@ -438,25 +431,7 @@ async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
         shown["reason"].as_str().is_some_and(|r| r.contains(POSE)),
         "{shown}"
     );
-    let again = api
-        .post(
-            "/api/v1/sessions",
-            json!({"robot": "ur-ros", "station": "station-1", "frame_name": "table-R", "layout": "iso5-close"}),
-        )
-        .await;
-    let id = again.json["id"].as_i64().unwrap();
-    let refused = api
-        .post(
-            &format!("/api/v1/sessions/{id}/captures"),
-            json!({"marker": "P1"}),
-        )
-        .await;
-    assert_eq!(
-        refused.status,
-        StatusCode::SERVICE_UNAVAILABLE,
-        "{}",
-        refused.json
-    );
-    assert_eq!(refused.code(), "robot_not_connected");
+    let (id, _) = create_session(&api, "ur-ros", "iso5-close", "table-R").await;
+    capture_refused_offline(&api, id, "P1").await;
     web.stop().await.unwrap();
 }

@@ -11,7 +11,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::api::{Api, admin, create_token};
+use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
 use common::ros::{RobotNode, graph};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
@@ -83,17 +83,6 @@ async fn robot_connection(api: &Api, name: &str) -> Value {
         .find(|r| r["name"] == name)
         .unwrap()["connection"]
         .clone()
-}
-
-async fn create_session(api: &Api, robot: &str) -> (i64, Value) {
-    let created = api
-        .post(
-            "/api/v1/sessions",
-            json!({"robot": robot, "station": "station-1", "frame_name": "fixture", "layout": "iso5-close"}),
-        )
-        .await;
-    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
-    (created.json["id"].as_i64().unwrap(), created.json)
 }
 
 fn marker_robot_mm(session: &Value, marker: &str) -> Vector3<f64> {
@@ -185,7 +174,7 @@ async fn five_point_calibration_through_a_real_ros_graph() {
     let caps = robot.capabilities();
     assert!(caps.can_move && caps.has_probe && !caps.simulated);
 
-    let (id, session) = create_session(&api, "cobot-1").await;
+    let (id, session) = create_session(&api, "cobot-1", "iso5-close", "fixture").await;
     for marker in FIVE {
         capture(&api, robot.as_ref(), id, &session, marker).await;
     }
@@ -243,7 +232,7 @@ async fn a_session_survives_the_robot_driver_restarting() {
     let robot = fleet.get("cobot-2").unwrap().backend.clone();
     wait_connected(robot.as_ref(), Duration::from_secs(20)).await;
 
-    let (id, session) = create_session(&api, "cobot-2").await;
+    let (id, session) = create_session(&api, "cobot-2", "iso5-close", "fixture").await;
     for marker in &FIVE[..2] {
         capture(&api, robot.as_ref(), id, &session, marker).await;
     }
@@ -251,23 +240,7 @@ async fn a_session_survives_the_robot_driver_restarting() {
     // The driver goes away in the middle of the session.
     node.stop();
     tokio::time::sleep(Duration::from_secs(1)).await;
-    let refused = api
-        .post(
-            &format!("/api/v1/sessions/{id}/captures"),
-            json!({"marker": "P3"}),
-        )
-        .await;
-    assert_eq!(
-        refused.status,
-        StatusCode::SERVICE_UNAVAILABLE,
-        "{}",
-        refused.json
-    );
-    assert_eq!(
-        refused.json["code"], "robot_not_connected",
-        "{}",
-        refused.json
-    );
+    capture_refused_offline(&api, id, "P3").await;
     let connection = robot_connection(&api, "cobot-2").await;
     assert_ne!(connection["state"], "connected", "{connection}");
     assert!(

@@ -4,9 +4,8 @@
 
 mod common;
 
-use common::api::{Api, admin, create_token};
+use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
 use reqwest::StatusCode;
-use serde_json::json;
 use uframe::config::{BackendKind, RobotSettings};
 
 #[tokio::test]
@@ -72,34 +71,9 @@ async fn an_unreachable_ros_robot_shows_why_and_the_server_keeps_running() {
         );
     }
 
-    let created = api
-        .post(
-            "/api/v1/sessions",
-            json!({"robot": "cobot-away", "station": "station-1", "frame_name": "t", "layout": "iso5-close"}),
-        )
-        .await;
-    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
-    let id = created.json["id"].as_i64().unwrap();
-    let refused = api
-        .post(
-            &format!("/api/v1/sessions/{id}/captures"),
-            json!({"marker": "P1"}),
-        )
-        .await;
-    assert_eq!(
-        refused.status,
-        StatusCode::SERVICE_UNAVAILABLE,
-        "{}",
-        refused.json
-    );
-    assert!(
-        refused.json["detail"]
-            .as_str()
-            .unwrap()
-            .contains("http://127.0.0.1:9"),
-        "{}",
-        refused.json
-    );
+    let (id, _) = create_session(&api, "cobot-away", "iso5-close", "t").await;
+    let reason = capture_refused_offline(&api, id, "P1").await;
+    assert!(reason.contains("http://127.0.0.1:9"), "{reason}");
 
     // The simulator robot beside it works as ever.
     assert_eq!(api.get("/healthz").await.status, StatusCode::OK);

@@ -112,18 +112,45 @@ impl Api {
     }
 }
 
-/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
-/// controls, then captured from the robot), accepts it and returns the frame version's id.
-pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
+/// Opens a session on `robot` at `station-1`; returns its id and the session document.
+pub async fn create_session(
+    api: &Api,
+    robot: &str,
+    layout: &str,
+    frame_name: &str,
+) -> (i64, Value) {
     let created = api
         .post(
             "/api/v1/sessions",
-            json!({"robot": "sim-1", "station": "station-1", "frame_name": frame_name, "layout": layout}),
+            json!({"robot": robot, "station": "station-1", "frame_name": frame_name, "layout": layout}),
         )
         .await;
     assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
-    let id = created.json["id"].as_i64().unwrap();
-    let markers: Vec<String> = created.json["markers"]
+    (created.json["id"].as_i64().unwrap(), created.json)
+}
+
+/// Asks for a capture of `marker` from the robot and checks it is refused because the robot
+/// is not connected; returns the reason given.
+pub async fn capture_refused_offline(api: &Api, session: i64, marker: &str) -> String {
+    let refused = api
+        .post(
+            &format!("/api/v1/sessions/{session}/captures"),
+            json!({"marker": marker}),
+        )
+        .await;
+    assert_problem(
+        &refused,
+        StatusCode::SERVICE_UNAVAILABLE,
+        "robot_not_connected",
+    );
+    refused.json["detail"].as_str().unwrap().to_owned()
+}
+
+/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
+/// controls, then captured from the robot), accepts it and returns the frame version's id.
+pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
+    let (id, created) = create_session(api, "sim-1", layout, frame_name).await;
+    let markers: Vec<String> = created["markers"]
         .as_array()
         .unwrap()
         .iter()
