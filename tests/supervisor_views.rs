@@ -502,6 +502,19 @@ async fn operators_are_refused_with_a_reason() {
             "{path}"
         );
     }
+    // The same figures through the API, with the browser's session.
+    for path in ["/api/v1/stats/times", "/api/v1/stats/drift"] {
+        let refused = operator.get(path).await;
+        assert_eq!(refused.status, StatusCode::FORBIDDEN, "{path}");
+        assert!(
+            refused
+                .html
+                .contains("needs the supervisor role; olga is operator"),
+            "{path}: {}",
+            refused.html
+        );
+        assert_eq!(supervisor.get(path).await.status, StatusCode::OK, "{path}");
+    }
 }
 
 #[tokio::test]

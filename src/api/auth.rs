@@ -1,7 +1,7 @@
 //! Who calls the API. A machine sends `Authorization: Bearer <token>` (created by an admin,
 //! stored hashed); the UI's own calls send the browser's session cookie, and for anything but
 //! GET also the session's CSRF token in `X-CSRF-Token`, so another site cannot post with the
-//! cookie. Handlers take [`Reader`], [`Writer`] or [`Admin`], so no route forgets the check.
+//! cookie. Handlers take [`Reader`], [`Writer`], [`Supervisor`] or [`Admin`], so no route forgets the check.
 
 use axum::extract::FromRequestParts;
 use axum::http::request::Parts;
@@ -103,6 +103,20 @@ pub struct Writer(pub Caller);
 /// An admin signed in, or a write token (tokens are created by admins only).
 pub struct Admin;
 
+/// A supervisor or admin signed in, or a token: the supervisor's figures.
+pub struct Supervisor;
+
+/// Refuses a caller whose role is below `needed`.
+fn require_role(caller: &Caller, needed: Role) -> Result<(), ApiError> {
+    if caller.role < needed {
+        return Err(ApiError::forbidden(format!(
+            "this needs the {needed} role; {} is {}",
+            caller.name, caller.role
+        )));
+    }
+    Ok(())
+}
+
 impl FromRequestParts<AppState> for Reader {
     type Rejection = ApiError;
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
@@ -127,12 +141,16 @@ impl FromRequestParts<AppState> for Admin {
     type Rejection = ApiError;
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
         let Writer(caller) = Writer::from_request_parts(parts, state).await?;
-        if caller.role < Role::Admin {
-            return Err(ApiError::forbidden(format!(
-                "this needs an admin; {} is {}",
-                caller.name, caller.role
-            )));
-        }
+        require_role(&caller, Role::Admin)?;
         Ok(Admin)
+    }
+}
+
+impl FromRequestParts<AppState> for Supervisor {
+    type Rejection = ApiError;
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        let Reader(caller) = Reader::from_request_parts(parts, state).await?;
+        require_role(&caller, Role::Supervisor)?;
+        Ok(Supervisor)
     }
 }

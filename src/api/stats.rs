@@ -7,7 +7,7 @@ use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::auth::Reader;
+use super::auth::Supervisor;
 use super::error::{ApiResult, Problem};
 use super::query::ApiQuery;
 use crate::review::{self, FrameDrift, HistoryFilter, TimesReport};
@@ -20,11 +20,12 @@ use crate::web::AppState;
         (status = 200, description = "Times per method and step, per operator, per week", body = TimesReport),
         (status = 400, description = "A bad filter", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A signed-in operator: these are the supervisor's figures", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn times(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     ApiQuery(filter): ApiQuery<HistoryFilter>,
 ) -> ApiResult<Json<TimesReport>> {
     Ok(Json(review::times(&state.store, &filter).await?))
@@ -60,9 +61,13 @@ pub struct FrameDriftView {
     responses(
         (status = 200, description = "Drift per frame", body = DriftReport),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A signed-in operator: these are the supervisor's figures", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
-pub async fn drift(State(state): State<AppState>, _caller: Reader) -> ApiResult<Json<DriftReport>> {
+pub async fn drift(
+    State(state): State<AppState>,
+    _caller: Supervisor,
+) -> ApiResult<Json<DriftReport>> {
     let t = &state.settings.thresholds;
     let frames = review::drift(&state.store, t, Utc::now())
         .await?
