@@ -7,8 +7,8 @@ use plotters::prelude::*;
 
 use super::ChartError;
 use super::style::{
-    AXIS_PX, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite, colour, padded_range,
-    render,
+    AXIS_PX, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite, check_series_shape,
+    colour, padded_range, render,
 };
 use crate::calib::stats::BoxStats;
 use crate::verify::{Measurement, RunResult};
@@ -73,24 +73,13 @@ impl BoxPlot {
     }
 
     fn check(&self) -> Result<(), ChartError> {
-        let data = |why: String| ChartError::Data {
-            chart: self.title.clone(),
-            why,
-        };
-        if self.poses.is_empty() || self.series.is_empty() {
-            return Err(data(
-                "there is nothing to draw: no poses or no series".into(),
-            ));
-        }
+        check_series_shape(
+            &self.title,
+            ("poses", self.poses.len()),
+            "boxes",
+            self.series.iter().map(|s| (s.name.as_str(), s.boxes.len())),
+        )?;
         for s in &self.series {
-            if s.boxes.len() != self.poses.len() {
-                return Err(data(format!(
-                    "series {} has {} boxes for {} poses",
-                    s.name,
-                    s.boxes.len(),
-                    self.poses.len()
-                )));
-            }
             for (b, pose) in s.boxes.iter().zip(&self.poses) {
                 let named = [b.q1, b.q3, b.median, b.mean, b.whisker_low, b.whisker_high];
                 for v in named.iter().chain(&b.outliers) {

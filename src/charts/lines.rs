@@ -7,8 +7,8 @@ use plotters::series::LineSeries as Polyline;
 
 use super::ChartError;
 use super::style::{
-    ALERT, AXIS_PX, Area, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite, colour,
-    padded_range, render,
+    ALERT, AXIS_PX, Area, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite,
+    check_series_shape, colour, padded_range, render,
 };
 
 #[derive(Clone, Debug, PartialEq)]
@@ -39,24 +39,15 @@ pub struct LineChart {
 
 impl LineChart {
     pub fn svg(&self) -> Result<String, ChartError> {
-        let data = |why: String| ChartError::Data {
-            chart: self.title.clone(),
-            why,
-        };
-        if self.x_labels.is_empty() || self.series.is_empty() {
-            return Err(data(
-                "there is nothing to draw: no points or no series".into(),
-            ));
-        }
+        check_series_shape(
+            &self.title,
+            ("x labels", self.x_labels.len()),
+            "values",
+            self.series
+                .iter()
+                .map(|s| (s.name.as_str(), s.values.len())),
+        )?;
         for s in &self.series {
-            if s.values.len() != self.x_labels.len() {
-                return Err(data(format!(
-                    "series {} has {} values for {} x labels",
-                    s.name,
-                    s.values.len(),
-                    self.x_labels.len()
-                )));
-            }
             for (v, x) in s.values.iter().zip(&self.x_labels) {
                 check_finite(&self.title, &format!("{} at {x}", s.name), *v)?;
             }

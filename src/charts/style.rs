@@ -62,6 +62,34 @@ pub fn check_finite(chart: &str, what: &str, value: f64) -> Result<(), ChartErro
     })
 }
 
+/// Refuses a chart with no categories (`categories`, named e.g. "poses") or no series, and a
+/// series whose number of `items` is not one per category.
+pub fn check_series_shape<'a>(
+    chart: &str,
+    categories: (&str, usize),
+    items: &str,
+    series: impl ExactSizeIterator<Item = (&'a str, usize)>,
+) -> Result<(), ChartError> {
+    let data = |why: String| ChartError::Data {
+        chart: chart.to_string(),
+        why,
+    };
+    let (category, count) = categories;
+    if count == 0 || series.len() == 0 {
+        return Err(data(format!(
+            "there is nothing to draw: no {category} or no series"
+        )));
+    }
+    for (name, len) in series {
+        if len != count {
+            return Err(data(format!(
+                "series {name} has {len} {items} for {count} {category}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// A value range covering `values` with some headroom, plus `legend_share` of the span on top
 /// so the legend sits above the data; never empty.
 pub fn padded_range(values: impl Iterator<Item = f64>, legend_share: f64) -> std::ops::Range<f64> {
