@@ -14,7 +14,8 @@ use std::time::{Duration, Instant};
 
 use reqwest::{Client, Method};
 use serde_json::{Value, json};
-use uframe::auth::{TokenScope, ensure_admin, issue_api_token};
+use uframe::auth::{ensure_admin, issue_api_token};
+use uframe::kinds::TokenScope;
 use uframe::config::Settings;
 use uframe::fleet::Fleet;
 use uframe::store::Store;
@@ -132,7 +133,7 @@ async fn main() {
     store.close().await;
 
     let fleet = Fleet::from_settings(&settings).expect("simulator");
-    let server = uframe::web::start(settings, fleet).await.expect("server");
+    let server = uframe::server::start(settings, fleet).await.expect("server");
     let base = format!("http://{}", server.addr);
     let client = Client::builder()
         .pool_max_idle_per_host(connections)

@@ -10,7 +10,7 @@ use std::future::Future;
 use std::time::{Duration, Instant};
 
 use sqlx::SqlitePool;
-use uframe::review::{self, Cursor, HistoryFilter};
+use uframe::reports::{self, Cursor, HistoryFilter};
 use uframe::store::{Store, format_time, parse_time};
 
 const ROBOTS: [&str; 4] = ["ur-1", "ur-2", "abb-1", "kuka-1"];
@@ -69,7 +69,7 @@ async fn run(sessions: usize) {
         move || {
             let (store, filter, after) = (store.clone(), filter.clone(), after.clone());
             async move {
-                let p = review::history_page(&store, &filter, after.as_ref(), PAGE)
+                let p = reports::history_page(&store, &filter, after.as_ref(), PAGE)
                     .await
                     .expect("a page");
                 assert!(!p.entries.is_empty());
@@ -99,10 +99,10 @@ async fn run(sessions: usize) {
     let export = || {
         let store = store.clone();
         async move {
-            let entries = review::all_history(&store, &HistoryFilter::default())
+            let entries = reports::all_history(&store, &HistoryFilter::default())
                 .await
                 .expect("the history");
-            let csv = review::history_csv(&entries);
+            let csv = reports::history_csv(&entries);
             assert!(csv.len() > entries.len() * 50);
         }
     };
@@ -110,7 +110,7 @@ async fn run(sessions: usize) {
     let times = || {
         let store = store.clone();
         async move {
-            let report = review::times(&store, &HistoryFilter::default())
+            let report = reports::times(&store, &HistoryFilter::default())
                 .await
                 .expect("the report");
             assert!(!report.by_method.is_empty());

@@ -727,7 +727,7 @@ async fn sim_guide_is_404_on_a_real_robot() {
         settings: RobotSettings::default_sim(),
         backend: Arc::new(RealRobot(FakeRobot::new())),
     }]);
-    let server = uframe::web::start(common::settings(&common::db_path(&dir)), fleet)
+    let server = uframe::server::start(common::settings(&common::db_path(&dir)), fleet)
         .await
         .unwrap();
     let base = format!("http://{}", server.addr);

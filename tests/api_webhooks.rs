@@ -39,12 +39,12 @@ fn settings(db: &std::path::Path, url: &str) -> Settings {
     settings
 }
 
-async fn start(settings: Settings) -> (uframe::web::RunningServer, String) {
+async fn start(settings: Settings) -> (uframe::server::RunningServer, String) {
     let fleet = Fleet::new([FleetRobot {
         settings: RobotSettings::default_sim(),
         backend: Arc::new(FakeRobot::new()),
     }]);
-    let server = uframe::web::start(settings, fleet).await.unwrap();
+    let server = uframe::server::start(settings, fleet).await.unwrap();
     let base = format!("http://{}", server.addr);
     (server, base)
 }

@@ -1,13 +1,13 @@
 //! The SVG charts parse, and have one box per pose per series, the bars, the points and the
 //! labels with their units.
 
-use uframe::calib::stats::BoxStats;
+use uframe::calib::box_stats::BoxStats;
 use uframe::charts::{
     Bar, BarChart, BoxPlot, BoxSeries, LineChart, LineSeries, Threshold, repeatability_axis,
 };
 use uframe::robot::sim::{SimConfig, SimRobot};
 use uframe::study::Layout;
-use uframe::verify::{
+use uframe::iso9283::{
     self, Measurement, PROBE_STANDOFF_MM, Pose, RunControl, RunKind, RunResult, RunSpec, Target,
 };
 
@@ -59,7 +59,7 @@ async fn reference_run(seed: u64) -> RunResult {
         measurement: Measurement::Probe1d,
     };
     let (_tx, rx) = tokio::sync::watch::channel(RunControl::Run);
-    let out = verify::run(&robot, &spec, Vec::new(), &(), rx)
+    let out = iso9283::run(&robot, &spec, Vec::new(), &(), rx)
         .await
         .unwrap();
     RunResult::compute(&spec, &out.samples, None).unwrap()

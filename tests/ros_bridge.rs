@@ -331,7 +331,7 @@ async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
     settings.validate().expect("valid settings");
     let fleet = Fleet::from_settings(&settings).expect("the fleet builds");
     let robot = fleet.get("ur-ros").unwrap().backend.clone();
-    let web = uframe::web::start(settings, fleet)
+    let web = uframe::server::start(settings, fleet)
         .await
         .expect("server starts");
     let base = format!("http://{}", web.addr);

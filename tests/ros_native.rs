@@ -47,7 +47,7 @@ fn ros_robot(name: &str, master_uri: &str, ns: &str) -> RobotSettings {
 async fn server_with(
     dir: &tempfile::TempDir,
     robot: RobotSettings,
-) -> (uframe::web::RunningServer, Api, Fleet) {
+) -> (uframe::server::RunningServer, Api, Fleet) {
     let mut settings = common::settings(&common::db_path(dir));
     settings.robots = vec![robot];
     let (server, base, fleet) = common::start_with(settings).await;

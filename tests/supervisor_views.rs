@@ -15,7 +15,8 @@ use common::{ADMIN_PASSWORD, Browser, FakeRobot, TestServer, db_path, start};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
-use uframe::auth::{Role, hash_secret};
+use uframe::auth::hash_secret;
+use uframe::kinds::Role;
 use uframe::calib::Frame;
 use uframe::store::Store;
 
@@ -358,7 +359,7 @@ async fn exports_are_quoted_guarded_and_complete() {
         4,
         "header, two sessions, the final CRLF: {csv}"
     );
-    assert_eq!(lines[0], uframe::review::CSV_HEADER.join(","));
+    assert_eq!(lines[0], uframe::reports::CSV_HEADER.join(","));
     assert!(lines[0].contains("rms_mm") && lines[0].contains("total_s"));
     // Newest first: the accepted one with its RMS (from the frame) and verification.
     assert!(
@@ -453,7 +454,7 @@ async fn drift_flags_beyond_the_threshold_and_calibration_falls_due() {
     );
 
     // The same figures as a library call (what /api/v1/stats/drift returns).
-    let report = uframe::review::drift(&w.store, &Default::default(), now)
+    let report = uframe::reports::drift(&w.store, &Default::default(), now)
         .await
         .unwrap();
     let moved = report.iter().find(|f| f.frame_name == "moved").unwrap();

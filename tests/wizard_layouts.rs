@@ -6,7 +6,8 @@ mod common;
 
 use common::{ADMIN_PASSWORD, Browser};
 use reqwest::StatusCode;
-use uframe::auth::{Role, hash_secret};
+use uframe::auth::hash_secret;
+use uframe::kinds::Role;
 use uframe::store::Store;
 
 #[tokio::test]

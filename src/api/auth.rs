@@ -9,8 +9,10 @@ use axum::http::{Method, header};
 use axum_extra::extract::cookie::CookieJar;
 
 use super::error::ApiError;
-use crate::auth::{CurrentUser, Role, SESSION_COOKIE, TokenScope, token_hash};
-use crate::web::AppState;
+use crate::auth::token_hash;
+use crate::gateway::{CurrentUser, LOGIN_COOKIE};
+use crate::kinds::{Role, TokenScope};
+use crate::gateway::AppState;
 
 const CSRF_HEADER: &str = "x-csrf-token";
 
@@ -30,7 +32,7 @@ pub fn credential_hash(parts: &axum::http::HeaderMap) -> Option<String> {
         .map(|t| format!("token:{}", token_hash(t)))
         .or_else(|| {
             CookieJar::from_headers(parts)
-                .get(SESSION_COOKIE)
+                .get(LOGIN_COOKIE)
                 .map(|c| format!("cookie:{}", token_hash(c.value())))
         })
 }
@@ -64,7 +66,7 @@ impl FromRequestParts<AppState> for Caller {
             });
         }
         if CookieJar::from_headers(&parts.headers)
-            .get(SESSION_COOKIE)
+            .get(LOGIN_COOKIE)
             .is_none()
         {
             return Err(ApiError::unauthorized());

@@ -11,7 +11,7 @@ use super::error::{ApiResult, Problem};
 use crate::config::{BackendKind, Brand, StationSettings};
 use crate::layouts::Layout;
 use crate::robot::{Capabilities, ConnectionState};
-use crate::web::AppState;
+use crate::gateway::AppState;
 
 #[derive(Serialize, ToSchema)]
 pub struct RobotView {

@@ -11,7 +11,7 @@ use crate::contract::{
     self, ConvertRequest, FrameFormats, RepeatabilityRequest, RepeatabilityResponse, SolveRequest,
     SolveResponse,
 };
-use crate::web::AppState;
+use crate::gateway::AppState;
 
 /// Computes a frame and its quality from captured points (the `uframe solve` document).
 #[utoipa::path(post, path = "/solve", tag = "compute", request_body = SolveRequest,

@@ -7,7 +7,7 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::auth::Admin;
 use super::error::{ApiError, ApiResult, Problem};
-use crate::web::AppState;
+use crate::gateway::AppState;
 
 #[derive(Serialize, ToSchema)]
 pub struct DeliveryView {

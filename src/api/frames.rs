@@ -7,7 +7,7 @@ use axum::Json;
 use axum::extract::{Path, Query, State};
 use axum::http::HeaderMap;
 use axum::response::Response;
-use nalgebra::{Matrix4, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
@@ -15,13 +15,11 @@ use super::auth::Reader;
 use super::error::{ApiError, ApiResult, Problem};
 use super::etag::conditional_json;
 use super::json::ApiJson;
-use crate::calib::{Formats, Frame, Quality, Vendor, check_vector};
-use crate::store::{FrameFilter, FrameVersion};
-use crate::web::AppState;
+use crate::calib::{Frame, Vendor, check_vector};
+use crate::contract::{CONVENTION, FrameView, frame_document};
 
-/// Stated in every frame response, so nobody has to guess the direction or the unit.
-pub const CONVENTION: &str =
-    "P_robot = M · P_user; M is the row-major 4×4 homogeneous matrix; lengths in mm";
+use crate::store::FrameFilter;
+use crate::gateway::AppState;
 
 /// `Frame::to_robot` or `Frame::to_user`.
 type PointMap = fn(&Frame, &Vector3<f64>) -> Vector3<f64>;
@@ -29,28 +27,6 @@ type PointMap = fn(&Frame, &Vector3<f64>) -> Vector3<f64>;
 /// Most points one transform call takes.
 const MAX_TRANSFORM_POINTS: usize = 10_000;
 
-#[derive(Clone, Serialize, ToSchema)]
-pub struct FrameView {
-    /// This version's id (what `/frames/{id}` takes).
-    pub id: i64,
-    pub robot: String,
-    pub station: String,
-    pub frame_name: String,
-    pub version: i64,
-    /// Still the newest version of its robot, station and name.
-    pub active: bool,
-    pub convention: &'static str,
-    /// M, row-major, mm.
-    pub matrix: [[f64; 4]; 4],
-    pub formats: Formats,
-    pub method: String,
-    pub points: i64,
-    pub rms_mm: Option<f64>,
-    pub quality: Quality,
-    pub session_id: Option<i64>,
-    pub accepted_by: i64,
-    pub accepted_at: String,
-}
 
 /// One vendor format of a frame (`?format=`).
 #[derive(Serialize, ToSchema)]
@@ -138,48 +114,11 @@ pub struct TransformResponse {
     pub points: Vec<[f64; 3]>,
 }
 
-/// The view of a stored version; the webhooks send the same document.
-pub async fn frame_view(state: &AppState, id: i64) -> ApiResult<FrameView> {
-    let stored = state
-        .store
-        .frame_version(id)
+/// The view of a stored version, or 404.
+pub(super) async fn frame_view(state: &AppState, id: i64) -> ApiResult<FrameView> {
+    frame_document(&state.store, id)
         .await?
-        .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))?;
-    let active = state
-        .store
-        .active_frame(&stored.robot, &stored.station, &stored.frame_name)
-        .await?
-        .is_some_and(|newest| newest.id == id);
-    view(stored, active)
-}
-
-fn view(stored: FrameVersion, active: bool) -> ApiResult<FrameView> {
-    let frame = frame_of(&stored)?;
-    let quality: Quality = serde_json::from_str(&stored.quality_json)
-        .map_err(|e| ApiError::internal(format!("frame {} quality: {e}", stored.id)))?;
-    Ok(FrameView {
-        id: stored.id,
-        active,
-        convention: CONVENTION,
-        matrix: stored.matrix,
-        formats: Formats::from_frame(&frame),
-        quality,
-        robot: stored.robot,
-        station: stored.station,
-        frame_name: stored.frame_name,
-        version: stored.version,
-        method: stored.method,
-        points: stored.points,
-        rms_mm: stored.rms_mm,
-        session_id: stored.session_id,
-        accepted_by: stored.accepted_by,
-        accepted_at: stored.accepted_at,
-    })
-}
-
-fn frame_of(stored: &FrameVersion) -> ApiResult<Frame> {
-    Frame::from_matrix(&Matrix4::from_fn(|r, c| stored.matrix[r][c]))
-        .map_err(|e| ApiError::internal(format!("frame {}: {e}", stored.id)))
+        .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))
 }
 
 /// The active frames (the newest version of each robot, station and name), filtered.
@@ -206,8 +145,8 @@ pub async fn list(
         .await?;
     let views = frames
         .into_iter()
-        .map(|f| view(f, true))
-        .collect::<ApiResult<Vec<_>>>()?;
+        .map(|f| FrameView::of(f, true))
+        .collect::<Result<Vec<_>, _>>()?;
     conditional_json(&headers, &views)
 }
 
@@ -284,8 +223,8 @@ pub async fn versions(
     let views = versions
         .into_iter()
         .enumerate()
-        .map(|(i, f)| view(f, i == 0))
-        .collect::<ApiResult<Vec<_>>>()?;
+        .map(|(i, f)| FrameView::of(f, i == 0))
+        .collect::<Result<Vec<_>, _>>()?;
     conditional_json(&headers, &views)
 }
 
@@ -319,7 +258,7 @@ pub async fn transform(
         .frame_version(id)
         .await?
         .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))?;
-    let frame = frame_of(&stored)?;
+    let frame = stored.frame()?;
     let (to, map): (Space, PointMap) = match request.from {
         Space::User => (Space::Robot, Frame::to_robot),
         Space::Robot => (Space::User, Frame::to_user),

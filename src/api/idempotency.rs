@@ -18,7 +18,7 @@ use super::BODY_LIMIT_BYTES;
 use super::auth::{Caller, credential_hash};
 use super::error::ApiError;
 use crate::store::{IdempotencyClaim, StoredResponse};
-use crate::web::AppState;
+use crate::gateway::AppState;
 
 pub const HEADER: &str = "idempotency-key";
 const REPLAYED: &str = "idempotent-replayed";

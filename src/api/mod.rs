@@ -17,13 +17,13 @@ mod etag;
 mod frames;
 mod idempotency;
 mod json;
-pub mod metrics;
+mod metrics;
 mod query;
 mod session_view;
 mod sessions;
 mod stats;
 mod verifications;
-pub mod webhooks;
+
 
 use std::sync::Arc;
 
@@ -38,10 +38,10 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 pub use error::{ApiError, ApiResult, PROBLEM_BASE, Problem};
-pub use frames::CONVENTION;
-pub use metrics::Metrics;
 
-use crate::web::AppState;
+
+
+use crate::gateway::AppState;
 
 pub const PREFIX: &str = "/api/v1";
 /// API bodies are JSON documents of at most a few thousand points.
@@ -140,7 +140,14 @@ pub fn router(state: &AppState) -> Router<AppState> {
         ))
         .layer(Extension(Arc::new(json)))
         .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES));
-    Router::new().nest(PREFIX, api)
+    Router::new()
+        .nest(PREFIX, api)
+        .route("/metrics", axum::routing::get(metrics::guarded))
+}
+
+/// `/metrics` alone and without credentials, for the separate `metrics_bind` listener.
+pub fn open_metrics_router() -> Router<AppState> {
+    Router::new().route("/metrics", axum::routing::get(metrics::open))
 }
 
 /// This document (open: no credentials needed).

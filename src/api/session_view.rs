@@ -5,7 +5,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::calib::PairDistance;
-use crate::review::HistoryEntry;
+use crate::reports::HistoryEntry;
 use crate::session::{CaptureSource, SessionState, SessionStatus, Step};
 use crate::store::CalibSession;
 

@@ -9,14 +9,15 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
-use super::frames::{FrameView, frame_view};
+use super::frames::frame_view;
+use crate::contract::FrameView;
 use super::json::ApiJson;
 use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
 use crate::contract::SolveResponse;
-use crate::review::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
+use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
 use crate::session::{StartRequest, StepTimes, Verdict};
-use crate::web::AppState;
+use crate::gateway::AppState;
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -153,7 +154,7 @@ pub async fn list(
         ));
     }
     let after = paging.cursor.as_deref().map(decode_cursor).transpose()?;
-    let page = review::history_page(&state.store, &filter, after.as_ref(), limit).await?;
+    let page = reports::history_page(&state.store, &filter, after.as_ref(), limit).await?;
     Ok(Json(SessionPage {
         items: page.entries.iter().map(SessionSummary::from).collect(),
         next_cursor: page.next.as_ref().map(encode_cursor),

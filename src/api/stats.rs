@@ -10,8 +10,8 @@ use utoipa::ToSchema;
 use super::auth::Supervisor;
 use super::error::{ApiResult, Problem};
 use super::query::ApiQuery;
-use crate::review::{self, FrameDrift, HistoryFilter, TimesReport};
-use crate::web::AppState;
+use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
+use crate::gateway::AppState;
 
 /// Calibration time (seconds) of accepted sessions per method and step, per operator and
 /// per week; the history's filters apply (`outcome` is ignored: only accepted sessions count).
@@ -28,7 +28,7 @@ pub async fn times(
     _caller: Supervisor,
     ApiQuery(filter): ApiQuery<HistoryFilter>,
 ) -> ApiResult<Json<TimesReport>> {
-    Ok(Json(review::times(&state.store, &filter).await?))
+    Ok(Json(reports::times(&state.store, &filter).await?))
 }
 
 #[derive(Serialize, ToSchema)]
@@ -69,7 +69,7 @@ pub async fn drift(
     _caller: Supervisor,
 ) -> ApiResult<Json<DriftReport>> {
     let t = &state.settings.thresholds;
-    let frames = review::drift(&state.store, t, Utc::now())
+    let frames = reports::drift(&state.store, t, Utc::now())
         .await?
         .into_iter()
         .map(|drift| FrameDriftView {

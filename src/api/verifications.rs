@@ -1,5 +1,5 @@
 //! Verification and reference runs (ISO 9283): start one, then poll it. The runs are the
-//! server's own background tasks ([`crate::verification::Verifier`]), the same ones the
+//! server's own background tasks ([`crate::verifier::Verifier`]), the same ones the
 //! verification pages start and show, so a run started here appears on `/verifications/{id}`
 //! and the other way round; the figures are the domain's, never computed here.
 
@@ -14,9 +14,9 @@ use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::json::ApiJson;
 use crate::calib::repeatability::PoseRepeatability;
-use crate::verification::{Mode, Reference, RunVerdict, RunView, VerificationError};
-use crate::verify::{ISO_CYCLES, Measurement};
-use crate::web::AppState;
+use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
+use crate::iso9283::{ISO_CYCLES, Measurement};
+use crate::gateway::AppState;
 
 /// How the frame is verified.
 #[derive(Clone, Copy, Debug, Default, Deserialize, ToSchema)]

@@ -3,19 +3,18 @@
 
 mod api_token;
 mod bootstrap;
-mod current_user;
+
 mod rate_limit;
-mod role;
+
 mod secrets;
-mod token_scope;
 
 pub use api_token::{IssuedToken, TokenError, issue_api_token};
 pub use bootstrap::ensure_admin;
-pub use current_user::{CsrfForm, CurrentUser, HasCsrf, SESSION_COOKIE};
+
 pub use rate_limit::LoginLimiter;
-pub use role::Role;
+pub use crate::kinds::{Role, TokenScope};
 pub use secrets::{
     hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash, verify_secret,
     verify_secret_async,
 };
-pub use token_scope::TokenScope;
+

@@ -12,7 +12,7 @@ pub mod geometry;
 mod point;
 mod quality;
 pub mod repeatability;
-pub mod stats;
+pub mod box_stats;
 mod three_point;
 
 pub use affine::{AffineFit, affine_fit};

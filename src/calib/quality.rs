@@ -188,7 +188,7 @@ fn find_outlier(
         return None;
     }
     others.sort_by(f64::total_cmp);
-    let others_median_loo_mm = super::stats::quantile_sorted(&others, 0.5);
+    let others_median_loo_mm = super::box_stats::quantile_sorted(&others, 0.5);
     let flagged =
         loo_mm >= limits.outlier_min_mm && loo_mm >= limits.outlier_ratio * others_median_loo_mm;
     flagged.then(|| Outlier {

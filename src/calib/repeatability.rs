@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::{
     CalibError,
     point::{check_number, is_plausible},
-    stats::BoxStats,
+    box_stats::BoxStats,
 };
 
 /// The repeatability of one pose.

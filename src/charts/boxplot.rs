@@ -10,8 +10,8 @@ use super::style::{
     AXIS_PX, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite, check_series_shape,
     colour, padded_range, render,
 };
-use crate::calib::stats::BoxStats;
-use crate::verify::{Measurement, RunResult};
+use crate::calib::box_stats::BoxStats;
+use crate::iso9283::{Measurement, RunResult};
 
 /// One series (e.g. "reference", "this frame"): a box per pose, in the chart's pose order.
 #[derive(Clone, Debug, PartialEq)]

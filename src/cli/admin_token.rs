@@ -3,7 +3,8 @@
 
 use clap::Args;
 
-use crate::auth::{Role, TokenScope, issue_api_token};
+use crate::auth::issue_api_token;
+use crate::kinds::{Role, TokenScope};
 use crate::config::Settings;
 use crate::store::Store;
 

@@ -8,7 +8,7 @@ use clap::{Args, Parser};
 
 use crate::config::{Overrides, Settings};
 use crate::fleet::Fleet;
-use crate::web;
+use crate::server;
 
 #[derive(Args, Debug)]
 pub struct ServeArgs {
@@ -79,7 +79,7 @@ pub fn run(args: ServeArgs) -> ExitCode {
 
 async fn serve(settings: Settings) -> Result<(), Box<dyn std::error::Error>> {
     let fleet = Fleet::from_settings(&settings)?;
-    let server = web::start(settings, fleet).await?;
+    let server = server::start(settings, fleet).await?;
     shutdown_signal().await;
     tracing::info!("shutting down: finishing requests in flight");
     server.stop().await?;

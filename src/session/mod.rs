@@ -6,7 +6,7 @@
 
 mod analysis;
 mod error;
-mod model;
+
 mod timing;
 mod verdict;
 
@@ -22,7 +22,7 @@ use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewC
 
 pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
 pub use error::SessionError;
-pub use model::{CaptureSource, SessionStatus, Step};
+pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 

@@ -1,7 +1,7 @@
 use sqlx::FromRow;
 
 use super::{Store, StoreError, StoreResult, now, parse_enum};
-use crate::auth::{Role, TokenScope};
+use crate::kinds::{Role, TokenScope};
 
 /// A machine token of the REST API, as an admin sees it (the token itself is never stored).
 #[derive(Clone, Debug)]

@@ -2,7 +2,7 @@ use sqlx::{FromRow, Sqlite, Transaction};
 
 use super::{Store, StoreError, StoreResult, from_json, now, parse_enum, to_json};
 use crate::layouts::Marker;
-use crate::session::{SessionStatus, Step};
+use crate::kinds::{SessionStatus, Step};
 
 /// A calibration session as stored (the layout's markers snapshotted at start).
 #[derive(Clone, Debug)]

@@ -1,7 +1,7 @@
 use sqlx::FromRow;
 
 use super::{Store, StoreError, StoreResult, now, parse_enum};
-use crate::session::CaptureSource;
+use crate::kinds::CaptureSource;
 
 /// A stored capture: the robot position (mm, robot frame) taken for a marker.
 #[derive(Clone, Debug)]

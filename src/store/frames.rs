@@ -2,7 +2,7 @@ use sqlx::FromRow;
 
 use super::calib_sessions::close_session;
 use super::{Store, StoreResult, from_json, now};
-use crate::session::SessionStatus;
+use crate::kinds::SessionStatus;
 
 /// An immutable frame version; the newest one of (robot, station, frame_name) is active.
 #[derive(Clone, Debug)]

@@ -14,7 +14,7 @@ use sqlx::{FromRow, QueryBuilder, Sqlite};
 use super::frames::FrameVersion;
 use super::{StepTime, Store, StoreError, StoreResult, parse_enum};
 use crate::calib::Frame;
-use crate::session::{CaptureSource, SessionStatus, Step};
+use crate::kinds::{CaptureSource, SessionStatus, Step};
 
 /// Which sessions the history shows. Every field is optional; an empty value (a blank field
 /// of the filter form) means "any". The same filter serves the pages, the exports and the API

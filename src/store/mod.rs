@@ -6,7 +6,7 @@
 
 mod api_queries;
 mod api_tokens;
-mod auth_sessions;
+mod logins;
 mod calib_sessions;
 mod captures;
 mod frames;
@@ -26,7 +26,7 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePo
 
 pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
-pub use auth_sessions::AuthSession;
+pub use logins::Login;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};

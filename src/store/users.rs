@@ -1,7 +1,7 @@
 use sqlx::FromRow;
 
 use super::{Store, StoreResult, now, parse_enum};
-use crate::auth::Role;
+use crate::kinds::Role;
 
 #[derive(Clone, Debug)]
 pub struct User {

@@ -5,7 +5,7 @@
 use sqlx::FromRow;
 
 use super::{Store, StoreError, StoreResult, from_json, now, to_json};
-use crate::verify::{Measurement, RunKind, RunSpec, Sample};
+use crate::iso9283::{Measurement, RunKind, RunSpec, Sample};
 
 /// Where a run stands: the status of its newest event.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

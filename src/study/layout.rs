@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::verify::Marker;
+use crate::iso9283::Marker;
 
 /// Which of the study's two set-ups to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]

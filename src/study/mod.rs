@@ -3,7 +3,7 @@
 //! five-point best fit, five-point affine and nine-point best fit, compared with the robot's
 //! own reference repeatability; plus each method's accuracy against the simulator's ground
 //! truth. Everything goes through [`RobotBackend`](crate::robot::RobotBackend), the
-//! verification runner ([`crate::verify`]) and the calibration core, as an operator's session
+//! verification runner ([`crate::iso9283`]) and the calibration core, as an operator's session
 //! would; only the reference targets and the accuracy judgement read the sim truth.
 //!
 //! Why three points do worse: the probe reads z, so what varies from cycle to cycle is the
@@ -22,13 +22,13 @@ mod report;
 use nalgebra::Vector2;
 use tokio::sync::watch;
 
-pub use crate::verify::{Marker, PROBE_STANDOFF_MM};
+pub use crate::iso9283::{Marker, PROBE_STANDOFF_MM};
 pub use layout::Layout;
 pub use report::{MethodReport, ReferenceReport, StudyReport};
 
 use crate::calib::{CalibError, Limits, Method, Solution};
 use crate::robot::sim::SimRobot;
-use crate::verify::{
+use crate::iso9283::{
     self, Measurement, Pose, RunControl, RunKind, RunResult, RunSpec, Target, VerifyError,
 };
 
@@ -127,7 +127,7 @@ async fn evaluate(
 ) -> Result<MethodReport, StudyError> {
     let method = procedure.method;
     let points = procedure.markers.len();
-    let taught_once = match verify::teach(robot, method, &procedure.markers, limits).await {
+    let taught_once = match iso9283::teach(robot, method, &procedure.markers, limits).await {
         Ok(solution) => solution,
         Err(VerifyError::Teach { source, .. })
             if matches!(*source, CalibError::CoplanarAffine { .. }) =>
@@ -183,7 +183,7 @@ async fn run_to_end(
         measurement: Measurement::Probe1d,
     };
     let (_control, watch) = watch::channel(RunControl::Run);
-    let outcome = verify::run(robot, &spec, Vec::new(), &(), watch).await?;
+    let outcome = iso9283::run(robot, &spec, Vec::new(), &(), watch).await?;
     RunResult::compute(&spec, &outcome.samples, reference_rp_all)
 }
 

@@ -8,8 +8,10 @@ use serde::Deserialize;
 
 use super::pages::Chrome;
 use super::wizard::ActionForm;
-use super::{AppState, WebError, WebResult};
-use crate::auth::{CsrfForm, CurrentUser, HasCsrf, Role, TokenError, TokenScope, issue_api_token};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::auth::{TokenError, issue_api_token};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
+use crate::kinds::{Role, TokenScope};
 use crate::store::ApiToken;
 
 #[derive(Template)]

@@ -5,9 +5,9 @@
 use askama::Template;
 use axum::response::Html;
 
-use super::WebResult;
+use crate::gateway::WebResult;
 use super::pages::Chrome;
-use crate::auth::CurrentUser;
+use crate::gateway::CurrentUser;
 
 #[derive(Template)]
 #[template(path = "api_docs.html")]

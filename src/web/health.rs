@@ -2,7 +2,7 @@ use axum::Json;
 use axum::extract::State;
 use serde_json::{Value, json};
 
-use super::AppState;
+use crate::gateway::AppState;
 
 /// Liveness and readiness: answers 200 with `"database": "ok"` when SQLite answers.
 pub async fn healthz(State(state): State<AppState>) -> Json<Value> {

@@ -9,8 +9,9 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use serde::Deserialize;
 
 use super::pages::{Chrome, mm};
-use super::{AppState, WebError, WebResult};
-use crate::auth::{CsrfForm, CurrentUser, HasCsrf, Role};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
+use crate::kinds::Role;
 use crate::layouts::{self, Layout};
 
 #[derive(Template)]

@@ -11,12 +11,12 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
 use serde::Deserialize;
 
-use super::{AppState, WebError, WebResult};
-use crate::auth::{
-    CsrfForm, HasCsrf, SESSION_COOKIE, is_valid_pin, random_token, token_hash, verify_secret_async,
-};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::auth::{is_valid_pin, random_token, token_hash, verify_secret_async};
+use crate::gateway::{CsrfForm, HasCsrf, LOGIN_COOKIE};
 
-const LOGIN_COOKIE: &str = "uframe_login";
+/// The cookie that holds the login form's token before anybody is signed in.
+const LOGIN_FORM_COOKIE: &str = "uframe_login";
 /// A shift and a bit: operators sign in once per shift.
 const SESSION_HOURS: i64 = 12;
 
@@ -51,7 +51,7 @@ fn render(
     let html = page.render()?;
     Ok((
         status,
-        jar.add(cookie(LOGIN_COOKIE, login_token)),
+        jar.add(cookie(LOGIN_FORM_COOKIE, login_token)),
         Html(html),
     )
         .into_response())
@@ -75,7 +75,7 @@ pub async fn submit(
     jar: CookieJar,
     Form(form): Form<LoginForm>,
 ) -> WebResult<Response> {
-    let expected = jar.get(LOGIN_COOKIE).map(|c| token_hash(c.value()));
+    let expected = jar.get(LOGIN_FORM_COOKIE).map(|c| token_hash(c.value()));
     if expected != Some(token_hash(&form.login_token)) {
         return render(
             jar,
@@ -117,7 +117,7 @@ pub async fn submit(
     let token = random_token();
     state
         .store
-        .create_auth_session(
+        .create_login(
             &token_hash(&token),
             user.id,
             &random_token(),
@@ -126,8 +126,8 @@ pub async fn submit(
         .await?;
     tracing::info!(user = %user.name, "signed in");
     let jar = jar
-        .remove(Cookie::build(LOGIN_COOKIE).path("/"))
-        .add(cookie(SESSION_COOKIE, token));
+        .remove(Cookie::build(LOGIN_FORM_COOKIE).path("/"))
+        .add(cookie(LOGIN_COOKIE, token));
     Ok((jar, Redirect::to("/")).into_response())
 }
 
@@ -147,15 +147,15 @@ pub async fn logout(
     jar: CookieJar,
     CsrfForm { user, .. }: CsrfForm<PlainForm>,
 ) -> Result<impl IntoResponse, WebError> {
-    if let Some(token) = jar.get(SESSION_COOKIE) {
+    if let Some(token) = jar.get(LOGIN_COOKIE) {
         state
             .store
-            .delete_auth_session(&token_hash(token.value()))
+            .delete_login(&token_hash(token.value()))
             .await?;
     }
     tracing::info!(user = %user.name, "signed out");
     Ok((
-        jar.remove(Cookie::build(SESSION_COOKIE).path("/")),
+        jar.remove(Cookie::build(LOGIN_COOKIE).path("/")),
         Redirect::to("/login"),
     ))
 }

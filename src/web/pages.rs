@@ -1,7 +1,7 @@
 //! What every page shows around its content: the signed-in user, the CSRF token for its forms,
 //! and in the wizard the step indicator. Also the number formats used on all pages.
 
-use crate::auth::CurrentUser;
+use crate::gateway::CurrentUser;
 use crate::session::Step;
 
 pub struct Chrome {

@@ -5,7 +5,7 @@ use axum::extract::Path;
 use axum::http::header;
 use axum::response::IntoResponse;
 
-use super::WebError;
+use crate::gateway::WebError;
 
 const ASSETS: &[(&str, &str, &str)] = &[
     (

@@ -1,7 +1,7 @@
 //! Verification pages (issue 6): verify a frame version (`/frames/{id}/verify`), a run with
 //! live progress and its figures (`/verifications/{id}`), a robot's reference run
 //! (`/robots/{name}/reference`) and the hold-out check. Handlers parse, call
-//! [`crate::verification`] and render.
+//! [`crate::verifier`] and render.
 
 use std::convert::Infallible;
 use std::time::Duration;
@@ -21,11 +21,11 @@ use tokio_stream::wrappers::WatchStream;
 
 use super::pages::{Chrome, duration, mm};
 use super::wizard::ActionForm;
-use super::{AppState, WebError, WebResult};
-use crate::auth::{CsrfForm, CurrentUser, HasCsrf};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
-use crate::verification::{Live, Mode, RunReport, RunView, VerificationError, day};
-use crate::verify::{ISO_CYCLES, VerifyError};
+use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
+use crate::iso9283::{ISO_CYCLES, VerifyError};
 
 /// Progress needs no more than ten updates a second on a tablet.
 const LIVE_INTERVAL: Duration = Duration::from_millis(100);

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use reqwest::{Client, StatusCode};
 use uframe::config::{RobotSettings, Settings};
 use uframe::fleet::{Fleet, FleetRobot};
-use uframe::web::{self, RunningServer};
+use uframe::server::{self, RunningServer};
 
 pub use fake_robot::FakeRobot;
 
@@ -39,7 +39,7 @@ pub async fn start(database: &Path, robot: Arc<FakeRobot>) -> TestServer {
         settings: RobotSettings::default_sim(),
         backend: robot.clone(),
     }]);
-    let server = web::start(settings(database), fleet)
+    let server = server::start(settings(database), fleet)
         .await
         .expect("server starts");
     let base = format!("http://{}", server.addr);
@@ -67,7 +67,7 @@ pub async fn start_on_simulator_at(database: &Path, time_scale: f64) -> (Running
 /// fleet, so a test can act as the robot's surroundings (move it onto a marker).
 pub async fn start_with(settings: Settings) -> (RunningServer, String, Fleet) {
     let fleet = Fleet::from_settings(&settings).expect("the robots start");
-    let server = web::start(settings, fleet.clone())
+    let server = server::start(settings, fleet.clone())
         .await
         .expect("server starts");
     let base = format!("http://{}", server.addr);

@@ -9,9 +9,9 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, mm, step_marks};
-use super::super::{AppState, WebError, WebResult};
+use crate::gateway::{AppState, WebError, WebResult};
 use super::{ActionForm, MarkerForm, at_step};
-use crate::auth::{CsrfForm, CurrentUser, HasCsrf};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::session::{APPROACH_HEIGHT_MM, SessionState, Step};
 
 /// One row of the marker list.

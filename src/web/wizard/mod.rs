@@ -11,8 +11,8 @@ use axum::extract::{Path, State};
 use axum::response::Redirect;
 use serde::Deserialize;
 
-use super::{AppState, WebResult};
-use crate::auth::{CurrentUser, HasCsrf};
+use crate::gateway::{AppState, WebResult};
+use crate::gateway::{CurrentUser, HasCsrf};
 use crate::session::{SessionStatus, Step};
 use crate::store::CalibSession;
 

@@ -4,9 +4,9 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, step_marks};
-use super::super::{AppState, WebResult};
+use crate::gateway::{AppState, WebResult};
 use super::{ActionForm, at_step};
-use crate::auth::{CsrfForm, CurrentUser};
+use crate::gateway::{CsrfForm, CurrentUser};
 use crate::session::Step;
 use crate::store::CalibSession;
 

@@ -7,9 +7,9 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
-use super::super::{AppState, WebResult};
+use crate::gateway::{AppState, WebResult};
 use super::{ActionForm, MarkerForm, at_step};
-use crate::auth::{CsrfForm, CurrentUser};
+use crate::gateway::{CsrfForm, CurrentUser};
 use crate::calib::{Formats, Vendor};
 use crate::config::Brand;
 use crate::session::{SessionStatus, Step};

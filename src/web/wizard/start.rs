@@ -5,8 +5,9 @@ use serde::Deserialize;
 
 use super::super::pages::{Chrome, StepMark, step_marks};
 use super::super::robots::{RobotStatus, statuses};
-use super::super::{AppState, WebResult};
-use crate::auth::{CsrfForm, CurrentUser, HasCsrf, Role};
+use crate::gateway::{AppState, WebResult};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
+use crate::kinds::Role;
 use crate::layouts::{Layout, RECOMMENDED};
 use crate::session::{StartRequest, Step};
 use crate::store::{format_time, parse_time};

@@ -12,7 +12,7 @@ use uframe::robot::{
     TcpReading,
 };
 use uframe::study::{self, Layout};
-use uframe::verify::{
+use uframe::iso9283::{
     self, Marker, Measurement, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind, RunResult,
     RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
 };
@@ -65,7 +65,7 @@ fn control() -> (watch::Sender<RunControl>, watch::Receiver<RunControl>) {
 
 async fn complete(robot: &dyn RobotBackend, spec: &RunSpec) -> Vec<Sample> {
     let (_tx, rx) = control();
-    let out = verify::run(robot, spec, Vec::new(), &(), rx).await.unwrap();
+    let out = iso9283::run(robot, spec, Vec::new(), &(), rx).await.unwrap();
     assert_eq!(out.status, RunStatus::Completed);
     out.samples
 }
@@ -156,7 +156,7 @@ async fn re_teaching_a_five_point_frame_per_cycle_matches_the_study() {
 async fn a_fixed_five_point_frame_repeats_like_the_robot_and_shows_its_error_as_ap() {
     let markers = Layout::Close.five();
     let robot = seeded(5);
-    let frame = verify::teach(&robot, Method::BestFit, &markers, &Limits::default())
+    let frame = iso9283::teach(&robot, Method::BestFit, &markers, &Limits::default())
         .await
         .unwrap()
         .frame;
@@ -225,7 +225,7 @@ async fn a_cancelled_run_keeps_its_samples_and_resumes_without_duplicates() {
     let spec = reference_spec(&robot, 6, Measurement::Probe1d);
     let (tx, rx) = control();
     let first = Recorder::new(tx, 13, RunControl::Cancel);
-    let out = verify::run(&robot, &spec, Vec::new(), &first, rx)
+    let out = iso9283::run(&robot, &spec, Vec::new(), &first, rx)
         .await
         .unwrap();
     assert_eq!(out.status, RunStatus::Cancelled);
@@ -238,7 +238,7 @@ async fn a_cancelled_run_keeps_its_samples_and_resumes_without_duplicates() {
     // Resumed (e.g. after a server restart) from the stored samples.
     let (tx, rx) = control();
     let sink = Recorder::new(tx, usize::MAX, RunControl::Run);
-    let done = verify::run(&robot, &spec, first.samples(), &sink, rx)
+    let done = iso9283::run(&robot, &spec, first.samples(), &sink, rx)
         .await
         .unwrap();
     assert_eq!(done.status, RunStatus::Completed);
@@ -272,7 +272,7 @@ async fn a_paused_run_waits_and_then_finishes_with_a_time_estimate() {
     let (tx, rx) = control();
     let resume = tx.clone();
     let sink = Recorder::new(tx, 4, RunControl::Pause);
-    let run = verify::run(&robot, &spec, Vec::new(), &sink, rx);
+    let run = iso9283::run(&robot, &spec, Vec::new(), &sink, rx);
     let operator = async {
         // Long after the pause, still four samples: the robot waits for the operator.
         while sink.samples().len() < 4 {
@@ -298,7 +298,7 @@ async fn samples_that_do_not_fit_the_run_are_refused() {
     let mut samples = complete(&robot, &spec).await;
     samples.swap(0, 1);
     let (_tx, rx) = control();
-    let e = verify::run(&robot, &spec, samples, &(), rx)
+    let e = iso9283::run(&robot, &spec, samples, &(), rx)
         .await
         .unwrap_err();
     assert!(
@@ -316,7 +316,7 @@ async fn a_robot_without_a_probe_gets_a_clear_message_instead_of_a_run() {
     });
     let spec = reference_spec(&robot, 30, Measurement::Probe1d);
     let (_tx, rx) = control();
-    let e = verify::run(&robot, &spec, Vec::new(), &(), rx)
+    let e = iso9283::run(&robot, &spec, Vec::new(), &(), rx)
         .await
         .unwrap_err();
     assert!(
@@ -325,14 +325,14 @@ async fn a_robot_without_a_probe_gets_a_clear_message_instead_of_a_run() {
         ),
         "{e}"
     );
-    assert!(verify::offer(&robot).measurements.is_empty());
+    assert!(iso9283::offer(&robot).measurements.is_empty());
 
     let tracked = sim(SimConfig {
         has_probe: false,
         external_3d: true,
         ..SimConfig::default()
     });
-    let e = verify::check(&tracked, &spec).unwrap_err().to_string();
+    let e = iso9283::check(&tracked, &spec).unwrap_err().to_string();
     assert!(
         e.contains("no proximity probe to read; measure with the external 3-D instead"),
         "{e}"
@@ -397,20 +397,20 @@ async fn a_robot_that_cannot_move_or_re_capture_is_told_so_up_front() {
         external_3d: false,
         simulated: false,
     };
-    let e = verify::check(&Bare(fixed_caps), &reteach).unwrap_err();
+    let e = iso9283::check(&Bare(fixed_caps), &reteach).unwrap_err();
     assert!(e.to_string().contains("cannot be moved by uframe"), "{e}");
 
     let real = Bare(Capabilities {
         can_move: true,
         ..fixed_caps
     });
-    let e = verify::check(&real, &reteach).unwrap_err();
+    let e = iso9283::check(&real, &reteach).unwrap_err();
     assert!(
         e.to_string()
             .contains("only the simulator can do; verify the frame as accepted"),
         "{e}"
     );
-    let offer = verify::offer(&real);
+    let offer = iso9283::offer(&real);
     assert_eq!(offer.measurements, [Measurement::Probe1d]);
     assert!(!offer.reteach_per_cycle);
 }

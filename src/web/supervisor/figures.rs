@@ -6,12 +6,12 @@ use axum::response::Html;
 use chrono::Utc;
 
 use super::super::pages::{Chrome, duration, mm};
-use super::super::{AppState, WebError, WebResult};
+use crate::gateway::{AppState, WebError, WebResult};
 use super::history::FilterView;
 use super::{mm_or_dash, query, supervisor, when};
-use crate::auth::CurrentUser;
+use crate::gateway::CurrentUser;
 use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
-use crate::review::{self, HistoryFilter, Summary};
+use crate::reports::{self, HistoryFilter, Summary};
 
 /// A chart that cannot be drawn from stored figures is a server fault.
 fn chart_failed(e: ChartError) -> WebError {
@@ -50,7 +50,7 @@ pub async fn times(
 ) -> WebResult<Html<String>> {
     supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let report = review::times(&state.store, &filter).await?;
+    let report = reports::times(&state.store, &filter).await?;
     let chart = (!report.by_method.is_empty())
         .then(|| {
             BarChart {
@@ -151,7 +151,7 @@ pub async fn methods(
 ) -> WebResult<Html<String>> {
     supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let comparison = review::methods(&state.store, &filter).await?;
+    let comparison = reports::methods(&state.store, &filter).await?;
     let page = MethodsPage {
         chrome: Chrome::from(&user),
         filter: FilterView::new(&state, &filter),
@@ -215,7 +215,7 @@ struct DriftPage {
 pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
     supervisor(&user)?;
     let t = &state.settings.thresholds;
-    let report = review::drift(&state.store, t, Utc::now()).await?;
+    let report = reports::drift(&state.store, t, Utc::now()).await?;
     let mut frames = Vec::with_capacity(report.len());
     for f in report {
         let changed: Vec<_> = f

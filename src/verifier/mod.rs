@@ -2,7 +2,7 @@
 //! a reference run for a robot or a verification of an accepted frame version, drive it in a
 //! background task with every sample committed as it is taken, pause / resume / cancel it,
 //! resume or discard one that a cancel or a restart stopped, write its result once, and the
-//! hold-out check. The procedure and the figures are [`crate::verify`]'s; this module only
+//! hold-out check. The procedure and the figures are [`crate::iso9283`]'s; this module only
 //! connects them to the store, the fleet and the tasks. No HTTP here.
 
 mod error;
@@ -13,21 +13,21 @@ use std::sync::atomic::{AtomicI64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use async_trait::async_trait;
-use nalgebra::{Matrix4, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use tokio::sync::watch;
 
 pub use error::VerificationError;
 pub use report::{Reference, RunReport, RunVerdict, RunView, day};
 
-use crate::calib::{Frame, Limits};
+use crate::calib::Limits;
 use crate::fleet::{Fleet, FleetRobot};
 use crate::robot::{BurstSpec, RobotBackend};
 use crate::session::parse_method;
 use crate::store::{
     FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
 };
-use crate::verify::{
+use crate::iso9283::{
     self, Marker, Measurement, Offer, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind,
     RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
 };
@@ -122,7 +122,7 @@ impl Verifier {
 
     /// What `robot` can run, for the screens.
     pub fn offer(&self, robot: &str) -> Result<Offer> {
-        Ok(verify::offer(self.robot(robot)?.backend.as_ref()))
+        Ok(iso9283::offer(self.robot(robot)?.backend.as_ref()))
     }
 
     /// The repeatability every verdict of `robot` compares with: its newest reference run, or
@@ -150,7 +150,7 @@ impl Verifier {
             .newest_frame(robot)
             .await?
             .ok_or_else(|| VerificationError::NoFrame(robot.into()))?;
-        let frame = frame_of(&frame_version)?;
+        let frame = frame_version.frame()?;
         let markers = self.markers_of(&frame_version).await?;
         let poses = markers
             .iter()
@@ -183,7 +183,7 @@ impl Verifier {
         let markers = self.markers_of(&frame_version).await?;
         let kind = match mode {
             Mode::FrameFixed => RunKind::FrameFixed {
-                frame: frame_of(&frame_version)?,
+                frame: frame_version.frame()?,
             },
             Mode::Reteach => RunKind::ReteachPerCycle {
                 method: parse_method(&frame_version.method).ok_or_else(|| {
@@ -233,7 +233,7 @@ impl Verifier {
                 spec.cycles
             )));
         }
-        verify::check(backend.as_ref(), &spec)?;
+        iso9283::check(backend.as_ref(), &spec)?;
         self.check_idle(robot)?;
         let id = self
             .store
@@ -317,7 +317,7 @@ impl Verifier {
                 next_seq: AtomicUsize::new(taken.len()),
                 live: live_tx,
             };
-            let outcome = verify::run(backend.as_ref(), &spec, taken, &sink, control_rx).await;
+            let outcome = iso9283::run(backend.as_ref(), &spec, taken, &sink, control_rx).await;
             let _events = events.lock().await;
             let cancelled_by = Some(cancelled_by.load(Ordering::SeqCst)).filter(|u| *u != 0);
             let error = match outcome {
@@ -473,7 +473,7 @@ impl Verifier {
         let backend = self.robot(&run.robot)?.backend.clone();
         self.check_idle(&run.robot)?;
         let taken = self.store.verification_samples(id).await?;
-        verify::check(backend.as_ref(), &run.spec)?;
+        iso9283::check(backend.as_ref(), &run.spec)?;
         run.spec.check_taken(&taken)?;
         let _events = self
             .spawn(id, &run.robot, run.spec.clone(), taken, backend)
@@ -578,7 +578,7 @@ impl Verifier {
                 m.name
             )));
         }
-        let frame = frame_of(&frame_version)?;
+        let frame = frame_version.frame()?;
         let backend = self.robot(&frame_version.robot)?.backend.clone();
         if guide {
             let sim = backend
@@ -652,18 +652,12 @@ struct StoredJson<'a> {
 /// The probe where there is one (the study's measurement), else the external sensor; `check`
 /// refuses a robot with neither, with its reason.
 fn measurement_for(robot: &dyn RobotBackend) -> Measurement {
-    let offer = verify::offer(robot);
+    let offer = iso9283::offer(robot);
     offer
         .measurements
         .first()
         .copied()
         .unwrap_or(Measurement::Probe1d)
-}
-
-fn frame_of(frame_version: &FrameVersion) -> Result<Frame> {
-    let m = Matrix4::from_fn(|r, c| frame_version.matrix[r][c]);
-    Frame::from_matrix(&m)
-        .map_err(|e| StoreError::Corrupt(format!("frame version {}: {e}", frame_version.id)).into())
 }
 
 impl Verifier {

@@ -2,11 +2,11 @@ use chrono::{Duration, Utc};
 use sqlx::FromRow;
 
 use super::{Store, StoreResult, format_time, now};
-use crate::auth::Role;
+use crate::kinds::Role;
 
 /// A signed-in browser: the user behind a session cookie and the session's CSRF token.
 #[derive(Clone, Debug)]
-pub struct AuthSession {
+pub struct Login {
     pub user_id: i64,
     pub user_name: String,
     pub role: Role,
@@ -14,7 +14,7 @@ pub struct AuthSession {
 }
 
 #[derive(FromRow)]
-struct AuthSessionRow {
+struct LoginRow {
     user_id: i64,
     name: String,
     role: String,
@@ -24,7 +24,7 @@ struct AuthSessionRow {
 impl Store {
     /// Stores a new session under the hash of its cookie token (the token itself is never
     /// stored, so a copy of the database cannot sign anybody in).
-    pub async fn create_auth_session(
+    pub async fn create_login(
         &self,
         token_hash: &str,
         user_id: i64,
@@ -46,8 +46,8 @@ impl Store {
     }
 
     /// The live (unexpired) session for a token hash.
-    pub async fn auth_session(&self, token_hash: &str) -> StoreResult<Option<AuthSession>> {
-        let row: Option<AuthSessionRow> = sqlx::query_as(
+    pub async fn login(&self, token_hash: &str) -> StoreResult<Option<Login>> {
+        let row: Option<LoginRow> = sqlx::query_as(
             "SELECT s.user_id, u.name, u.role, s.csrf_token
              FROM auth_sessions s JOIN users u ON u.id = s.user_id
              WHERE s.token_hash = ? AND s.expires_at > ?",
@@ -57,7 +57,7 @@ impl Store {
         .fetch_optional(&self.pool)
         .await?;
         row.map(|r| {
-            Ok(AuthSession {
+            Ok(Login {
                 user_id: r.user_id,
                 user_name: r.name,
                 role: super::parse_enum("users.role", &r.role)?,
@@ -68,7 +68,7 @@ impl Store {
     }
 
     /// Signs out: the session and every expired one go.
-    pub async fn delete_auth_session(&self, token_hash: &str) -> StoreResult<()> {
+    pub async fn delete_login(&self, token_hash: &str) -> StoreResult<()> {
         sqlx::query("DELETE FROM auth_sessions WHERE token_hash = ? OR expires_at <= ?")
             .bind(token_hash)
             .bind(now())

@@ -2,7 +2,7 @@
 
 use crate::robot::RobotError;
 use crate::store::StoreError;
-use crate::verify::VerifyError;
+use crate::iso9283::VerifyError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum VerificationError {

@@ -17,9 +17,12 @@ use serde::Serialize;
 use sha2::Sha256;
 use tokio::task::JoinHandle;
 
-use super::frames::{FrameView, frame_view};
-use crate::store::{AttemptOutcome, DueDelivery, EventKind};
-use crate::web::AppState;
+use std::sync::Arc;
+
+use crate::config::Settings;
+use crate::contract::{FrameView, frame_document};
+use crate::metrics::Metrics;
+use crate::store::{AttemptOutcome, DueDelivery, EventKind, Store, StoreError};
 
 pub const SIGNATURE_HEADER: &str = "x-uframe-signature";
 pub const EVENT_HEADER: &str = "x-uframe-event";
@@ -51,8 +54,26 @@ pub fn signature(secret: &str, body: &[u8]) -> Option<String> {
     ))
 }
 
+/// What the dispatcher reads and writes.
+#[derive(Clone)]
+pub struct Outbox {
+    pub store: Store,
+    pub settings: Arc<Settings>,
+    pub metrics: Arc<Metrics>,
+}
+
+#[derive(Debug, thiserror::Error)]
+enum DispatchError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("event: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("frame {0} no longer exists")]
+    NoFrame(i64),
+}
+
 /// Starts the dispatcher; none when no webhook is configured.
-pub fn spawn(state: AppState) -> Option<JoinHandle<()>> {
+pub fn spawn(state: Outbox) -> Option<JoinHandle<()>> {
     if state.settings.webhooks.is_empty() {
         return None;
     }
@@ -72,14 +93,14 @@ pub fn spawn(state: AppState) -> Option<JoinHandle<()>> {
         let interval = Duration::from_millis(state.settings.webhook_retry.poll_interval_ms);
         loop {
             if let Err(e) = tick(&state, &client).await {
-                tracing::warn!(error = %e.detail, "webhook outbox");
+                tracing::warn!(error = %e, "webhook outbox");
             }
             tokio::time::sleep(interval).await;
         }
     }))
 }
 
-async fn tick(state: &AppState, client: &reqwest::Client) -> Result<(), super::ApiError> {
+async fn tick(state: &Outbox, client: &reqwest::Client) -> Result<(), DispatchError> {
     let urls: Vec<String> = state
         .settings
         .webhooks
@@ -105,20 +126,22 @@ async fn tick(state: &AppState, client: &reqwest::Client) -> Result<(), super::A
 }
 
 async fn enqueue(
-    state: &AppState,
+    state: &Outbox,
     kind: EventKind,
     frame_id: i64,
     max_age_days: Option<u32>,
     urls: &[String],
-) -> Result<(), super::ApiError> {
-    let frame = frame_view(state, frame_id).await?;
+) -> Result<(), DispatchError> {
+    let frame = frame_document(&state.store, frame_id)
+        .await?
+        .ok_or(DispatchError::NoFrame(frame_id))?;
     let event = Event {
         kind: kind.as_str(),
         occurred_at: crate::store::now(),
         frame: &frame,
         max_age_days,
     };
-    let payload = serde_json::to_string(&event).map_err(super::ApiError::internal)?;
+    let payload = serde_json::to_string(&event)?;
     state
         .store
         .enqueue_event(kind, frame_id, &payload, urls)
@@ -127,10 +150,10 @@ async fn enqueue(
 }
 
 async fn deliver(
-    state: &AppState,
+    state: &Outbox,
     client: &reqwest::Client,
     delivery: &DueDelivery,
-) -> Result<(), super::ApiError> {
+) -> Result<(), DispatchError> {
     let retry = &state.settings.webhook_retry;
     let attempt = u32::try_from(delivery.attempts + 1).unwrap_or(u32::MAX);
     let Some(hook) = state

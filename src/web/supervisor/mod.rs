@@ -4,15 +4,16 @@
 
 mod frames;
 mod history;
-mod stats;
+mod figures;
 
 use axum::Router;
 use axum::routing::get;
 use serde::de::DeserializeOwned;
 
-use super::{AppState, WebError, WebResult};
-use crate::auth::{CurrentUser, Role};
-use crate::review::ReviewError;
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::gateway::CurrentUser;
+use crate::kinds::Role;
+use crate::reports::ReviewError;
 
 pub fn routes() -> Router<AppState> {
     Router::new()
@@ -20,9 +21,9 @@ pub fn routes() -> Router<AppState> {
         .route("/history.csv", get(history::csv))
         .route("/history.json", get(history::json))
         .route("/history/{id}", get(history::detail))
-        .route("/times", get(stats::times))
-        .route("/methods", get(stats::methods))
-        .route("/drift", get(stats::drift))
+        .route("/times", get(figures::times))
+        .route("/methods", get(figures::methods))
+        .route("/drift", get(figures::drift))
         .route("/frames/{id}", get(frames::page))
         .route("/frames/{id}/download/{file}", get(frames::download))
 }

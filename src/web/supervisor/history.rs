@@ -7,10 +7,10 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
-use super::super::{AppState, WebError, WebResult};
+use crate::gateway::{AppState, WebError, WebResult};
 use super::{encode, mm_or_dash, query, supervisor, when};
-use crate::auth::CurrentUser;
-use crate::review::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
+use crate::gateway::CurrentUser;
+use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
 
 #[derive(Deserialize, Default)]
 #[serde(default)]
@@ -135,7 +135,7 @@ pub async fn page(
         })
         .transpose()?;
     let limit = paging.limit.unwrap_or(DEFAULT_PAGE_SIZE);
-    let page = review::history_page(&state.store, &filter, cursor.as_ref(), limit).await?;
+    let page = reports::history_page(&state.store, &filter, cursor.as_ref(), limit).await?;
     let query = encode(&filter)?;
     let next = page
         .next
@@ -180,11 +180,11 @@ pub async fn csv(
 ) -> WebResult<Response> {
     supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let entries = review::all_history(&state.store, &filter).await?;
+    let entries = reports::all_history(&state.store, &filter).await?;
     Ok(download(
         "text/csv; charset=utf-8",
         "uframe-history.csv",
-        review::history_csv(&entries),
+        reports::history_csv(&entries),
     ))
 }
 
@@ -195,8 +195,8 @@ pub async fn json(
 ) -> WebResult<Response> {
     supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let entries = review::all_history(&state.store, &filter).await?;
-    let body = review::history_json(&filter, &entries)
+    let entries = reports::all_history(&state.store, &filter).await?;
+    let body = reports::history_json(&filter, &entries)
         .map_err(|e| WebError::Internal(format!("history JSON: {e}")))?;
     Ok(download("application/json", "uframe-history.json", body))
 }
@@ -265,7 +265,7 @@ pub async fn detail(
     Path(id): Path<i64>,
 ) -> WebResult<Html<String>> {
     supervisor(&user)?;
-    let d = review::session_detail(&state.store, id).await?;
+    let d = reports::session_detail(&state.store, id).await?;
     let quality = d.quality.as_ref().map(|q| QualityView {
         rms: mm(q.rms_mm),
         max: mm(q.max_mm),

@@ -10,7 +10,7 @@ use std::time::Duration;
 use common::{ADMIN_PASSWORD, Browser, FakeRobot, Page};
 use reqwest::StatusCode;
 use uframe::fleet::Fleet;
-use uframe::web::{self, RunningServer};
+use uframe::server::{self, RunningServer};
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
@@ -19,7 +19,7 @@ async fn start_sim(database: &Path, time_scale: f64) -> (RunningServer, String) 
     let mut settings = common::settings(database);
     settings.robots[0].sim.time_scale = time_scale;
     let fleet = Fleet::from_settings(&settings).expect("simulator starts");
-    let server = web::start(settings, fleet).await.expect("server starts");
+    let server = server::start(settings, fleet).await.expect("server starts");
     let base = format!("http://{}", server.addr);
     (server, base)
 }

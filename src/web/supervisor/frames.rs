@@ -7,11 +7,11 @@ use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::pages::Chrome;
-use super::super::{AppState, WebError, WebResult};
+use crate::gateway::{AppState, WebError, WebResult};
 use super::{supervisor, when};
-use crate::auth::CurrentUser;
+use crate::gateway::CurrentUser;
 use crate::calib::{Formats, Vendor};
-use crate::review::{self, FrameFileKind, ReviewError};
+use crate::reports::{self, FrameFileKind, ReviewError};
 use crate::store::FrameVersion;
 
 struct VendorBlock {
@@ -127,7 +127,7 @@ pub async fn download(
         ))
     })?;
     let f = frame_version(&state, id).await?;
-    let out = review::frame_file(kind, &f)?;
+    let out = reports::frame_file(kind, &f)?;
     Ok((
         [
             (header::CONTENT_TYPE, "text/plain; charset=utf-8".to_owned()),

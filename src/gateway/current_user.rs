@@ -6,11 +6,12 @@ use axum::http::request::Parts;
 use axum_extra::extract::cookie::CookieJar;
 use serde::de::DeserializeOwned;
 
-use super::{Role, token_hash};
-use crate::web::{AppState, WebError};
+use crate::auth::token_hash;
+use crate::kinds::Role;
+use super::{AppState, WebError};
 
 /// The cookie that holds the session token (HttpOnly, SameSite=Strict).
-pub const SESSION_COOKIE: &str = "uframe_session";
+pub const LOGIN_COOKIE: &str = "uframe_session";
 
 /// The header through which JavaScript `fetch` calls send the CSRF token.
 const CSRF_HEADER: &str = "x-csrf-token";
@@ -44,10 +45,10 @@ impl FromRequestParts<AppState> for CurrentUser {
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, WebError> {
         let jar = CookieJar::from_headers(&parts.headers);
-        let token = jar.get(SESSION_COOKIE).ok_or(WebError::SignInNeeded)?;
+        let token = jar.get(LOGIN_COOKIE).ok_or(WebError::SignInNeeded)?;
         let session = state
             .store
-            .auth_session(&token_hash(token.value()))
+            .login(&token_hash(token.value()))
             .await?
             .ok_or(WebError::SignInNeeded)?;
         Ok(CurrentUser {

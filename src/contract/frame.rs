@@ -1,0 +1,74 @@
+//! The document of one accepted frame version, as the REST API answers it and the webhooks
+//! send it: the matrix with its convention, every vendor format, the quality, who accepted it.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::calib::{Formats, Quality};
+use crate::store::{FrameVersion, Store, StoreError, StoreResult};
+
+/// Stated in every frame response, so nobody has to guess the direction or the unit.
+pub const CONVENTION: &str =
+    "P_robot = M · P_user; M is the row-major 4×4 homogeneous matrix; lengths in mm";
+
+#[derive(Clone, Serialize, ToSchema)]
+pub struct FrameView {
+    /// This version's id (what `/frames/{id}` takes).
+    pub id: i64,
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub version: i64,
+    /// Still the newest version of its robot, station and name.
+    pub active: bool,
+    pub convention: &'static str,
+    /// M, row-major, mm.
+    pub matrix: [[f64; 4]; 4],
+    pub formats: Formats,
+    pub method: String,
+    pub points: i64,
+    pub rms_mm: Option<f64>,
+    pub quality: Quality,
+    pub session_id: Option<i64>,
+    pub accepted_by: i64,
+    pub accepted_at: String,
+}
+
+impl FrameView {
+    /// The document of a stored version; `active` says whether it is still the newest.
+    pub fn of(stored: FrameVersion, active: bool) -> StoreResult<FrameView> {
+        let frame = stored.frame()?;
+        let quality: Quality = serde_json::from_str(&stored.quality_json)
+            .map_err(|e| StoreError::Corrupt(format!("frame {} quality: {e}", stored.id)))?;
+        Ok(FrameView {
+            id: stored.id,
+            active,
+            convention: CONVENTION,
+            matrix: stored.matrix,
+            formats: Formats::from_frame(&frame),
+            quality,
+            robot: stored.robot,
+            station: stored.station,
+            frame_name: stored.frame_name,
+            version: stored.version,
+            method: stored.method,
+            points: stored.points,
+            rms_mm: stored.rms_mm,
+            session_id: stored.session_id,
+            accepted_by: stored.accepted_by,
+            accepted_at: stored.accepted_at,
+        })
+    }
+}
+
+/// The document of frame version `id`, or `None` if there is no such version.
+pub async fn frame_document(store: &Store, id: i64) -> StoreResult<Option<FrameView>> {
+    let Some(stored) = store.frame_version(id).await? else {
+        return Ok(None);
+    };
+    let active = store
+        .active_frame(&stored.robot, &stored.station, &stored.frame_name)
+        .await?
+        .is_some_and(|newest| newest.id == id);
+    FrameView::of(stored, active).map(Some)
+}

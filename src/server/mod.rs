@@ -1,0 +1,156 @@
+//! Starting and stopping the server: the database, the first admin, the listeners (the main
+//! one and the optional metrics one), the background tasks (webhook dispatcher) and graceful
+//! shutdown. `make_app` is the one place where the pages and the API are put together.
+
+mod app;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use tokio::net::TcpListener;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+
+pub use app::make_app;
+
+use crate::auth::{LoginLimiter, ensure_admin};
+use crate::config::Settings;
+use crate::fleet::Fleet;
+use crate::gateway::AppState;
+use crate::metrics::Metrics;
+use crate::store::{Store, StoreError};
+use crate::verifier::Verifier;
+use crate::{api, webhooks};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error("cannot listen on {addr}: {source}")]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error("cannot open the database {path}: {source}")]
+    Database {
+        path: std::path::PathBuf,
+        source: StoreError,
+    },
+    #[error("metrics: {0}")]
+    Metrics(#[from] prometheus::Error),
+    #[error("server: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A running server: where it listens, and how to stop it.
+pub struct RunningServer {
+    pub addr: SocketAddr,
+    shutdown: oneshot::Sender<()>,
+    task: JoinHandle<std::io::Result<()>>,
+    store: Store,
+    /// The webhook dispatcher and the metrics listener: their state is in the database, so
+    /// stopping them at any point loses nothing.
+    background: Vec<JoinHandle<()>>,
+    /// Where `/metrics` listens without credentials, when `metrics_bind` is set.
+    pub metrics_addr: Option<SocketAddr>,
+}
+
+impl RunningServer {
+    /// Stops accepting, lets requests in flight finish, then closes the database.
+    pub async fn stop(self) -> Result<(), ServeError> {
+        let _ = self.shutdown.send(());
+        for task in &self.background {
+            task.abort();
+        }
+        let served = self.task.await.map_err(std::io::Error::other)?;
+        self.store.close().await;
+        Ok(served?)
+    }
+}
+
+/// Opens the database (migrating it), creates the first admin if there is no user, binds
+/// `settings.bind` (port 0 picks a free one, for tests) and serves in the background.
+pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, ServeError> {
+    let store = Store::open(&settings.database)
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
+    ensure_admin(&store, settings.admin_password.as_deref())
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
+    let listener = TcpListener::bind(settings.bind)
+        .await
+        .map_err(|source| ServeError::Bind {
+            addr: settings.bind,
+            source,
+        })?;
+    let addr = listener.local_addr()?;
+    let fleet = Arc::new(fleet);
+    let verifier = Verifier::new(store.clone(), fleet.clone());
+    // No run's task outlives its process: mark those left running as interrupted.
+    verifier
+        .mark_interrupted()
+        .await
+        .map_err(|source| ServeError::Database {
+            path: settings.database.clone(),
+            source,
+        })?;
+    let state = AppState {
+        store: store.clone(),
+        settings: Arc::new(settings),
+        fleet,
+        verifier,
+        login_limiter: Arc::new(LoginLimiter::default()),
+        metrics: Arc::new(Metrics::new()?),
+    };
+    let mut background: Vec<JoinHandle<()>> =
+        webhooks::spawn(state.outbox()).into_iter().collect();
+    let metrics_addr = match state.settings.metrics_bind {
+        Some(bind) => {
+            let (addr, task) = serve_metrics(bind, state.clone()).await?;
+            background.push(task);
+            Some(addr)
+        }
+        None => None,
+    };
+    let app = make_app(state).into_make_service_with_connect_info::<SocketAddr>();
+    let (shutdown, stopped) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async {
+                let _ = stopped.await;
+            })
+            .await
+    });
+    tracing::info!(%addr, "uframe listening");
+    Ok(RunningServer {
+        addr,
+        shutdown,
+        task,
+        store,
+        background,
+        metrics_addr,
+    })
+}
+
+/// The separate metrics listener: `/metrics` alone, without credentials.
+async fn serve_metrics(
+    bind: SocketAddr,
+    state: AppState,
+) -> Result<(SocketAddr, JoinHandle<()>), ServeError> {
+    let listener = TcpListener::bind(bind)
+        .await
+        .map_err(|source| ServeError::Bind { addr: bind, source })?;
+    let addr = listener.local_addr()?;
+    let app = api::open_metrics_router().with_state(state);
+    let task = tokio::spawn(async move {
+        if let Err(e) = axum::serve(listener, app).await {
+            tracing::error!(error = %e, "metrics listener stopped");
+        }
+    });
+    tracing::info!(%addr, "metrics listening");
+    Ok((addr, task))
+}
