@@ -15,9 +15,9 @@ use std::time::{Duration, Instant};
 use reqwest::{Client, Method};
 use serde_json::{Value, json};
 use uframe::auth::{ensure_admin, issue_api_token};
-use uframe::kinds::TokenScope;
 use uframe::config::Settings;
 use uframe::fleet::Fleet;
+use uframe::kinds::TokenScope;
 use uframe::store::Store;
 
 const MAX_REQUESTS: usize = 50_000;
@@ -118,9 +118,15 @@ async fn main() {
     };
     // The token is issued before the server starts, as `uframe admin create-token` would.
     let store = Store::open(&settings.database).await.expect("database");
-    ensure_admin(&store, settings.admin_password.as_deref())
-        .await
-        .expect("admin");
+    ensure_admin(
+        &store,
+        settings
+            .admin_password
+            .as_ref()
+            .map(uframe::config::Secret::expose),
+    )
+    .await
+    .expect("admin");
     let admin = store
         .user_by_name("admin")
         .await
@@ -133,7 +139,9 @@ async fn main() {
     store.close().await;
 
     let fleet = Fleet::from_settings(&settings).expect("simulator");
-    let server = uframe::server::start(settings, fleet).await.expect("server");
+    let server = uframe::server::start(settings, fleet)
+        .await
+        .expect("server");
     let base = format!("http://{}", server.addr);
     let client = Client::builder()
         .pool_max_idle_per_host(connections)

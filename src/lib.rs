@@ -1,5 +1,7 @@
 //! uframe: guided user-frame calibration for collaborative robots.
 
+#![forbid(unsafe_code)]
+
 pub mod api;
 pub mod auth;
 pub mod calib;

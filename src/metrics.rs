@@ -120,9 +120,7 @@ impl Metrics {
             self.deliveries.with_label_values(&[status]).set(*n);
         }
         let mut out = Vec::new();
-        TextEncoder::new()
-            .encode(&self.registry.gather(), &mut out)?;
+        TextEncoder::new().encode(&self.registry.gather(), &mut out)?;
         Ok(String::from_utf8(out)?)
     }
 }
-

@@ -172,7 +172,7 @@ async fn deliver(
         state.metrics.webhook_attempt("dropped");
         return Ok(state.store.record_attempt(delivery.id, &outcome).await?);
     };
-    let Some(signed) = signature(&hook.secret, delivery.payload_json.as_bytes()) else {
+    let Some(signed) = signature(hook.secret.expose(), delivery.payload_json.as_bytes()) else {
         return Ok(());
     };
     let started = Instant::now();

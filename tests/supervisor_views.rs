@@ -16,8 +16,8 @@ use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
 use uframe::auth::hash_secret;
-use uframe::kinds::Role;
 use uframe::calib::Frame;
+use uframe::kinds::Role;
 use uframe::store::Store;
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];

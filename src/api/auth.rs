@@ -10,9 +10,9 @@ use axum_extra::extract::cookie::CookieJar;
 
 use super::error::ApiError;
 use crate::auth::token_hash;
+use crate::gateway::AppState;
 use crate::gateway::{CurrentUser, LOGIN_COOKIE};
 use crate::kinds::{Role, TokenScope};
-use crate::gateway::AppState;
 
 const CSRF_HEADER: &str = "x-csrf-token";
 

@@ -9,9 +9,9 @@ use utoipa::ToSchema;
 use super::auth::Reader;
 use super::error::{ApiResult, Problem};
 use crate::config::{BackendKind, Brand, StationSettings};
+use crate::gateway::AppState;
 use crate::layouts::Layout;
 use crate::robot::{Capabilities, ConnectionState};
-use crate::gateway::AppState;
 
 #[derive(Serialize, ToSchema)]
 pub struct RobotView {

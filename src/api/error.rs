@@ -9,12 +9,12 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use crate::calib::CalibError;
+use crate::iso9283::VerifyError;
 use crate::reports::ReviewError;
 use crate::robot::RobotError;
 use crate::session::SessionError;
 use crate::store::StoreError;
 use crate::verifier::VerificationError;
-use crate::iso9283::VerifyError;
 
 /// Where the problem types live; `<base><code>` is each error's `type`.
 pub const PROBLEM_BASE: &str = "https://uframe.dev/problems/";

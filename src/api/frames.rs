@@ -18,15 +18,14 @@ use super::json::ApiJson;
 use crate::calib::{Frame, Vendor, check_vector};
 use crate::contract::{CONVENTION, FrameView, frame_document};
 
-use crate::store::FrameFilter;
 use crate::gateway::AppState;
+use crate::store::FrameFilter;
 
 /// `Frame::to_robot` or `Frame::to_user`.
 type PointMap = fn(&Frame, &Vector3<f64>) -> Vector3<f64>;
 
 /// Most points one transform call takes.
 const MAX_TRANSFORM_POINTS: usize = 10_000;
-
 
 /// One vendor format of a frame (`?format=`).
 #[derive(Serialize, ToSchema)]

@@ -17,8 +17,8 @@ use sha2::{Digest, Sha256};
 use super::BODY_LIMIT_BYTES;
 use super::auth::{Caller, credential_hash};
 use super::error::ApiError;
-use crate::store::{IdempotencyClaim, StoredResponse};
 use crate::gateway::AppState;
+use crate::store::{IdempotencyClaim, StoredResponse};
 
 pub const HEADER: &str = "idempotency-key";
 const REPLAYED: &str = "idempotent-replayed";

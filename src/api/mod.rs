@@ -24,7 +24,6 @@ mod sessions;
 mod stats;
 mod verifications;
 
-
 use std::sync::Arc;
 
 use axum::extract::DefaultBodyLimit;
@@ -38,8 +37,6 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 pub use error::{ApiError, ApiResult, PROBLEM_BASE, Problem};
-
-
 
 use crate::gateway::AppState;
 

@@ -10,14 +10,14 @@ use utoipa::{IntoParams, ToSchema};
 use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::frames::frame_view;
-use crate::contract::FrameView;
 use super::json::ApiJson;
 use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
+use crate::contract::FrameView;
 use crate::contract::SolveResponse;
+use crate::gateway::AppState;
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
 use crate::session::{StartRequest, StepTimes, Verdict};
-use crate::gateway::AppState;
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]

@@ -10,8 +10,8 @@ use utoipa::ToSchema;
 use super::auth::Supervisor;
 use super::error::{ApiResult, Problem};
 use super::query::ApiQuery;
-use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
 use crate::gateway::AppState;
+use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
 
 /// Calibration time (seconds) of accepted sessions per method and step, per operator and
 /// per week; the history's filters apply (`outcome` is ignored: only accepted sessions count).

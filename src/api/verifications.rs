@@ -14,9 +14,9 @@ use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::json::ApiJson;
 use crate::calib::repeatability::PoseRepeatability;
-use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
-use crate::iso9283::{ISO_CYCLES, Measurement};
 use crate::gateway::AppState;
+use crate::iso9283::{ISO_CYCLES, Measurement};
+use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
 
 /// How the frame is verified.
 #[derive(Clone, Copy, Debug, Default, Deserialize, ToSchema)]

@@ -5,6 +5,7 @@
 
 mod affine;
 mod best_fit;
+pub mod box_stats;
 mod error;
 mod formats;
 mod frame;
@@ -12,7 +13,6 @@ pub mod geometry;
 mod point;
 mod quality;
 pub mod repeatability;
-pub mod box_stats;
 mod three_point;
 
 pub use affine::{AffineFit, affine_fit};

@@ -7,8 +7,8 @@ use serde::Serialize;
 
 use super::{
     CalibError,
-    point::{check_number, is_plausible},
     box_stats::BoxStats,
+    point::{check_number, is_plausible},
 };
 
 /// The repeatability of one pose.

@@ -9,8 +9,8 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand};
 
 use crate::auth::{hash_secret_async, is_valid_pin};
-use crate::kinds::Role;
 use crate::config::{Overrides, Settings};
+use crate::kinds::Role;
 use crate::store::Store;
 
 #[derive(Args, Debug)]

@@ -4,8 +4,8 @@
 use clap::Args;
 
 use crate::auth::issue_api_token;
-use crate::kinds::{Role, TokenScope};
 use crate::config::Settings;
+use crate::kinds::{Role, TokenScope};
 use crate::store::Store;
 
 #[derive(Args, Debug)]

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser};
 
-use crate::config::{Overrides, Settings};
+use crate::config::{Overrides, Secret, Settings};
 use crate::fleet::Fleet;
 use crate::server;
 
@@ -44,7 +44,7 @@ impl ServeArgs {
         let settings = Settings::load(self.config.as_deref())?.with_overrides(Overrides {
             bind: self.bind,
             database: self.database.clone(),
-            admin_password: self.admin_password.clone(),
+            admin_password: self.admin_password.clone().map(Secret::from),
         });
         settings.validate()?;
         Ok(settings)

@@ -2,7 +2,7 @@
 
 use serde::Deserialize;
 
-use super::{ConfigError, invalid};
+use super::{ConfigError, Secret, invalid};
 
 /// A receiver of events (`[[webhooks]]`): every event is POSTed to `url` as JSON, signed with
 /// HMAC-SHA256 under `secret` in `X-Uframe-Signature: sha256=<hex>`.
@@ -10,7 +10,7 @@ use super::{ConfigError, invalid};
 #[serde(deny_unknown_fields)]
 pub struct WebhookSettings {
     pub url: String,
-    pub secret: String,
+    pub secret: Secret,
 }
 
 /// How failed deliveries are retried (`[webhook_retry]`): the n-th retry waits
@@ -64,7 +64,7 @@ pub(super) fn validate(
                 format!("{:?} must start with http:// or https://", hook.url),
             ));
         }
-        if hook.secret.len() < 16 {
+        if hook.secret.expose().len() < 16 {
             return Err(invalid(
                 "webhooks.secret",
                 format!("the secret for {} needs at least 16 characters", hook.url),

@@ -8,6 +8,7 @@
 
 mod api;
 mod robots;
+mod secret;
 mod thresholds;
 
 use std::net::SocketAddr;
@@ -17,6 +18,7 @@ use serde::Deserialize;
 
 pub use api::{WebhookRetry, WebhookSettings};
 pub use robots::{BackendKind, Brand, RobotSettings};
+pub use secret::Secret;
 pub use thresholds::Thresholds;
 
 /// The commented example that `uframe print-config` prints; a test checks that it parses.
@@ -30,7 +32,7 @@ pub struct Settings {
     /// The SQLite file, created on first start. It is the only file uframe writes.
     pub database: PathBuf,
     /// Password for the `admin` user created on first start; generated and logged once if unset.
-    pub admin_password: Option<String>,
+    pub admin_password: Option<Secret>,
     pub robots: Vec<RobotSettings>,
     pub stations: Vec<StationSettings>,
     pub thresholds: Thresholds,
@@ -88,7 +90,7 @@ impl Default for Settings {
 pub struct Overrides {
     pub bind: Option<SocketAddr>,
     pub database: Option<PathBuf>,
-    pub admin_password: Option<String>,
+    pub admin_password: Option<Secret>,
 }
 
 impl Settings {

@@ -6,9 +6,9 @@ use axum::http::request::Parts;
 use axum_extra::extract::cookie::CookieJar;
 use serde::de::DeserializeOwned;
 
+use super::{AppState, WebError};
 use crate::auth::token_hash;
 use crate::kinds::Role;
-use super::{AppState, WebError};
 
 /// The cookie that holds the session token (HttpOnly, SameSite=Strict).
 pub const LOGIN_COOKIE: &str = "uframe_session";

@@ -7,7 +7,7 @@
 pub mod ros;
 pub mod sim;
 
-use std::time::SystemTime;
+use std::time::{Duration, SystemTime};
 
 use async_trait::async_trait;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -218,4 +218,10 @@ pub struct SimTruth {
     /// The true user frame: p_robot = rotation · p_user + translation_mm.
     pub rotation: nalgebra::Matrix3<f64>,
     pub translation_mm: Vector3<f64>,
+}
+
+/// A duration of `seconds`, never panicking: negative and NaN give zero, too large the
+/// longest duration. Settings are validated when read, so this only guards the arithmetic.
+pub fn saturating_duration(seconds: f64) -> Duration {
+    Duration::try_from_secs_f64(seconds.max(0.0)).unwrap_or(Duration::MAX)
 }

@@ -37,4 +37,3 @@ async fn track(State(state): State<AppState>, request: Request, next: Next) -> R
     );
     response
 }
-

@@ -14,7 +14,7 @@ use tokio::task::JoinHandle;
 pub use app::make_app;
 
 use crate::auth::{LoginLimiter, ensure_admin};
-use crate::config::Settings;
+use crate::config::{Secret, Settings};
 use crate::fleet::Fleet;
 use crate::gateway::AppState;
 use crate::metrics::Metrics;
@@ -75,7 +75,7 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
             path: settings.database.clone(),
             source,
         })?;
-    ensure_admin(&store, settings.admin_password.as_deref())
+    ensure_admin(&store, settings.admin_password.as_ref().map(Secret::expose))
         .await
         .map_err(|source| ServeError::Database {
             path: settings.database.clone(),
@@ -106,8 +106,7 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         login_limiter: Arc::new(LoginLimiter::default()),
         metrics: Arc::new(Metrics::new()?),
     };
-    let mut background: Vec<JoinHandle<()>> =
-        webhooks::spawn(state.outbox()).into_iter().collect();
+    let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();
     let metrics_addr = match state.settings.metrics_bind {
         Some(bind) => {
             let (addr, task) = serve_metrics(bind, state.clone()).await?;

@@ -20,9 +20,9 @@ use crate::layouts::{self, Layout, Marker};
 use crate::robot::BurstSpec;
 use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
 
+pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
 pub use error::SessionError;
-pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 

@@ -1,8 +1,8 @@
 use sqlx::{FromRow, Sqlite, Transaction};
 
 use super::{Store, StoreError, StoreResult, from_json, now, parse_enum, to_json};
-use crate::layouts::Marker;
 use crate::kinds::{SessionStatus, Step};
+use crate::layouts::Marker;
 
 /// A calibration session as stored (the layout's markers snapshotted at start).
 #[derive(Clone, Debug)]

@@ -6,13 +6,13 @@
 
 mod api_queries;
 mod api_tokens;
-mod logins;
 mod calib_sessions;
 mod captures;
 mod frames;
 mod history;
 mod idempotency;
 mod layouts;
+mod logins;
 mod users;
 mod verifications;
 mod webhooks;
@@ -26,7 +26,6 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePo
 
 pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
-pub use logins::Login;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
@@ -35,6 +34,7 @@ pub use history::{
     VerificationSummary,
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
+pub use logins::Login;
 pub use users::User;
 pub use verifications::{
     Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, VerificationRun, kind_name,

@@ -27,10 +27,10 @@ pub use layout::Layout;
 pub use report::{MethodReport, ReferenceReport, StudyReport};
 
 use crate::calib::{CalibError, Limits, Method, Solution};
-use crate::robot::sim::SimRobot;
 use crate::iso9283::{
     self, Measurement, Pose, RunControl, RunKind, RunResult, RunSpec, Target, VerifyError,
 };
+use crate::robot::sim::SimRobot;
 
 /// Why the study could not run: the verification runner's reasons.
 pub type StudyError = VerifyError;

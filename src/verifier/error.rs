@@ -1,8 +1,8 @@
 //! Why a verification action was refused, in words an operator can act on.
 
+use crate::iso9283::VerifyError;
 use crate::robot::RobotError;
 use crate::store::StoreError;
-use crate::iso9283::VerifyError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum VerificationError {

@@ -22,14 +22,14 @@ pub use report::{Reference, RunReport, RunVerdict, RunView, day};
 
 use crate::calib::Limits;
 use crate::fleet::{Fleet, FleetRobot};
+use crate::iso9283::{
+    self, Marker, Measurement, Offer, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind,
+    RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
+};
 use crate::robot::{BurstSpec, RobotBackend};
 use crate::session::parse_method;
 use crate::store::{
     FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
-};
-use crate::iso9283::{
-    self, Marker, Measurement, Offer, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind,
-    RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
 };
 
 /// How a frame version is verified.

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{Result, VerificationError};
 use crate::config::Thresholds;
-use crate::store::{RunState, Store, StoreError, VerificationRun};
 use crate::iso9283::{RunKind, RunResult};
+use crate::store::{RunState, Store, StoreError, VerificationRun};
 
 /// The repeatability a run is compared with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]

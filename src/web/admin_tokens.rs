@@ -8,8 +8,8 @@ use serde::Deserialize;
 
 use super::pages::Chrome;
 use super::wizard::ActionForm;
-use crate::gateway::{AppState, WebError, WebResult};
 use crate::auth::{TokenError, issue_api_token};
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::kinds::{Role, TokenScope};
 use crate::store::ApiToken;

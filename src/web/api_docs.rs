@@ -5,9 +5,9 @@
 use askama::Template;
 use axum::response::Html;
 
-use crate::gateway::WebResult;
 use super::pages::Chrome;
 use crate::gateway::CurrentUser;
+use crate::gateway::WebResult;
 
 #[derive(Template)]
 #[template(path = "api_docs.html")]

@@ -4,8 +4,8 @@ use axum::response::Html;
 
 use super::pages::Chrome;
 use super::robots::{RobotStatus, statuses};
-use crate::gateway::{AppState, WebResult};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebResult};
 use crate::store::CalibSession;
 
 #[derive(Template)]

@@ -10,8 +10,8 @@ use serde::Serialize;
 use tokio_stream::StreamExt;
 use tokio_stream::wrappers::WatchStream;
 
-use crate::gateway::{AppState, WebError};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError};
 use crate::robot::RobotState;
 
 /// Tablets need no more than ten updates a second.

@@ -11,8 +11,8 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
 use serde::Deserialize;
 
-use crate::gateway::{AppState, WebError, WebResult};
 use crate::auth::{is_valid_pin, random_token, token_hash, verify_secret_async};
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, HasCsrf, LOGIN_COOKIE};
 
 /// The cookie that holds the login form's token before anybody is signed in.
@@ -148,10 +148,7 @@ pub async fn logout(
     CsrfForm { user, .. }: CsrfForm<PlainForm>,
 ) -> Result<impl IntoResponse, WebError> {
     if let Some(token) = jar.get(LOGIN_COOKIE) {
-        state
-            .store
-            .delete_login(&token_hash(token.value()))
-            .await?;
+        state.store.delete_login(&token_hash(token.value())).await?;
     }
     tracing::info!(user = %user.name, "signed out");
     Ok((

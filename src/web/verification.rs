@@ -21,11 +21,11 @@ use tokio_stream::wrappers::WatchStream;
 
 use super::pages::{Chrome, duration, mm};
 use super::wizard::ActionForm;
+use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
-use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
 use crate::iso9283::{ISO_CYCLES, VerifyError};
+use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
 
 /// Progress needs no more than ten updates a second on a tablet.
 const LIVE_INTERVAL: Duration = Duration::from_millis(100);

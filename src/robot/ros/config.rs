@@ -4,6 +4,8 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
+use crate::robot::saturating_duration;
+
 /// How the robot is reached.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum RosTransport {
@@ -123,29 +125,29 @@ impl RosTuning {
     }
 
     pub fn max_pose_age(&self) -> Duration {
-        Duration::from_secs_f64(self.max_pose_age_s)
+        saturating_duration(self.max_pose_age_s)
     }
 
     pub fn connect_timeout(&self) -> Duration {
-        Duration::from_secs_f64(self.connect_timeout_s)
+        saturating_duration(self.connect_timeout_s)
     }
 
     pub fn reconnect_after(&self) -> Duration {
-        Duration::from_secs_f64(self.reconnect_after_s)
+        saturating_duration(self.reconnect_after_s)
     }
 
     pub fn goal_resend(&self) -> Duration {
-        Duration::from_secs_f64(self.goal_resend_s)
+        saturating_duration(self.goal_resend_s)
     }
 
     pub fn move_timeout(&self) -> Duration {
-        Duration::from_secs_f64(self.move_timeout_s)
+        saturating_duration(self.move_timeout_s)
     }
 
     /// The wait before reconnection attempt `attempt` (1, 2, …): 0.5 s doubling, capped.
     pub fn backoff(&self, attempt: u32) -> Duration {
         let seconds = 0.5 * 2f64.powi(attempt.saturating_sub(1).min(16) as i32);
-        Duration::from_secs_f64(seconds.min(self.max_backoff_s))
+        saturating_duration(seconds.min(self.max_backoff_s))
     }
 }
 

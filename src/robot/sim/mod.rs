@@ -23,7 +23,7 @@ pub use config::SimConfig;
 
 use super::{
     BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
-    SimControls, SimTruth, TcpReading,
+    SimControls, SimTruth, TcpReading, saturating_duration,
 };
 use noise::Noise;
 use world::World;
@@ -231,7 +231,7 @@ impl SimRobot {
     }
 
     fn scaled(&self, seconds: f64) -> Duration {
-        Duration::from_secs_f64((seconds * self.config.time_scale).max(0.0))
+        saturating_duration(seconds * self.config.time_scale)
     }
 
     /// Starts a motion of both tips to their new end points; refuses when one is in progress.
@@ -271,7 +271,7 @@ impl SimRobot {
             return;
         }
         let end = Instant::now() + duration;
-        let interval = Duration::from_secs_f64(self.config.state_interval_s);
+        let interval = saturating_duration(self.config.state_interval_s);
         let shared = Arc::clone(&self.shared);
         // The ticker is a task of its own: when the caller stops waiting (a cancelled request)
         // the arm still completes its motion, and watchers still see it move and stop.

@@ -6,11 +6,11 @@ use axum::response::Html;
 use chrono::Utc;
 
 use super::super::pages::{Chrome, duration, mm};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::history::FilterView;
 use super::{mm_or_dash, query, supervisor, when};
-use crate::gateway::CurrentUser;
 use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
+use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, HistoryFilter, Summary};
 
 /// A chart that cannot be drawn from stored figures is a server fault.

@@ -7,10 +7,10 @@ use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::pages::Chrome;
-use crate::gateway::{AppState, WebError, WebResult};
 use super::{supervisor, when};
-use crate::gateway::CurrentUser;
 use crate::calib::{Formats, Vendor};
+use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, FrameFileKind, ReviewError};
 use crate::store::FrameVersion;
 

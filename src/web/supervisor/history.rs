@@ -7,9 +7,9 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::{encode, mm_or_dash, query, supervisor, when};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
 
 #[derive(Deserialize, Default)]

@@ -2,16 +2,16 @@
 //! compared, drift and the frame page with its vendor downloads. Each handler checks the
 //! role, parses the query, calls `review` and renders; the figures all come from `review`.
 
+mod figures;
 mod frames;
 mod history;
-mod figures;
 
 use axum::Router;
 use axum::routing::get;
 use serde::de::DeserializeOwned;
 
-use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::kinds::Role;
 use crate::reports::ReviewError;
 

@@ -9,8 +9,8 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, mm, step_marks};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::{ActionForm, MarkerForm, at_step};
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::session::{APPROACH_HEIGHT_MM, SessionState, Step};
 

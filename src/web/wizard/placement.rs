@@ -4,8 +4,8 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, step_marks};
-use crate::gateway::{AppState, WebResult};
 use super::{ActionForm, at_step};
+use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser};
 use crate::session::Step;
 use crate::store::CalibSession;

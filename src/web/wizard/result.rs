@@ -7,11 +7,11 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
-use crate::gateway::{AppState, WebResult};
 use super::{ActionForm, MarkerForm, at_step};
-use crate::gateway::{CsrfForm, CurrentUser};
 use crate::calib::{Formats, Vendor};
 use crate::config::Brand;
+use crate::gateway::{AppState, WebResult};
+use crate::gateway::{CsrfForm, CurrentUser};
 use crate::session::{SessionStatus, Step};
 
 struct PointRow {
