@@ -15,7 +15,7 @@ fn sim(seed: u64, time_scale: f64) -> SimRobot {
     .unwrap()
 }
 
-/// 1-D repeatability of the study (DOMAIN.md): D̄ + 3σ of the absolute deviations.
+/// 1-D repeatability of the study (docs/calibration-math.md): D̄ + 3σ of the absolute deviations.
 fn rp_1d(d: &[f64]) -> f64 {
     let n = d.len() as f64;
     let mean = d.iter().sum::<f64>() / n;

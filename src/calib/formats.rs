@@ -1,4 +1,4 @@
-//! Vendor frame formats, both ways, all from the same M (DOMAIN.md, "Vendor frame formats").
+//! Vendor frame formats, both ways, all from the same M (docs/calibration-math.md, "Vendor formats").
 //!
 //! | vendor | translation | orientation |
 //! |---|---|---|

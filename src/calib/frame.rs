@@ -1,4 +1,4 @@
-//! The user frame M: p_robot = R · p_user + t (DOMAIN.md), and the difference of two frames.
+//! The user frame M: p_robot = R · p_user + t (docs/calibration-math.md), and the difference of two frames.
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, Vector3};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

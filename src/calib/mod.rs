@@ -1,4 +1,4 @@
-//! The calibration core: pure math, no I/O, no async (DOMAIN.md is the specification).
+//! The calibration core: pure math, no I/O, no async (docs/calibration-math.md describes it).
 //!
 //! Convention everywhere: P_robot = M · P_user, lengths in millimetres, M a proper rigid
 //! transform (right-handed). The CLI, the wizard and the REST API all call [`solve`].

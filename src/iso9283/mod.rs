@@ -1,4 +1,4 @@
-//! Verification and reference runs (ISO 9283, DOMAIN.md "Positioning repeatability"): the
+//! Verification and reference runs (ISO 9283, docs/calibration-math.md §7): the
 //! robot returns `cycles` times to each pose, approaching from the same direction, and the
 //! probe (1-D) or an external sensor (3-D) measures where it arrived. One procedure for the
 //! wizard, the REST API, the frame page and `uframe simulate`.

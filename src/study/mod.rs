@@ -1,4 +1,4 @@
-//! The study's experiment in software (paper Section 4.3, DOMAIN.md): how repeatably the robot
+//! The study's experiment in software (paper Section 4.3, docs/calibration-math.md): how repeatably the robot
 //! returns to five check poses when the user frame is re-taught every cycle with three-point,
 //! five-point best fit, five-point affine and nine-point best fit, compared with the robot's
 //! own reference repeatability; plus each method's accuracy against the simulator's ground
