@@ -1,9 +1,9 @@
 //! The whole five-point calibration driven through the REST API on the real simulator, then
 //! the frame read in every format, points transformed, ETags, and Idempotency-Key replays.
 
-mod common;
+use crate::common;
 
-use common::api::{Api, admin, create_token};
+use crate::common::api::{Api, admin, create_token};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 

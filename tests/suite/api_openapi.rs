@@ -2,13 +2,13 @@
 //! is in the document with exactly its methods, every route of the contract is there,
 //! every `$ref` resolves, and every protected operation documents its 401.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
 
-use common::FakeRobot;
-use common::api::{Api, admin, create_token};
+use crate::common::FakeRobot;
+use crate::common::api::{Api, admin, create_token};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 

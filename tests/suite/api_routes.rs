@@ -2,14 +2,14 @@
 //! oversized bodies (400, 413), invalid geometry (422), unknown things (404), state conflicts
 //! (409), all as RFC 9457 problem documents; tokens from the admin page and from the CLI.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 
+use crate::common::api::{Api, Reply, admin, assert_problem, create_token};
+use crate::common::{Browser, FakeRobot, field};
 use assert_cmd::Command;
 use async_trait::async_trait;
-use common::api::{Api, Reply, admin, assert_problem, create_token};
-use common::{Browser, FakeRobot, field};
 use nalgebra::Vector3;
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};

@@ -3,13 +3,13 @@
 //! to completion and compared with the run page, progress mid-run, stats/times and
 //! stats/drift after accepted calibrations.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 use std::time::Duration;
 
-use common::api::{Api, Reply, accept_guided, admin, assert_problem, create_token};
-use common::{Browser, FakeRobot};
+use crate::common::api::{Api, Reply, accept_guided, admin, assert_problem, create_token};
+use crate::common::{Browser, FakeRobot};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 

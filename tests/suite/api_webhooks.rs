@@ -2,15 +2,15 @@
 //! loopback, signed with HMAC-SHA256. The receiver is down at first; the delivery is retried
 //! with backoff, survives a restart of uframe, and arrives once the receiver is up.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 use std::time::Duration;
 
+use crate::common::FakeRobot;
+use crate::common::api::{Api, admin, create_token};
 use axum::http::HeaderMap;
 use axum::routing::post;
-use common::FakeRobot;
-use common::api::{Api, admin, create_token};
 use hmac::{Hmac, Mac};
 use reqwest::StatusCode;
 use serde_json::{Value, json};

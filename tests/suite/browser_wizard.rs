@@ -4,7 +4,7 @@
 //! the test is skipped with the reason printed, except where `CI` (or
 //! `UFRAME_REQUIRE_BROWSER`) is set, where it fails.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};

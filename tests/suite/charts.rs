@@ -5,11 +5,11 @@ use uframe::calib::box_stats::BoxStats;
 use uframe::charts::{
     Bar, BarChart, BoxPlot, BoxSeries, LineChart, LineSeries, Threshold, repeatability_axis,
 };
-use uframe::robot::sim::{SimConfig, SimRobot};
-use uframe::study::Layout;
 use uframe::iso9283::{
     self, Measurement, PROBE_STANDOFF_MM, Pose, RunControl, RunKind, RunResult, RunSpec, Target,
 };
+use uframe::robot::sim::{SimConfig, SimRobot};
+use uframe::study::Layout;
 
 /// Every `<text>` content of the document.
 fn texts(doc: &roxmltree::Document) -> Vec<String> {

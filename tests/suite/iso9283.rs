@@ -6,16 +6,16 @@ use async_trait::async_trait;
 use nalgebra::Vector3;
 use tokio::sync::watch;
 use uframe::calib::{Limits, Method};
+use uframe::iso9283::{
+    self, Marker, Measurement, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind, RunResult,
+    RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
+};
 use uframe::robot::sim::{SimConfig, SimRobot};
 use uframe::robot::{
     BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
     TcpReading,
 };
 use uframe::study::{self, Layout};
-use uframe::iso9283::{
-    self, Marker, Measurement, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind, RunResult,
-    RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
-};
 
 fn sim(config: SimConfig) -> SimRobot {
     SimRobot::new(SimConfig {
@@ -65,7 +65,9 @@ fn control() -> (watch::Sender<RunControl>, watch::Receiver<RunControl>) {
 
 async fn complete(robot: &dyn RobotBackend, spec: &RunSpec) -> Vec<Sample> {
     let (_tx, rx) = control();
-    let out = iso9283::run(robot, spec, Vec::new(), &(), rx).await.unwrap();
+    let out = iso9283::run(robot, spec, Vec::new(), &(), rx)
+        .await
+        .unwrap();
     assert_eq!(out.status, RunStatus::Completed);
     out.samples
 }

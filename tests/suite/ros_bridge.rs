@@ -2,13 +2,13 @@
 //! test server that plays the robot (`common/rosbridge_server.rs`). No ROS installation is
 //! needed, so these tests always run.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
-use common::rosbridge_server::{
+use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::rosbridge_server::{
     ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
 };
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};

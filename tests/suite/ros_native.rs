@@ -7,12 +7,12 @@
 //! `.ci/run` starts roscore and one driver (namespace in `UFRAME_ROS_ROBOT_NS`); without it a
 //! test starts its own driver. See `common::ros` for when these tests skip.
 
-mod common;
+use crate::common;
 
 use std::time::{Duration, Instant};
 
-use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
-use common::ros::{RobotNode, graph};
+use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::ros::{RobotNode, graph};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use serde_json::{Value, json};

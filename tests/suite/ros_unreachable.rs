@@ -2,9 +2,9 @@
 //! as not connected with the reason (home, start screen, API), and operations on it are
 //! refused with that reason instead of hanging. Needs no ROS installation.
 
-mod common;
+use crate::common;
 
-use common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
 use reqwest::StatusCode;
 use uframe::config::{BackendKind, RobotSettings};
 

@@ -6,18 +6,16 @@
 //! wizard stamps "now" and allows only safe frame names); verification results too, as the
 //! verification runner of issue 6 would write them.
 
-mod common;
-
 use std::collections::HashSet;
 use std::sync::Arc;
 
-use common::{ADMIN_PASSWORD, Browser, FakeRobot, TestServer, db_path, start};
+use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, TestServer, db_path, start};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
 use uframe::auth::hash_secret;
-use uframe::kinds::Role;
 use uframe::calib::Frame;
+use uframe::kinds::Role;
 use uframe::store::Store;
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];

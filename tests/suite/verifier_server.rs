@@ -1,13 +1,13 @@
 //! Verification runs through the real server (issue 6): reference and frame-fixed runs on the
 //! simulator, cancel and resume, a restart mid-run, a robot without a probe, CSRF.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
-use common::{ADMIN_PASSWORD, Browser, FakeRobot, Page};
+use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, Page};
 use reqwest::StatusCode;
 use uframe::fleet::Fleet;
 use uframe::server::{self, RunningServer};

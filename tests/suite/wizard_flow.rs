@@ -1,10 +1,10 @@
 //! The whole wizard over HTTP against the real server and a fresh SQLite database.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 
-use common::{ADMIN_PASSWORD, Browser, FakeRobot, field, start};
+use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, field, start};
 use reqwest::StatusCode;
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];

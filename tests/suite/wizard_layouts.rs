@@ -2,9 +2,9 @@
 //! calibration with it; a layout that cannot give a frame is refused with the reason, keeping
 //! what was typed.
 
-mod common;
+use crate::common;
 
-use common::{ADMIN_PASSWORD, Browser};
+use crate::common::{ADMIN_PASSWORD, Browser};
 use reqwest::StatusCode;
 use uframe::auth::hash_secret;
 use uframe::kinds::Role;

@@ -1,8 +1,8 @@
 //! The wizard end to end on the real simulator, as `uframe serve` runs it.
 
-mod common;
+use crate::common;
 
-use common::{ADMIN_PASSWORD, Browser};
+use crate::common::{ADMIN_PASSWORD, Browser};
 use reqwest::StatusCode;
 
 async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {

@@ -1,0 +1,26 @@
+//! The integration tests, one binary: each module is one area, `common` the helpers they
+//! share (a server on port 0 with a fresh SQLite file, a browser, the API, fake robots).
+
+mod common;
+
+mod api_calibration;
+mod api_openapi;
+mod api_routes;
+mod api_verification;
+mod api_webhooks;
+mod browser_wizard;
+mod calib_properties;
+mod charts;
+mod cli_compute;
+mod cli_simulate;
+mod iso9283;
+mod ros_bridge;
+mod ros_native;
+mod ros_unreachable;
+mod sim_backend;
+mod study;
+mod supervisor_views;
+mod verifier_server;
+mod wizard_flow;
+mod wizard_layouts;
+mod wizard_sim;
