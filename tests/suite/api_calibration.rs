@@ -1,16 +1,13 @@
 //! The whole five-point calibration driven through the REST API on the real simulator, then
 //! the frame read in every format, points transformed, ETags, and Idempotency-Key replays.
 
-use crate::common;
-
-use crate::common::api::{Api, admin, create_token};
+use crate::common::api::{Api, create_token};
+use crate::common::{self, FIVE, signed_in};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
-
 async fn writer(base: &str) -> Api {
-    let browser = admin(base).await;
+    let browser = signed_in(base).await;
     let token = create_token(&browser, "mes", "write").await;
     Api::new(base, Some(&token))
 }
@@ -319,7 +316,7 @@ async fn a_retried_capture_with_the_same_idempotency_key_does_not_capture_twice(
         assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY);
     }
     // Another caller's identical key is its own.
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let second = Api::new(&base, Some(&create_token(&browser, "mes-2", "write").await));
     let theirs = second
         .send(

@@ -2,13 +2,11 @@
 //! is in the document with exactly its methods, every route of the contract is there,
 //! every `$ref` resolves, and every protected operation documents its 401.
 
-use crate::common;
-
 use std::collections::BTreeSet;
 use std::sync::Arc;
 
-use crate::common::FakeRobot;
-use crate::common::api::{Api, admin, create_token};
+use crate::common::api::{Api, create_token};
+use crate::common::{self, FakeRobot, signed_in};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -66,7 +64,7 @@ fn unrouted(status: StatusCode, body: &Value) -> bool {
 async fn every_route_is_in_the_openapi_document_and_nothing_else() {
     let dir = tempfile::tempdir().unwrap();
     let server = common::start(&common::db_path(&dir), Arc::new(FakeRobot::new())).await;
-    let browser = admin(&server.base).await;
+    let browser = signed_in(&server.base).await;
     let api = Api::new(
         &server.base,
         Some(&create_token(&browser, "w", "write").await),

@@ -2,12 +2,10 @@
 //! oversized bodies (400, 413), invalid geometry (422), unknown things (404), state conflicts
 //! (409), all as RFC 9457 problem documents; tokens from the admin page and from the CLI.
 
-use crate::common;
-
 use std::sync::Arc;
 
-use crate::common::api::{Api, Reply, admin, assert_problem, create_token};
-use crate::common::{Browser, FakeRobot, field};
+use crate::common::api::{Api, Reply, assert_problem, create_token};
+use crate::common::{self, Browser, FakeRobot, field, signed_in};
 use assert_cmd::Command;
 use async_trait::async_trait;
 use nalgebra::Vector3;
@@ -30,7 +28,7 @@ struct Fixture {
 
 async fn fixture(dir: &tempfile::TempDir) -> Fixture {
     let server = common::start(&common::db_path(dir), Arc::new(FakeRobot::new())).await;
-    let admin = admin(&server.base).await;
+    let admin = signed_in(&server.base).await;
     let read = Api::new(
         &server.base,
         Some(&create_token(&admin, "reader", "read").await),
@@ -733,7 +731,7 @@ async fn sim_guide_is_404_on_a_real_robot() {
     let base = format!("http://{}", server.addr);
     let api = Api::new(
         &base,
-        Some(&create_token(&admin(&base).await, "w", "write").await),
+        Some(&create_token(&signed_in(&base).await, "w", "write").await),
     );
     let id = new_session(&api, "three-point").await;
     let r = api

@@ -3,13 +3,11 @@
 //! to completion and compared with the run page, progress mid-run, stats/times and
 //! stats/drift after accepted calibrations.
 
-use crate::common;
-
 use std::sync::Arc;
 use std::time::Duration;
 
-use crate::common::api::{Api, Reply, accept_guided, admin, assert_problem, create_token};
-use crate::common::{Browser, FakeRobot};
+use crate::common::api::{Api, Reply, accept_guided, assert_problem, create_token};
+use crate::common::{self, Browser, FakeRobot, signed_in};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -20,7 +18,7 @@ struct Clients {
 }
 
 async fn clients(base: &str) -> Clients {
-    let admin = admin(base).await;
+    let admin = signed_in(base).await;
     let read = Api::new(base, Some(&create_token(&admin, "reader", "read").await));
     let write = Api::new(base, Some(&create_token(&admin, "writer", "write").await));
     Clients { admin, read, write }

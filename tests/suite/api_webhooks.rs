@@ -2,13 +2,11 @@
 //! loopback, signed with HMAC-SHA256. The receiver is down at first; the delivery is retried
 //! with backoff, survives a restart of uframe, and arrives once the receiver is up.
 
-use crate::common;
-
 use std::sync::Arc;
 use std::time::Duration;
 
-use crate::common::FakeRobot;
-use crate::common::api::{Api, admin, create_token};
+use crate::common::api::{Api, create_token};
+use crate::common::{self, FakeRobot, signed_in};
 use axum::http::HeaderMap;
 use axum::routing::post;
 use hmac::{Hmac, Mac};
@@ -125,7 +123,7 @@ async fn an_accepted_frame_reaches_a_receiver_that_was_down_signed_and_after_a_r
     };
     let url = format!("http://127.0.0.1:{port}/hook");
     let (server, base) = start(settings(&db, &url)).await;
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let api = Api::new(&base, Some(&create_token(&browser, "ops", "write").await));
     let frame_id = accept_a_frame(&api).await;
 

@@ -2,15 +2,14 @@
 //! test server that plays the robot (`common/rosbridge_server.rs`). No ROS installation is
 //! needed, so these tests always run.
 
-use crate::common;
-
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::api::{Api, capture_refused_offline, create_session, create_token};
 use crate::common::rosbridge_server::{
     ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
 };
+use crate::common::{self, signed_in};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
@@ -335,7 +334,7 @@ async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
         .await
         .expect("server starts");
     let base = format!("http://{}", web.addr);
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let api = Api::new(&base, Some(&create_token(&browser, "mes", "write").await));
     connected(robot.as_ref()).await;
 

@@ -7,12 +7,11 @@
 //! `.ci/run` starts roscore and one driver (namespace in `UFRAME_ROS_ROBOT_NS`); without it a
 //! test starts its own driver. See `common::ros` for when these tests skip.
 
-use crate::common;
-
 use std::time::{Duration, Instant};
 
-use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::api::{Api, capture_refused_offline, create_session, create_token};
 use crate::common::ros::{RobotNode, graph};
+use crate::common::{self, FIVE, signed_in};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
@@ -20,8 +19,6 @@ use uframe::calib::Frame;
 use uframe::config::{BackendKind, RobotSettings};
 use uframe::fleet::Fleet;
 use uframe::robot::{ConnectionState, RobotBackend};
-
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
 /// Where the markers really are: the user frame the driver's table defines, robot frame.
 fn true_frame() -> Frame {
@@ -51,7 +48,7 @@ async fn server_with(
     let mut settings = common::settings(&common::db_path(dir));
     settings.robots = vec![robot];
     let (server, base, fleet) = common::start_with(settings).await;
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let token = create_token(&browser, "mes", "write").await;
     (server, Api::new(&base, Some(&token)), fleet)
 }

@@ -2,9 +2,8 @@
 //! as not connected with the reason (home, start screen, API), and operations on it are
 //! refused with that reason instead of hanging. Needs no ROS installation.
 
-use crate::common;
-
-use crate::common::api::{Api, admin, capture_refused_offline, create_session, create_token};
+use crate::common::api::{Api, capture_refused_offline, create_session, create_token};
+use crate::common::{self, signed_in};
 use reqwest::StatusCode;
 use uframe::config::{BackendKind, RobotSettings};
 
@@ -21,7 +20,7 @@ async fn an_unreachable_ros_robot_shows_why_and_the_server_keeps_running() {
         ..RobotSettings::default_sim()
     });
     let (_server, base, _fleet) = common::start_with(settings).await;
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let token = create_token(&browser, "mes", "write").await;
     let api = Api::new(&base, Some(&token));
 

@@ -9,7 +9,7 @@
 use std::collections::HashSet;
 use std::sync::Arc;
 
-use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, TestServer, db_path, start};
+use crate::common::{Browser, FIVE, FakeRobot, TestServer, db_path, signed_in, start};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
@@ -17,8 +17,6 @@ use uframe::auth::hash_secret;
 use uframe::calib::Frame;
 use uframe::kinds::Role;
 use uframe::store::Store;
-
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
 struct World {
     server: TestServer,
@@ -36,9 +34,7 @@ async fn world() -> World {
     let pool = SqlitePool::connect(&format!("sqlite://{}", path.display()))
         .await
         .unwrap();
-    let admin = Browser::new(&server.base);
-    let home = admin.login("admin", ADMIN_PASSWORD).await;
-    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
+    let admin = signed_in(&server.base).await;
     World {
         server,
         pool,

@@ -1,35 +1,11 @@
 //! Verification runs through the real server (issue 6): reference and frame-fixed runs on the
 //! simulator, cancel and resume, a restart mid-run, a robot without a probe, CSRF.
 
-use crate::common;
-
-use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
-use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, Page};
+use crate::common::{self, Browser, FIVE, FakeRobot, Page, signed_in, start_on_simulator_at};
 use reqwest::StatusCode;
-use uframe::fleet::Fleet;
-use uframe::server::{self, RunningServer};
-
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
-
-/// The simulator at `time_scale` (0: instantaneous; a little more to catch a run mid-way).
-async fn start_sim(database: &Path, time_scale: f64) -> (RunningServer, String) {
-    let mut settings = common::settings(database);
-    settings.robots[0].sim.time_scale = time_scale;
-    let fleet = Fleet::from_settings(&settings).expect("simulator starts");
-    let server = server::start(settings, fleet).await.expect("server starts");
-    let base = format!("http://{}", server.addr);
-    (server, base)
-}
-
-async fn signed_in(base: &str) -> Browser {
-    let browser = Browser::new(base);
-    let home = browser.login("admin", ADMIN_PASSWORD).await;
-    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
-    browser
-}
 
 /// Calibrates and accepts a five-point frame through the wizard; returns the session id and
 /// the frame version id from the done screen's "Verify this frame" link.
@@ -144,7 +120,7 @@ fn boxes_per_colour(svg: &str) -> std::collections::BTreeMap<String, usize> {
 #[tokio::test]
 async fn a_reference_run_measures_the_simulators_repeatability_and_keeps_its_date() {
     let dir = tempfile::tempdir().unwrap();
-    let (server, base) = start_sim(&common::db_path(&dir), 0.0).await;
+    let (server, base) = start_on_simulator_at(&common::db_path(&dir), 0.0).await;
     let browser = signed_in(&base).await;
     accept_five_point_frame(&browser).await;
 
@@ -191,7 +167,7 @@ async fn a_reference_run_measures_the_simulators_repeatability_and_keeps_its_dat
 #[tokio::test]
 async fn a_frame_fixed_verification_shows_its_figures_next_to_the_reference() {
     let dir = tempfile::tempdir().unwrap();
-    let (server, base) = start_sim(&common::db_path(&dir), 0.0).await;
+    let (server, base) = start_on_simulator_at(&common::db_path(&dir), 0.0).await;
     let browser = signed_in(&base).await;
     let (session, frame) = accept_five_point_frame(&browser).await;
 
@@ -283,7 +259,7 @@ async fn a_frame_fixed_verification_shows_its_figures_next_to_the_reference() {
 #[tokio::test]
 async fn a_cancelled_run_keeps_its_samples_and_resumes_to_exactly_cycles_times_poses() {
     let dir = tempfile::tempdir().unwrap();
-    let (server, base) = start_sim(&common::db_path(&dir), 0.02).await;
+    let (server, base) = start_on_simulator_at(&common::db_path(&dir), 0.02).await;
     let browser = signed_in(&base).await;
     let (_, frame) = accept_five_point_frame(&browser).await;
     let id = start_frame_fixed(&browser, frame, "5").await;
@@ -335,7 +311,7 @@ async fn a_cancelled_run_keeps_its_samples_and_resumes_to_exactly_cycles_times_p
 async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
     let dir = tempfile::tempdir().unwrap();
     let db = common::db_path(&dir);
-    let (server, base) = start_sim(&db, 0.02).await;
+    let (server, base) = start_on_simulator_at(&db, 0.02).await;
     let browser = signed_in(&base).await;
     let (_, frame) = accept_five_point_frame(&browser).await;
     // Re-teach per cycle: the restarted simulator is a new world whose markers exist only once
@@ -343,7 +319,7 @@ async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
     let id = start_verification(&browser, frame, "reteach", "5").await;
     server.stop().await.unwrap();
 
-    let (server, base) = start_sim(&db, 0.0).await;
+    let (server, base) = start_on_simulator_at(&db, 0.0).await;
     let browser = signed_in(&base).await;
     let page = browser.get(&format!("/verifications/{id}")).await;
     assert_eq!(state_of(&page.html), "interrupted", "{}", page.html);

@@ -1,21 +1,9 @@
 //! The whole wizard over HTTP against the real server and a fresh SQLite database.
 
-use crate::common;
-
 use std::sync::Arc;
 
-use crate::common::{ADMIN_PASSWORD, Browser, FakeRobot, field, start};
+use crate::common::{self, Browser, FIVE, FakeRobot, field, signed_in, start};
 use reqwest::StatusCode;
-
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
-
-async fn signed_in(base: &str) -> Browser {
-    let browser = Browser::new(base);
-    let home = browser.login("admin", ADMIN_PASSWORD).await;
-    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
-    assert!(home.html.contains("data-testid=\"new-calibration\""));
-    browser
-}
 
 /// Runs a session from Start to the Result screen.
 async fn calibrate(browser: &Browser, layout: &str, markers: &[&str]) -> (i64, String) {

@@ -2,9 +2,7 @@
 //! calibration with it; a layout that cannot give a frame is refused with the reason, keeping
 //! what was typed.
 
-use crate::common;
-
-use crate::common::{ADMIN_PASSWORD, Browser};
+use crate::common::{self, Browser, signed_in};
 use reqwest::StatusCode;
 use uframe::auth::hash_secret;
 use uframe::kinds::Role;
@@ -22,8 +20,7 @@ async fn a_supervisor_defines_a_layout_and_an_operator_uses_it() {
         .await
         .unwrap();
 
-    let admin = Browser::new(&base);
-    admin.login("admin", ADMIN_PASSWORD).await;
+    let admin = signed_in(&base).await;
     let csrf = field_csrf(&admin).await;
     let markers = "P1 0 0\nP2 300 0 12.5\nP3 300 200\nP4 0 200\n";
     let created = admin

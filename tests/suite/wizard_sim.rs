@@ -1,15 +1,12 @@
 //! The wizard end to end on the real simulator, as `uframe serve` runs it.
 
-use crate::common;
-
-use crate::common::{ADMIN_PASSWORD, Browser};
+use crate::common::{self, FIVE, signed_in};
 use reqwest::StatusCode;
 
 async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
-    let browser = Browser::new(&base);
-    browser.login("admin", ADMIN_PASSWORD).await;
+    let browser = signed_in(&base).await;
     let id = browser.start_session(layout, "table-A").await;
     browser.action(id, "placement").await;
     for (i, marker) in markers.iter().enumerate() {
@@ -44,7 +41,7 @@ async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {
 
 #[tokio::test]
 async fn five_point_calibration_on_the_simulator() {
-    calibrate_on_simulator("iso5-close", &["P1", "P2", "P3", "P4", "P5"]).await;
+    calibrate_on_simulator("iso5-close", &FIVE).await;
 }
 
 #[tokio::test]

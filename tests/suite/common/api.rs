@@ -4,15 +4,7 @@ use reqwest::header::HeaderMap;
 use reqwest::{Client, Method, StatusCode};
 use serde_json::{Value, json};
 
-use super::{ADMIN_PASSWORD, Browser, field};
-
-/// A signed-in admin browser that creates API tokens on `/admin/tokens`.
-pub async fn admin(base: &str) -> Browser {
-    let browser = Browser::new(base);
-    let home = browser.login("admin", ADMIN_PASSWORD).await;
-    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
-    browser
-}
+use super::{Browser, field};
 
 pub async fn create_token(admin: &Browser, name: &str, scope: &str) -> String {
     let page = admin.get("/admin/tokens").await;

@@ -1,6 +1,5 @@
 //! Starts the real server on port 0 with a fresh SQLite file and drives it like a browser:
 //! a cookie store, forms posted with the CSRF token parsed out of the page.
-#![allow(dead_code)]
 
 pub mod api;
 pub mod fake_robot;
@@ -18,6 +17,9 @@ use uframe::server::{self, RunningServer};
 pub use fake_robot::FakeRobot;
 
 pub const ADMIN_PASSWORD: &str = "admin-test-password";
+
+/// The markers of the five-point layouts, in capture order.
+pub const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
 pub struct TestServer {
     pub server: RunningServer,
@@ -87,6 +89,19 @@ pub fn field(html: &str, name: &str) -> String {
         + key.len();
     let end = html[start..].find('"').unwrap() + start;
     html[start..end].to_owned()
+}
+
+/// A browser signed in as the admin, on the home page with its "New calibration" action.
+pub async fn signed_in(base: &str) -> Browser {
+    let browser = Browser::new(base);
+    let home = browser.login("admin", ADMIN_PASSWORD).await;
+    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
+    assert!(
+        home.html.contains("data-testid=\"new-calibration\""),
+        "{}",
+        home.html
+    );
+    browser
 }
 
 /// A browser: cookie store, follows redirects.

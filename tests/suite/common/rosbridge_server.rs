@@ -154,17 +154,6 @@ impl RosbridgeServer {
         lock(&self.shared.arm).position_m
     }
 
-    pub fn orientation(&self) -> UnitQuaternion<f64> {
-        lock(&self.shared.arm).orientation
-    }
-
-    /// Puts the TCP at `position_m` at once and forgets any goal (hand guiding).
-    pub fn teleport_m(&self, position_m: Vector3<f64>) {
-        let mut arm = lock(&self.shared.arm);
-        arm.position_m = position_m;
-        arm.target_m = None;
-    }
-
     pub fn set_probe_m(&self, probe_m: f64) {
         lock(&self.shared.arm).probe_m = probe_m;
     }
