@@ -8,6 +8,7 @@ mod api_openapi;
 mod api_routes;
 mod api_verification;
 mod api_webhooks;
+mod architecture;
 mod browser_wizard;
 mod calib_properties;
 mod charts;
