@@ -460,7 +460,7 @@ async fn drift_flags_beyond_the_threshold_and_calibration_falls_due() {
 #[tokio::test]
 async fn operators_are_refused_with_a_reason() {
     let w = world().await;
-    user(&w, "olga", Role::Operator).await;
+    let olga = user(&w, "olga", Role::Operator).await;
     user(&w, "sam", Role::Supervisor).await;
     let fv = seed_frame(&w.pool, "table-A", 1, 0.0, 0.0, "2025-01-01T00:00:00.000Z").await;
     let operator = Browser::new(&w.server.base);
@@ -470,18 +470,38 @@ async fn operators_are_refused_with_a_reason() {
     let supervisor = Browser::new(&w.server.base);
     supervisor.login("sam", "secret-password").await;
     assert!(supervisor.get("/").await.html.contains("supervisor-menu"));
+    let session = seed_session(
+        &w.pool,
+        &Seed {
+            robot: "sim-1",
+            frame_name: "table-A",
+            operator: olga,
+            method: "best_fit",
+            points: 5,
+            status: "accepted",
+            created_at: "2025-01-01T00:00:00.000Z".into(),
+            capture_s: 100,
+        },
+    )
+    .await;
+    let detail = format!("/history/{session}");
     let frame = format!("/frames/{fv}");
     let download = format!("/frames/{fv}/download/abb.mod");
-    for path in [
-        "/history",
-        "/history.csv",
-        "/history.json",
-        "/history/1",
-        "/times",
-        "/methods",
-        "/drift",
-        frame.as_str(),
-        download.as_str(),
+    // Each page, and a piece of what it shows the supervisor.
+    let session_row = format!("data-session=\"{session}\"");
+    let csv_row = format!("\r\n{session},2025-01-01T00:00:00.000Z,sim-1,");
+    let json_row = format!("\"id\": {session},");
+    let detail_title = format!("<h1>Session #{session} · ");
+    for (path, shown) in [
+        ("/history", session_row.as_str()),
+        ("/history.csv", csv_row.as_str()),
+        ("/history.json", json_row.as_str()),
+        (detail.as_str(), detail_title.as_str()),
+        ("/times", "data-testid=\"step-times\""),
+        ("/methods", "Layout layout-5"),
+        ("/drift", "data-testid=\"drift-sim-1-station-1-table-A\""),
+        (frame.as_str(), "<h1>table-A · version 1</h1>"),
+        (download.as_str(), "PERS wobjdata wobj_table_A"),
     ] {
         let page = operator.get(path).await;
         assert_eq!(page.status, StatusCode::FORBIDDEN, "{path}");
@@ -491,10 +511,12 @@ async fn operators_are_refused_with_a_reason() {
             "{path}: {}",
             page.html
         );
-        assert_ne!(
-            supervisor.get(path).await.status,
-            StatusCode::FORBIDDEN,
-            "{path}"
+        let page = supervisor.get(path).await;
+        assert_eq!(page.status, StatusCode::OK, "{path}: {}", page.html);
+        assert!(
+            page.html.contains(shown),
+            "{path} shows {shown:?}: {}",
+            page.html
         );
     }
     // The same figures through the API, with the browser's session.
