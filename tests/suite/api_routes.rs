@@ -5,8 +5,7 @@
 use std::sync::Arc;
 
 use crate::common::api::{Api, Reply, assert_problem, create_token};
-use crate::common::{self, Browser, FakeRobot, field, signed_in};
-use assert_cmd::Command;
+use crate::common::{self, Browser, FakeRobot, field, signed_in, uframe};
 use async_trait::async_trait;
 use nalgebra::Vector3;
 use reqwest::{Method, StatusCode};
@@ -749,8 +748,7 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
     let dir = tempfile::tempdir().unwrap();
     let db = common::db_path(&dir);
     let server = common::start(&db, Arc::new(FakeRobot::new())).await;
-    let output = Command::cargo_bin("uframe")
-        .unwrap()
+    let output = uframe()
         .args([
             "admin",
             "create-token",
@@ -777,8 +775,7 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
         StatusCode::FORBIDDEN,
         "forbidden",
     );
-    let refused = Command::cargo_bin("uframe")
-        .unwrap()
+    let refused = uframe()
         .args([
             "admin",
             "create-token",

@@ -5,11 +5,9 @@ use uframe::calib::box_stats::BoxStats;
 use uframe::charts::{
     Bar, BarChart, BoxPlot, BoxSeries, LineChart, LineSeries, Threshold, repeatability_axis,
 };
-use uframe::iso9283::{
-    self, Measurement, PROBE_STANDOFF_MM, Pose, RunControl, RunKind, RunResult, RunSpec, Target,
-};
-use uframe::robot::sim::{SimConfig, SimRobot};
-use uframe::study::Layout;
+use uframe::iso9283::{Measurement, RunResult};
+
+use crate::common::simulator::{complete, reference_spec, seeded};
 
 /// Every `<text>` content of the document.
 fn texts(doc: &roxmltree::Document) -> Vec<String> {
@@ -38,31 +36,9 @@ fn boxes(doc: &roxmltree::Document, colour: &str) -> usize {
 }
 
 async fn reference_run(seed: u64) -> RunResult {
-    let robot = SimRobot::new(SimConfig {
-        seed,
-        time_scale: 0.0,
-        ..SimConfig::default()
-    })
-    .unwrap();
-    let poses = Layout::Close
-        .five()
-        .iter()
-        .map(|m| Pose {
-            name: m.name.clone(),
-            target: Target::RobotMm(robot.truth_above_marker(&m.user, PROBE_STANDOFF_MM)),
-        })
-        .collect();
-    let spec = RunSpec {
-        kind: RunKind::Reference,
-        poses,
-        cycles: 30,
-        measurement: Measurement::Probe1d,
-    };
-    let (_tx, rx) = tokio::sync::watch::channel(RunControl::Run);
-    let out = iso9283::run(&robot, &spec, Vec::new(), &(), rx)
-        .await
-        .unwrap();
-    RunResult::compute(&spec, &out.samples, None).unwrap()
+    let robot = seeded(seed);
+    let spec = reference_spec(&robot, 30, Measurement::Probe1d);
+    RunResult::compute(&spec, &complete(&robot, &spec).await, None).unwrap()
 }
 
 fn save(name: &str, svg: &str) {

@@ -1,11 +1,8 @@
 //! The built `uframe` binary on files and stdin: the JSON contract and every error path.
 
-use assert_cmd::Command;
 use serde_json::{Value, json};
 
-fn uframe() -> Command {
-    Command::cargo_bin("uframe").unwrap()
-}
+use crate::common::uframe;
 
 fn five_points() -> Value {
     // A frame shifted to (450, -150, 20) and turned 90° about z: robot = (450 − y, −150 + x, 20).

@@ -1,12 +1,12 @@
 //! `uframe simulate` from the command line.
 
-use assert_cmd::Command;
 use serde_json::Value;
+
+use crate::common::uframe;
 
 #[test]
 fn simulate_json_has_the_documented_shape() {
-    let out = Command::cargo_bin("uframe")
-        .unwrap()
+    let out = uframe()
         .args([
             "simulate", "--layout", "wide", "--cycles", "10", "--seed", "4", "--json",
         ])
@@ -63,8 +63,7 @@ fn simulate_json_has_the_documented_shape() {
 
 #[test]
 fn simulate_prints_the_table_and_refuses_too_few_cycles() {
-    let out = Command::cargo_bin("uframe")
-        .unwrap()
+    let out = uframe()
         .args(["simulate", "--cycles", "5"])
         .output()
         .unwrap();
@@ -76,8 +75,7 @@ fn simulate_prints_the_table_and_refuses_too_few_cycles() {
             && text.contains("three-point"),
         "{text}"
     );
-    Command::cargo_bin("uframe")
-        .unwrap()
+    uframe()
         .args(["simulate", "--cycles", "1"])
         .assert()
         .code(2);

@@ -7,8 +7,8 @@ use nalgebra::Vector3;
 use tokio::sync::watch;
 use uframe::calib::{Limits, Method};
 use uframe::iso9283::{
-    self, Marker, Measurement, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind, RunResult,
-    RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
+    self, Marker, Measurement, Pose, Progress, RunControl, RunKind, RunResult, RunSpec, RunStatus,
+    Sample, SampleSink, SinkError, Target,
 };
 use uframe::robot::sim::{SimConfig, SimRobot};
 use uframe::robot::{
@@ -17,37 +17,7 @@ use uframe::robot::{
 };
 use uframe::study::{self, Layout};
 
-fn sim(config: SimConfig) -> SimRobot {
-    SimRobot::new(SimConfig {
-        time_scale: 0.0,
-        ..config
-    })
-    .unwrap()
-}
-
-fn seeded(seed: u64) -> SimRobot {
-    sim(SimConfig {
-        seed,
-        ..SimConfig::default()
-    })
-}
-
-fn reference_spec(robot: &SimRobot, cycles: usize, measurement: Measurement) -> RunSpec {
-    let poses = Layout::Close
-        .five()
-        .iter()
-        .map(|m| Pose {
-            name: m.name.clone(),
-            target: Target::RobotMm(robot.truth_above_marker(&m.user, PROBE_STANDOFF_MM)),
-        })
-        .collect();
-    RunSpec {
-        kind: RunKind::Reference,
-        poses,
-        cycles,
-        measurement,
-    }
-}
+use crate::common::simulator::{complete, reference_spec, seeded, sim};
 
 fn user_poses(markers: &[Marker]) -> Vec<Pose> {
     markers
@@ -61,15 +31,6 @@ fn user_poses(markers: &[Marker]) -> Vec<Pose> {
 
 fn control() -> (watch::Sender<RunControl>, watch::Receiver<RunControl>) {
     watch::channel(RunControl::Run)
-}
-
-async fn complete(robot: &dyn RobotBackend, spec: &RunSpec) -> Vec<Sample> {
-    let (_tx, rx) = control();
-    let out = iso9283::run(robot, spec, Vec::new(), &(), rx)
-        .await
-        .unwrap();
-    assert_eq!(out.status, RunStatus::Completed);
-    out.samples
 }
 
 #[tokio::test]

@@ -4,14 +4,10 @@ use uframe::calib::Method;
 use uframe::robot::sim::{SimConfig, SimRobot};
 use uframe::study::{self, Layout, MethodReport, StudyReport};
 
+use crate::common::simulator::seeded;
+
 async fn run(layout: Layout, seed: u64, cycles: usize) -> StudyReport {
-    let robot = SimRobot::new(SimConfig {
-        seed,
-        time_scale: 0.0,
-        ..SimConfig::default()
-    })
-    .unwrap();
-    study::run(&robot, layout, cycles).await.unwrap()
+    study::run(&seeded(seed), layout, cycles).await.unwrap()
 }
 
 fn method(r: &StudyReport, m: Method, points: usize) -> &MethodReport {

@@ -5,6 +5,7 @@ pub mod api;
 pub mod fake_robot;
 pub mod ros;
 pub mod rosbridge_server;
+pub mod simulator;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -78,6 +79,11 @@ pub async fn start_with(settings: Settings) -> (RunningServer, String, Fleet) {
 
 pub fn db_path(dir: &tempfile::TempDir) -> PathBuf {
     dir.path().join("uframe.db")
+}
+
+/// The built `uframe` binary, as a command to run.
+pub fn uframe() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("uframe").unwrap()
 }
 
 /// The value of the first `<input name=NAME value=...>` in a page.
