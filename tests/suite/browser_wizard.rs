@@ -4,7 +4,7 @@
 //! the test is skipped with the reason printed, except where `CI` (or
 //! `UFRAME_REQUIRE_BROWSER`) is set, where it fails.
 
-use crate::common;
+use crate::common::{self, FIVE};
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -187,7 +187,7 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
     screenshot(&client, "2-placement").await;
     tap(&client, "confirm-placement").await;
 
-    for (i, marker) in ["P1", "P2", "P3", "P4", "P5"].iter().enumerate() {
+    for (i, marker) in FIVE.iter().enumerate() {
         let current = client
             .wait()
             .at_most(Duration::from_secs(10))
