@@ -6,6 +6,9 @@
 //! `cargo bench --bench history` (`-- 20000` seeds fewer sessions; under `cargo test` it seeds
 //! 2 000, as a smoke test).
 
+// A panic in a test or a bench is its failure, with the place it failed.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::future::Future;
 use std::time::{Duration, Instant};
 
