@@ -10,8 +10,9 @@ use std::future::Future;
 use std::time::{Duration, Instant};
 
 use sqlx::SqlitePool;
+use uframe::kinds::Timestamp;
 use uframe::reports::{self, Cursor, HistoryFilter};
-use uframe::store::{Store, format_time, parse_time};
+use uframe::store::Store;
 
 const ROBOTS: [&str; 4] = ["ur-1", "ur-2", "abb-1", "kuka-1"];
 const STATIONS: [&str; 3] = ["station-1", "station-2", "station-3"];
@@ -143,9 +144,9 @@ where
 }
 
 /// Session `i` starts 10 minutes after session `i − 1`, from 2023-01-01.
-fn created_at(i: usize) -> String {
-    let base = parse_time("2023-01-01T06:00:00.000Z").expect("a time");
-    format_time(base + chrono::Duration::minutes(10 * i as i64))
+fn created_at(i: usize) -> Timestamp {
+    let base: Timestamp = "2023-01-01T06:00:00.000Z".parse().expect("a time");
+    base + chrono::Duration::minutes(10 * i as i64)
 }
 
 async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
@@ -156,7 +157,7 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
             "INSERT INTO users (name, role, password_hash, created_at) VALUES (?, 'operator', 'x', ?)",
         )
         .bind(format!("operator-{n}"))
-        .bind(&now)
+        .bind(now)
         .execute(&mut *tx)
         .await?;
     }
@@ -199,12 +200,12 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
         })
         .bind(status)
         .bind((h % 20) as i64 + 1)
-        .bind(&at)
-        .bind(&at)
+        .bind(at)
+        .bind(at)
         .execute(&mut *tx)
         .await?
         .last_insert_rowid();
-        let t0 = parse_time(&at).expect("a time");
+        let t0 = at;
         let mut t = t0;
         for (step, secs) in [
             ("start", 15),
@@ -222,8 +223,8 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
             )
             .bind(id)
             .bind(step)
-            .bind(format_time(t))
-            .bind(format_time(end))
+            .bind(t)
+            .bind(end)
             .execute(&mut *tx)
             .await?;
             t = end;
@@ -253,7 +254,7 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
                 0.05 + (h % 50) as f64 / 1000.0
             })
             .bind(id)
-            .bind(format_time(t))
+            .bind(t)
             .execute(&mut *tx)
             .await?
             .last_insert_rowid();
@@ -271,7 +272,7 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
                 .bind(ROBOTS[robot])
                 .bind(fv)
                 .bind(id)
-                .bind(format_time(t))
+                .bind(t)
                 .execute(&mut *tx)
                 .await?
                 .last_insert_rowid();
@@ -281,7 +282,7 @@ async fn seed(pool: &SqlitePool, sessions: usize) -> Result<(), sqlx::Error> {
                 )
                 .bind(run)
                 .bind(if three_point { 0.33 } else { 0.12 })
-                .bind(format_time(t))
+                .bind(t)
                 .execute(&mut *tx)
                 .await?;
             }

@@ -21,6 +21,7 @@ use std::sync::Arc;
 
 use crate::config::Settings;
 use crate::contract::{FrameView, frame_document};
+use crate::kinds::Timestamp;
 use crate::metrics::Metrics;
 use crate::store::{AttemptOutcome, DueDelivery, EventKind, Store, StoreError};
 
@@ -35,8 +36,8 @@ const BATCH: i64 = 50;
 #[derive(Serialize)]
 struct Event<'a> {
     #[serde(rename = "type")]
-    kind: &'static str,
-    occurred_at: String,
+    kind: EventKind,
+    occurred_at: Timestamp,
     frame: &'a FrameView,
     /// For `frame.due`: the age limit that it passed, days.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -111,7 +112,7 @@ async fn tick(state: &Outbox, client: &reqwest::Client) -> Result<(), DispatchEr
         enqueue(state, EventKind::FrameAccepted, id, None, &urls).await?;
     }
     let max_age_days = state.settings.thresholds.max_frame_age_days;
-    let due_before = chrono::Utc::now() - chrono::Duration::days(i64::from(max_age_days));
+    let due_before = Timestamp::now() - chrono::Duration::days(i64::from(max_age_days));
     for id in state
         .store
         .due_versions_without_event(due_before, BATCH)
@@ -136,8 +137,8 @@ async fn enqueue(
         .await?
         .ok_or(DispatchError::NoFrame(frame_id))?;
     let event = Event {
-        kind: kind.as_str(),
-        occurred_at: crate::store::now(),
+        kind,
+        occurred_at: Timestamp::now(),
         frame: &frame,
         max_age_days,
     };
@@ -179,7 +180,7 @@ async fn deliver(
     let sent = client
         .post(&delivery.url)
         .header(reqwest::header::CONTENT_TYPE, "application/json")
-        .header(EVENT_HEADER, &delivery.kind)
+        .header(EVENT_HEADER, delivery.kind.as_str())
         .header(DELIVERY_HEADER, delivery.id.to_string())
         .header(SIGNATURE_HEADER, signed)
         .body(delivery.payload_json.clone())
@@ -196,7 +197,7 @@ async fn deliver(
     };
     let delivered = error.is_none();
     let retry_at = (!delivered && attempt < retry.max_attempts).then(|| {
-        chrono::Utc::now()
+        Timestamp::now()
             + chrono::Duration::from_std(retry.delay(attempt)).unwrap_or(chrono::Duration::MAX)
     });
     state.metrics.webhook_attempt(match (delivered, retry_at) {

@@ -16,8 +16,8 @@ use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
 use uframe::auth::hash_secret;
-use uframe::kinds::Role;
 use uframe::calib::Frame;
+use uframe::kinds::Role;
 use uframe::store::Store;
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
@@ -75,8 +75,8 @@ async fn seed_session(pool: &SqlitePool, s: &Seed<'_>) -> i64 {
     let markers: Vec<serde_json::Value> = (0..s.points)
         .map(|i| serde_json::json!({"name": format!("P{}", i + 1), "x": i as f64 * 100.0, "y": 0.0, "z": 0.0}))
         .collect();
-    let t0 = uframe::store::parse_time(&s.created_at).unwrap();
-    let at = |secs: i64| uframe::store::format_time(t0 + chrono::Duration::seconds(secs));
+    let t0: uframe::kinds::Timestamp = s.created_at.parse().unwrap();
+    let at = |secs: i64| (t0 + chrono::Duration::seconds(secs)).to_string();
     let id = sqlx::query(
         "INSERT INTO calib_sessions (robot, station, frame_name, layout_name, layout_markers_json,
             method, status, step, operator_id, created_at, updated_at)
@@ -408,8 +408,8 @@ async fn exports_are_quoted_guarded_and_complete() {
 #[tokio::test]
 async fn drift_flags_beyond_the_threshold_and_calibration_falls_due() {
     let w = world().await;
-    let now = chrono::Utc::now();
-    let ago = |days: i64| uframe::store::format_time(now - chrono::Duration::days(days));
+    let now = uframe::kinds::Timestamp::now();
+    let ago = |days: i64| (now - chrono::Duration::days(days)).to_string();
     // Thresholds: 0.5 mm, 0.1°, 90 days (the defaults).
     seed_frame(&w.pool, "bench", 1, 0.0, 0.0, &ago(30)).await;
     seed_frame(&w.pool, "bench", 2, 0.25, 0.0, &ago(20)).await; // 0.25 mm

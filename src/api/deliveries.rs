@@ -8,28 +8,36 @@ use utoipa::{IntoParams, ToSchema};
 use super::auth::Admin;
 use super::error::{ApiError, ApiResult, Problem};
 use crate::gateway::AppState;
+use crate::kinds::Timestamp;
+use crate::store::{DeliveryStatus, EventKind};
 
 #[derive(Serialize, ToSchema)]
 pub struct DeliveryView {
     pub id: i64,
     pub event_id: i64,
     /// `frame.accepted` or `frame.due`.
-    pub event: String,
+    #[schema(value_type = String)]
+    pub event: EventKind,
     pub frame_version_id: i64,
     pub url: String,
     /// `pending`, `delivered` or `failed` (gave up).
-    pub status: String,
+    #[schema(value_type = String)]
+    pub status: DeliveryStatus,
     pub attempts: i64,
-    pub next_attempt_at: String,
+    #[schema(value_type = String)]
+    pub next_attempt_at: Timestamp,
     pub last_error: Option<String>,
-    pub created_at: String,
-    pub delivered_at: Option<String>,
+    #[schema(value_type = String)]
+    pub created_at: Timestamp,
+    #[schema(value_type = Option<String>)]
+    pub delivered_at: Option<Timestamp>,
     pub attempt_log: Vec<AttemptView>,
 }
 
 #[derive(Serialize, ToSchema)]
 pub struct AttemptView {
-    pub attempted_at: String,
+    #[schema(value_type = String)]
+    pub attempted_at: Timestamp,
     /// The receiver's status; `null` when it could not be reached.
     pub http_status: Option<i64>,
     pub error: Option<String>,
@@ -73,7 +81,7 @@ pub async fn list(
                     .iter()
                     .filter(|a| a.delivery_id == d.id)
                     .map(|a| AttemptView {
-                        attempted_at: a.attempted_at.clone(),
+                        attempted_at: a.attempted_at,
                         http_status: a.http_status,
                         error: a.error.clone(),
                         duration_ms: a.duration_ms,

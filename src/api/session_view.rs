@@ -4,7 +4,8 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::calib::PairDistance;
+use crate::calib::{Method, PairDistance};
+use crate::kinds::Timestamp;
 use crate::reports::HistoryEntry;
 use crate::session::{CaptureSource, SessionState, SessionStatus, Step};
 use crate::store::CalibSession;
@@ -18,13 +19,16 @@ pub struct SessionSummary {
     pub frame_name: String,
     pub layout: String,
     /// `three_point` for three markers, `best_fit` for more.
-    pub method: String,
+    #[schema(value_type = String)]
+    pub method: Method,
     pub status: SessionStatus,
     /// Where an open session stands; the API starts sessions at `capture`.
     pub step: Step,
     pub operator: String,
-    pub created_at: String,
-    pub updated_at: String,
+    #[schema(value_type = String)]
+    pub created_at: Timestamp,
+    #[schema(value_type = String)]
+    pub updated_at: Timestamp,
     /// The frame version an accepted session created.
     pub frame_version_id: Option<i64>,
 }
@@ -37,12 +41,12 @@ impl From<&CalibSession> for SessionSummary {
             station: s.station.clone(),
             frame_name: s.frame_name.clone(),
             layout: s.layout_name.clone(),
-            method: s.method.clone(),
+            method: s.method,
             status: s.status,
             step: s.step,
             operator: s.operator_name.clone(),
-            created_at: s.created_at.clone(),
-            updated_at: s.updated_at.clone(),
+            created_at: s.created_at,
+            updated_at: s.updated_at,
             frame_version_id: s.frame_version_id,
         }
     }
@@ -58,12 +62,12 @@ impl From<&HistoryEntry> for SessionSummary {
             station: r.station.clone(),
             frame_name: r.frame_name.clone(),
             layout: r.layout.clone(),
-            method: r.method.clone(),
+            method: r.method,
             status: r.outcome,
             step: r.step,
             operator: r.operator.clone(),
-            created_at: r.created_at.clone(),
-            updated_at: r.updated_at.clone(),
+            created_at: r.created_at,
+            updated_at: r.updated_at,
             frame_version_id: r.frame_version_id,
         }
     }
@@ -100,7 +104,8 @@ pub struct CaptureView {
     /// Largest distance of a burst reading from the mean, mm (backend captures only).
     pub spread_mm: Option<f64>,
     pub source: CaptureSource,
-    pub captured_at: String,
+    #[schema(value_type = String)]
+    pub captured_at: Timestamp,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -122,7 +127,7 @@ impl From<&SessionState> for SessionView {
                     robot_mm: c.robot_mm,
                     spread_mm: c.spread_mm,
                     source: c.source,
-                    captured_at: c.captured_at.clone(),
+                    captured_at: c.captured_at,
                 }),
                 predicted_robot_mm: s.analysis.prediction(&m.name).map(|p| p.robot_mm.into()),
             })

@@ -1,17 +1,17 @@
 //! The supervisor's figures as JSON: `/stats/times` is what `/times` shows and
 //! `/stats/drift` what `/drift` shows, from the same `review` functions with the same filter.
 
+use crate::kinds::Timestamp;
 use axum::Json;
 use axum::extract::State;
-use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::auth::Supervisor;
 use super::error::{ApiResult, Problem};
 use super::query::ApiQuery;
-use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
 use crate::gateway::AppState;
+use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
 
 /// Calibration time (seconds) of accepted sessions per method and step, per operator and
 /// per week; the history's filters apply (`outcome` is ignored: only accepted sessions count).
@@ -69,7 +69,7 @@ pub async fn drift(
     _caller: Supervisor,
 ) -> ApiResult<Json<DriftReport>> {
     let t = &state.settings.thresholds;
-    let frames = reports::drift(&state.store, t, Utc::now())
+    let frames = reports::drift(&state.store, t, Timestamp::now())
         .await?
         .into_iter()
         .map(|drift| FrameDriftView {

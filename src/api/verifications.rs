@@ -14,9 +14,10 @@ use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::json::ApiJson;
 use crate::calib::repeatability::PoseRepeatability;
-use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
-use crate::iso9283::{ISO_CYCLES, Measurement};
 use crate::gateway::AppState;
+use crate::iso9283::{ISO_CYCLES, Measurement};
+use crate::kinds::Timestamp;
+use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
 
 /// How the frame is verified.
 #[derive(Clone, Copy, Debug, Default, Deserialize, ToSchema)]
@@ -74,9 +75,11 @@ pub struct VerificationView {
     pub session_id: Option<i64>,
     /// `running`, `paused`, `cancelled`, `interrupted`, `completed` or `discarded`.
     pub state: &'static str,
-    pub created_at: String,
+    #[schema(value_type = String)]
+    pub created_at: Timestamp,
     /// When the run entered its state.
-    pub state_at: String,
+    #[schema(value_type = String)]
+    pub state_at: Timestamp,
     /// Cycles requested.
     pub cycles: usize,
     pub progress: ProgressView,
@@ -120,7 +123,8 @@ pub struct ResultView {
     /// RP_all / reference RP_all: 1.0 is the robot's physical limit.
     pub ratio_to_reference: Option<f64>,
     /// When the result was computed (RFC 3339, UTC).
-    pub computed_at: Option<String>,
+    #[schema(value_type = Option<String>)]
+    pub computed_at: Option<Timestamp>,
 }
 
 /// One pose: n, mean, RP, AP and box statistics (mm), next to the reference run's RP.
@@ -167,7 +171,7 @@ impl VerificationView {
             rp_all_mm: r.rp_all_mm,
             reference_rp_all_mm: r.reference_rp_all_mm,
             ratio_to_reference: r.ratio_to_reference,
-            computed_at: report.computed_at.clone(),
+            computed_at: report.computed_at,
         });
         Self {
             progress: ProgressView {

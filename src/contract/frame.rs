@@ -4,7 +4,8 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::calib::{Formats, Quality};
+use crate::calib::{Formats, Method, Quality};
+use crate::kinds::Timestamp;
 use crate::store::{FrameVersion, Store, StoreError, StoreResult};
 
 /// Stated in every frame response, so nobody has to guess the direction or the unit.
@@ -25,13 +26,15 @@ pub struct FrameView {
     /// M, row-major, mm.
     pub matrix: [[f64; 4]; 4],
     pub formats: Formats,
-    pub method: String,
+    #[schema(value_type = String)]
+    pub method: Method,
     pub points: i64,
     pub rms_mm: Option<f64>,
     pub quality: Quality,
     pub session_id: Option<i64>,
     pub accepted_by: i64,
-    pub accepted_at: String,
+    #[schema(value_type = String)]
+    pub accepted_at: Timestamp,
 }
 
 impl FrameView {

@@ -1,5 +1,4 @@
 use std::fmt;
-use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
@@ -16,8 +15,10 @@ use serde::{Deserialize, Serialize};
     Serialize,
     Deserialize,
     clap::ValueEnum,
+    sqlx::Type,
 )]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum Role {
     /// Runs the calibration wizard.
     Operator,
@@ -43,16 +44,6 @@ impl fmt::Display for Role {
     }
 }
 
-impl FromStr for Role {
-    type Err = ();
-    fn from_str(s: &str) -> Result<Self, ()> {
-        [Role::Operator, Role::Supervisor, Role::Admin]
-            .into_iter()
-            .find(|r| r.as_str() == s)
-            .ok_or(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,6 +51,5 @@ mod tests {
     #[test]
     fn roles_are_ordered_by_power() {
         assert!(Role::Operator < Role::Supervisor && Role::Supervisor < Role::Admin);
-        assert_eq!("supervisor".parse(), Ok(Role::Supervisor));
     }
 }

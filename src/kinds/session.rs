@@ -1,13 +1,13 @@
 //! The states a calibration session moves through, as stored.
 
 use std::fmt;
-use std::str::FromStr;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Wizard steps, in order. Accept and discard end the session; they are outcomes, not steps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, utoipa::ToSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, sqlx::Type, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum Step {
     Start,
     Placement,
@@ -44,18 +44,12 @@ impl fmt::Display for Step {
     }
 }
 
-impl FromStr for Step {
-    type Err = ();
-    fn from_str(s: &str) -> Result<Self, ()> {
-        Step::ALL
-            .into_iter()
-            .find(|step| step.as_str() == s)
-            .ok_or(())
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+/// Read from query strings too (the history's `outcome`), by its stored name.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, sqlx::Type, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum SessionStatus {
     Open,
     Accepted,
@@ -72,23 +66,10 @@ impl SessionStatus {
     }
 }
 
-impl FromStr for SessionStatus {
-    type Err = ();
-    fn from_str(s: &str) -> Result<Self, ()> {
-        [
-            SessionStatus::Open,
-            SessionStatus::Accepted,
-            SessionStatus::Discarded,
-        ]
-        .into_iter()
-        .find(|status| status.as_str() == s)
-        .ok_or(())
-    }
-}
-
 /// Where a captured robot position came from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, sqlx::Type, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum CaptureSource {
     /// A burst read from the robot backend.
     Backend,
@@ -101,17 +82,6 @@ impl CaptureSource {
         match self {
             CaptureSource::Backend => "backend",
             CaptureSource::Manual => "manual",
-        }
-    }
-}
-
-impl FromStr for CaptureSource {
-    type Err = ();
-    fn from_str(s: &str) -> Result<Self, ()> {
-        match s {
-            "backend" => Ok(CaptureSource::Backend),
-            "manual" => Ok(CaptureSource::Manual),
-            _ => Err(()),
         }
     }
 }

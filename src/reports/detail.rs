@@ -1,11 +1,11 @@
 //! One session as a supervisor reviews it: each step visit with its time, every capture with
 //! its raw burst, the fit and its quality, its verification runs and the frame it produced.
 
-use chrono::Utc;
 use serde::Serialize;
 
 use super::{ReviewError, ReviewResult};
 use crate::calib::Quality;
+use crate::kinds::Timestamp;
 use crate::session::{Step, StepTimes};
 use crate::store::{
     CalibSession, CaptureRecord, FrameVersion, SolutionRecord, StepTime, Store, StoreError,
@@ -15,8 +15,8 @@ use crate::store::{
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StepVisit {
     pub step: Step,
-    pub started_at: String,
-    pub ended_at: Option<String>,
+    pub started_at: Timestamp,
+    pub ended_at: Option<Timestamp>,
     /// An open visit counts up to now.
     pub seconds: f64,
 }
@@ -44,13 +44,13 @@ pub async fn session_detail(store: &Store, id: i64) -> ReviewResult<SessionDetai
         .await?
         .ok_or(ReviewError::SessionNotFound(id))?;
     let stored_visits = store.step_times(id).await?;
-    let now = Utc::now();
+    let now = Timestamp::now();
     let visits = stored_visits
         .iter()
         .map(|v| StepVisit {
             step: v.step,
-            started_at: v.started_at.clone(),
-            ended_at: v.ended_at.clone(),
+            started_at: v.started_at,
+            ended_at: v.ended_at,
             seconds: StepTimes::new(std::slice::from_ref::<StepTime>(v), now).total_seconds,
         })
         .collect();

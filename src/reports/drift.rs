@@ -4,20 +4,22 @@
 //! older than the configured age, or when that version came from such a jump (the new
 //! position should be verified before it is trusted).
 
-use chrono::{DateTime, Utc};
 use serde::Serialize;
 
 use super::ReviewResult;
-use crate::calib::FrameDelta;
+use crate::calib::{FrameDelta, Method};
 use crate::config::Thresholds;
-use crate::store::{FrameVersion, Store, StoreResult, parse_time};
+use crate::kinds::Timestamp;
+use crate::store::{FrameVersion, Store, StoreResult};
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct DriftVersion {
     pub frame_version_id: i64,
     pub version: i64,
-    pub accepted_at: String,
-    pub method: String,
+    #[schema(value_type = String)]
+    pub accepted_at: Timestamp,
+    #[schema(value_type = String)]
+    pub method: Method,
     pub points: i64,
     /// From the previous version; none for the first.
     pub change: Option<FrameDelta>,
@@ -74,7 +76,7 @@ pub fn is_jump(change: &FrameDelta, thresholds: &Thresholds) -> bool {
 pub async fn drift(
     store: &Store,
     thresholds: &Thresholds,
-    now: DateTime<Utc>,
+    now: Timestamp,
 ) -> ReviewResult<Vec<FrameDrift>> {
     Ok(drift_report(
         &store.all_frame_versions().await?,
@@ -87,7 +89,7 @@ pub async fn drift(
 pub fn drift_report(
     versions: &[FrameVersion],
     thresholds: &Thresholds,
-    now: DateTime<Utc>,
+    now: Timestamp,
 ) -> StoreResult<Vec<FrameDrift>> {
     let same_frame = |a: &FrameVersion, b: &FrameVersion| {
         (&a.robot, &a.station, &a.frame_name) == (&b.robot, &b.station, &b.frame_name)
@@ -101,7 +103,7 @@ pub fn drift_report(
 fn frame_drift(
     group: &[FrameVersion],
     thresholds: &Thresholds,
-    now: DateTime<Utc>,
+    now: Timestamp,
 ) -> StoreResult<FrameDrift> {
     let frames = group
         .iter()
@@ -117,8 +119,8 @@ fn frame_drift(
             DriftVersion {
                 frame_version_id: v.id,
                 version: v.version,
-                accepted_at: v.accepted_at.clone(),
-                method: v.method.clone(),
+                accepted_at: v.accepted_at,
+                method: v.method,
                 points: v.points,
                 jump: change.as_ref().is_some_and(|c| is_jump(c, thresholds)),
                 change,
@@ -127,7 +129,7 @@ fn frame_drift(
         .collect();
     // `chunk_by` never yields an empty group.
     let active = &group[group.len() - 1];
-    let age = now - parse_time(&active.accepted_at)?;
+    let age = now - active.accepted_at;
     let active_age_days = age.num_milliseconds() as f64 / 86_400_000.0;
     let mut due = Vec::new();
     if active_age_days > f64::from(thresholds.max_frame_age_days) {
@@ -172,13 +174,13 @@ mod tests {
             frame_name: "f".into(),
             version: n,
             matrix: frame.rows(),
-            method: "best_fit".into(),
+            method: Method::BestFit,
             points: 5,
             rms_mm: Some(0.1),
             quality_json: "{}".into(),
             session_id: None,
             accepted_by: 1,
-            accepted_at: at.into(),
+            accepted_at: at.parse().unwrap(),
         }
     }
 
@@ -186,7 +188,7 @@ mod tests {
     fn a_jump_is_strictly_beyond_a_threshold() {
         let t = Thresholds::default();
         let at = "2025-01-01T00:00:00.000Z";
-        let now = parse_time("2025-01-02T00:00:00.000Z").unwrap();
+        let now = "2025-01-02T00:00:00.000Z".parse().unwrap();
         let report = drift_report(
             &[
                 version(1, 0.0, 0.0, at),
@@ -214,7 +216,7 @@ mod tests {
         let report = drift_report(
             &[version(1, 0.0, 0.0, "2025-01-01T00:00:00.000Z")],
             &t,
-            parse_time("2025-04-02T00:00:00.000Z").unwrap(),
+            "2025-04-02T00:00:00.000Z".parse::<Timestamp>().unwrap(),
         )
         .unwrap();
         assert!(matches!(

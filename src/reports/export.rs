@@ -45,6 +45,7 @@ pub fn history_csv(entries: &[HistoryEntry]) -> String {
     push_line(&mut out, CSV_HEADER.iter().map(|h| Cell::Text(h)));
     for e in entries {
         let r = &e.row;
+        let created_at = r.created_at.to_string();
         let step = |step: Step| {
             e.times
                 .steps
@@ -60,12 +61,12 @@ pub fn history_csv(entries: &[HistoryEntry]) -> String {
             &mut out,
             [
                 Cell::Number(r.id.to_string()),
-                Cell::Text(&r.created_at),
+                Cell::Text(&created_at),
                 Cell::Text(&r.robot),
                 Cell::Text(&r.station),
                 Cell::Text(&r.frame_name),
                 Cell::Text(&r.operator),
-                Cell::Text(&r.method),
+                Cell::Text(r.method.name()),
                 Cell::Text(&r.layout),
                 Cell::Number(r.points.to_string()),
                 Cell::Text(r.outcome.as_str()),

@@ -1,9 +1,9 @@
 //! The history: store rows with the time each session took (from `session::StepTimes`).
 
-use chrono::Utc;
 use serde::Serialize;
 
 use super::ReviewResult;
+use crate::kinds::Timestamp;
 use crate::session::StepTimes;
 use crate::store::{Cursor, HistoryFilter, HistoryRow, Store};
 
@@ -65,7 +65,7 @@ pub async fn all_history(store: &Store, filter: &HistoryFilter) -> ReviewResult<
 
 fn cursor_of(row: &HistoryRow) -> Cursor {
     Cursor {
-        created_at: row.created_at.clone(),
+        created_at: row.created_at,
         id: row.id,
     }
 }
@@ -73,7 +73,7 @@ fn cursor_of(row: &HistoryRow) -> Cursor {
 async fn with_times(store: &Store, rows: Vec<HistoryRow>) -> ReviewResult<Vec<HistoryEntry>> {
     let ids: Vec<i64> = rows.iter().map(|r| r.id).collect();
     let mut visits = store.step_times_of(&ids).await?;
-    let now = Utc::now();
+    let now = Timestamp::now();
     Ok(rows
         .into_iter()
         .map(|row| {

@@ -48,7 +48,7 @@ pub fn compare_methods(entries: &[HistoryEntry]) -> Vec<LayoutComparison> {
         groups
             .entry(e.row.layout.clone())
             .or_default()
-            .entry((e.row.points, e.row.method.clone()))
+            .entry((e.row.points, e.row.method.name().to_owned()))
             .or_default()
             .push(e);
     }

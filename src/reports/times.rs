@@ -8,8 +8,9 @@ use chrono::{Datelike, NaiveDate, Weekday};
 use serde::Serialize;
 
 use super::{HistoryEntry, ReviewResult, Summary, all_history};
+use crate::kinds::Timestamp;
 use crate::session::{SessionStatus, Step};
-use crate::store::{HistoryFilter, Store, parse_time};
+use crate::store::{HistoryFilter, Store};
 
 /// A method as operators experience it: the fit and how many points it takes.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
@@ -21,7 +22,7 @@ pub struct MethodKey {
 impl MethodKey {
     pub fn of(entry: &HistoryEntry) -> MethodKey {
         MethodKey {
-            method: entry.row.method.clone(),
+            method: entry.row.method.name().to_owned(),
             points: entry.row.points,
         }
     }
@@ -93,7 +94,7 @@ pub fn times_report(entries: &[HistoryEntry]) -> TimesReport {
             .entry((e.row.operator.clone(), MethodKey::of(e)))
             .or_default()
             .push(total);
-        if let Some(week) = week_of(&e.row.created_at) {
+        if let Some(week) = week_of(e.row.created_at) {
             by_week.entry(week).or_default().push(total);
         }
     }
@@ -147,8 +148,8 @@ pub fn times_report(entries: &[HistoryEntry]) -> TimesReport {
 }
 
 /// The Monday of the ISO week of a stored timestamp.
-fn week_of(created_at: &str) -> Option<NaiveDate> {
-    let day = parse_time(created_at).ok()?.date_naive();
+fn week_of(created_at: Timestamp) -> Option<NaiveDate> {
+    let day = created_at.as_utc().date_naive();
     let week = day.iso_week();
     NaiveDate::from_isoywd_opt(week.year(), week.week(), Weekday::Mon)
 }
@@ -156,10 +157,17 @@ fn week_of(created_at: &str) -> Option<NaiveDate> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calib::Method;
     use crate::session::{StepDuration, StepTimes};
     use crate::store::HistoryRow;
 
-    fn entry(method: &str, points: i64, operator: &str, at: &str, capture_s: f64) -> HistoryEntry {
+    fn entry(
+        method: Method,
+        points: i64,
+        operator: &str,
+        at: &str,
+        capture_s: f64,
+    ) -> HistoryEntry {
         let steps = Step::ALL
             .into_iter()
             .map(|step| StepDuration {
@@ -174,17 +182,17 @@ mod tests {
         HistoryEntry {
             row: HistoryRow {
                 id: 1,
-                created_at: at.into(),
+                created_at: at.parse().unwrap(),
                 robot: "r".into(),
                 station: "s".into(),
                 frame_name: "f".into(),
                 operator: operator.into(),
-                method: method.into(),
+                method,
                 layout: "l".into(),
                 points,
                 outcome: SessionStatus::Accepted,
                 step: Step::Result,
-                updated_at: at.into(),
+                updated_at: at.parse().unwrap(),
                 rms_mm: None,
                 rp_all_mm: None,
                 verification_run_id: None,
@@ -200,9 +208,21 @@ mod tests {
     #[test]
     fn groups_by_method_operator_and_week() {
         let entries = [
-            entry("three_point", 3, "ann", "2025-01-06T08:00:00.000Z", 60.0),
-            entry("three_point", 3, "bob", "2025-01-12T23:59:00.000Z", 120.0),
-            entry("best_fit", 5, "ann", "2025-01-13T08:00:00.000Z", 200.0),
+            entry(
+                Method::ThreePoint,
+                3,
+                "ann",
+                "2025-01-06T08:00:00.000Z",
+                60.0,
+            ),
+            entry(
+                Method::ThreePoint,
+                3,
+                "bob",
+                "2025-01-12T23:59:00.000Z",
+                120.0,
+            ),
+            entry(Method::BestFit, 5, "ann", "2025-01-13T08:00:00.000Z", 200.0),
         ];
         let r = times_report(&entries);
         assert_eq!(r.by_method.len(), 2);

@@ -10,7 +10,6 @@ mod error;
 mod timing;
 mod verdict;
 
-use chrono::{DateTime, Utc};
 use nalgebra::Vector3;
 
 use crate::calib::{self, Method, Point, Solution};
@@ -20,9 +19,10 @@ use crate::layouts::{self, Layout, Marker};
 use crate::robot::BurstSpec;
 use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
 
+use crate::kinds::Timestamp;
+pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
 pub use error::SessionError;
-pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 
@@ -48,7 +48,7 @@ pub struct StartRequest<'a> {
     pub frame_name: &'a str,
     pub layout: &'a str,
     /// When the Start screen was opened, for the Start step's time.
-    pub start_opened_at: Option<DateTime<Utc>>,
+    pub start_opened_at: Option<Timestamp>,
 }
 
 /// A session with its active captures and what they show so far.
@@ -128,7 +128,7 @@ impl<'a> Context<'a> {
         }
         let layout = self.layout(req.layout).await?;
         let method = method_for(&layout);
-        let now = Utc::now();
+        let now = Timestamp::now();
         let opened = req
             .start_opened_at
             .filter(|t| *t <= now && now - *t <= MAX_START_STEP)
@@ -141,9 +141,9 @@ impl<'a> Context<'a> {
                 frame_name,
                 layout_name: &layout.name,
                 markers: &layout.markers,
-                method: method.name(),
+                method,
                 operator_id: user_id,
-                start_opened_at: &crate::store::format_time(opened),
+                start_opened_at: opened,
             })
             .await?;
         tracing::info!(session = id, robot = req.robot, layout = %layout.name, "session started");
@@ -283,7 +283,7 @@ impl<'a> Context<'a> {
             "quality": solution.quality,
         });
         self.store
-            .insert_solution(id, solution.method.name(), &json.to_string())
+            .insert_solution(id, solution.method, &json.to_string())
             .await?;
         self.step_change(id, Step::Capture, Step::Result).await
     }
@@ -305,7 +305,7 @@ impl<'a> Context<'a> {
                     format!(
                         "measured by reference run #{} on {}",
                         run.id,
-                        date_of(&result.computed_at)
+                        result.computed_at.date()
                     ),
                 ),
                 None => (
@@ -330,7 +330,7 @@ impl<'a> Context<'a> {
                 let delta = old.difference(&solution.frame);
                 Some((frame, delta))
             });
-        let times = StepTimes::new(&self.store.step_times(id).await?, Utc::now());
+        let times = StepTimes::new(&self.store.step_times(id).await?, Timestamp::now());
         Ok(SessionResult {
             state,
             solution,
@@ -356,7 +356,7 @@ impl<'a> Context<'a> {
             .accept_calib_session(crate::store::NewFrameVersion {
                 session_id: id,
                 matrix: solution.frame.rows(),
-                method: solution.method.name(),
+                method: solution.method,
                 points: state.captures.len() as i64,
                 rms_mm: Some(solution.quality.rms_mm),
                 quality_json: &quality_json,
@@ -393,10 +393,8 @@ impl<'a> Context<'a> {
         if !missing.is_empty() {
             return Err(SessionError::Incomplete { missing });
         }
-        let method = parse_method(&state.session.method)
-            .ok_or_else(|| crate::store::StoreError::Corrupt(state.session.method.clone()))?;
         let points = analysis::points(&state.session.markers, &state.captures);
-        Ok(calib::solve(method, &points, &self.limits())?)
+        Ok(calib::solve(state.session.method, &points, &self.limits())?)
     }
 
     async fn open_at(&self, id: i64, step: Step) -> Result<CalibSession, SessionError> {
@@ -412,11 +410,6 @@ impl<'a> Context<'a> {
         self.store.change_step(session.id, from, to).await?;
         Ok(())
     }
-}
-
-/// A method as stored (its serde name).
-pub fn parse_method(name: &str) -> Option<Method> {
-    serde_json::from_value(serde_json::Value::String(name.to_owned())).ok()
 }
 
 /// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.
@@ -463,9 +456,4 @@ fn is_valid_frame_name(name: &str) -> bool {
 /// The fitted points of a session, for callers that show them (result drawing).
 pub fn fitted_points(state: &SessionState) -> Vec<Point> {
     analysis::points(&state.session.markers, &state.captures)
-}
-
-/// The day of an RFC 3339 timestamp (`2026-12-13T09:15:02.123Z` → `2026-12-13`).
-fn date_of(timestamp: &str) -> &str {
-    timestamp.split('T').next().unwrap_or(timestamp)
 }

@@ -1,9 +1,8 @@
 //! Time per step and in total, from the stored step visits.
 
-use chrono::{DateTime, Utc};
-
 use super::Step;
-use crate::store::{StepTime, parse_time};
+use crate::kinds::Timestamp;
+use crate::store::StepTime;
 
 #[derive(Clone, Debug, serde::Serialize, utoipa::ToSchema)]
 pub struct StepDuration {
@@ -20,7 +19,7 @@ pub struct StepTimes {
 
 impl StepTimes {
     /// A step still running counts up to `now`.
-    pub fn new(visits: &[StepTime], now: DateTime<Utc>) -> Self {
+    pub fn new(visits: &[StepTime], now: Timestamp) -> Self {
         let steps: Vec<StepDuration> = Step::ALL
             .into_iter()
             .map(|step| StepDuration {
@@ -40,16 +39,9 @@ impl StepTimes {
     }
 }
 
-fn seconds(visit: &StepTime, now: DateTime<Utc>) -> f64 {
-    let Ok(start) = parse_time(&visit.started_at) else {
-        return 0.0;
-    };
-    let end = visit
-        .ended_at
-        .as_deref()
-        .and_then(|t| parse_time(t).ok())
-        .unwrap_or(now);
-    ((end - start).num_milliseconds().max(0) as f64) / 1000.0
+fn seconds(visit: &StepTime, now: Timestamp) -> f64 {
+    let end = visit.ended_at.unwrap_or(now);
+    ((end - visit.started_at).num_milliseconds().max(0) as f64) / 1000.0
 }
 
 #[cfg(test)]
@@ -60,8 +52,8 @@ mod tests {
     fn visits_of_a_step_add_up_and_an_open_one_runs_to_now() {
         let visit = |step, started: &str, ended: Option<&str>| StepTime {
             step,
-            started_at: started.into(),
-            ended_at: ended.map(str::to_owned),
+            started_at: started.parse().unwrap(),
+            ended_at: ended.map(|t| t.parse().unwrap()),
         };
         let visits = [
             visit(
@@ -76,7 +68,7 @@ mod tests {
             ),
             visit(Step::Capture, "2025-01-01T10:01:30.000Z", None),
         ];
-        let now = parse_time("2025-01-01T10:02:00.000Z").unwrap();
+        let now = "2025-01-01T10:02:00.000Z".parse().unwrap();
         let times = StepTimes::new(&visits, now);
         let capture = times
             .steps

@@ -1,8 +1,9 @@
 use sqlx::{FromRow, Sqlite, Transaction};
 
-use super::{Store, StoreError, StoreResult, from_json, now, parse_enum, to_json};
+use super::{Store, StoreError, StoreResult, from_json, to_json};
+use crate::calib::Method;
+use crate::kinds::{SessionStatus, Step, Timestamp};
 use crate::layouts::Marker;
-use crate::kinds::{SessionStatus, Step};
 
 /// A calibration session as stored (the layout's markers snapshotted at start).
 #[derive(Clone, Debug)]
@@ -13,13 +14,13 @@ pub struct CalibSession {
     pub frame_name: String,
     pub layout_name: String,
     pub markers: Vec<Marker>,
-    pub method: String,
+    pub method: Method,
     pub status: SessionStatus,
     pub step: Step,
     pub operator_id: i64,
     pub operator_name: String,
-    pub created_at: String,
-    pub updated_at: String,
+    pub created_at: Timestamp,
+    pub updated_at: Timestamp,
     pub frame_version_id: Option<i64>,
 }
 
@@ -29,18 +30,18 @@ pub struct NewCalibSession<'a> {
     pub frame_name: &'a str,
     pub layout_name: &'a str,
     pub markers: &'a [Marker],
-    pub method: &'a str,
+    pub method: Method,
     pub operator_id: i64,
     /// When the operator opened the Start screen, so the Start step has a duration too.
-    pub start_opened_at: &'a str,
+    pub start_opened_at: Timestamp,
 }
 
 /// One visit of a step; `ended_at` is `None` while it lasts.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, FromRow)]
 pub struct StepTime {
     pub step: Step,
-    pub started_at: String,
-    pub ended_at: Option<String>,
+    pub started_at: Timestamp,
+    pub ended_at: Option<Timestamp>,
 }
 
 #[derive(FromRow)]
@@ -51,13 +52,13 @@ pub(super) struct CalibSessionRow {
     frame_name: String,
     layout_name: String,
     layout_markers_json: String,
-    method: String,
-    status: String,
-    step: String,
+    method: Method,
+    status: SessionStatus,
+    step: Step,
     operator_id: i64,
     operator_name: String,
-    created_at: String,
-    updated_at: String,
+    created_at: Timestamp,
+    updated_at: Timestamp,
     frame_version_id: Option<i64>,
 }
 
@@ -72,8 +73,8 @@ impl TryFrom<CalibSessionRow> for CalibSession {
             layout_name: r.layout_name,
             markers: from_json("calib_sessions.layout_markers_json", &r.layout_markers_json)?,
             method: r.method,
-            status: parse_enum("calib_sessions.status", &r.status)?,
-            step: parse_enum("calib_sessions.step", &r.step)?,
+            status: r.status,
+            step: r.step,
             operator_id: r.operator_id,
             operator_name: r.operator_name,
             created_at: r.created_at,
@@ -92,7 +93,7 @@ pub(super) const SESSION_SELECT: &str =
 impl Store {
     /// Creates a session that has finished its Start step and stands at Placement.
     pub async fn create_calib_session(&self, new: NewCalibSession<'_>) -> StoreResult<i64> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let id = sqlx::query(
             "INSERT INTO calib_sessions (robot, station, frame_name, layout_name,
@@ -105,10 +106,10 @@ impl Store {
         .bind(new.layout_name)
         .bind(to_json(&new.markers)?)
         .bind(new.method)
-        .bind(Step::Placement.as_str())
+        .bind(Step::Placement)
         .bind(new.operator_id)
-        .bind(&at)
-        .bind(&at)
+        .bind(at)
+        .bind(at)
         .execute(&mut *tx)
         .await?
         .last_insert_rowid();
@@ -118,10 +119,10 @@ impl Store {
         )
         .bind(id)
         .bind(new.start_opened_at)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?;
-        begin_step(&mut tx, id, Step::Placement, &at).await?;
+        begin_step(&mut tx, id, Step::Placement, at).await?;
         tx.commit().await?;
         Ok(id)
     }
@@ -149,16 +150,16 @@ impl Store {
     /// Moves an open session from step `from` to `to`, closing the one and opening the other
     /// visit. Refused when the session is no longer open or stands elsewhere (a second tab).
     pub async fn change_step(&self, id: i64, from: Step, to: Step) -> StoreResult<()> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let changed = sqlx::query(
             "UPDATE calib_sessions SET step = ?, updated_at = ?
              WHERE id = ? AND status = 'open' AND step = ?",
         )
-        .bind(to.as_str())
-        .bind(&at)
+        .bind(to)
+        .bind(at)
         .bind(id)
-        .bind(from.as_str())
+        .bind(from)
         .execute(&mut *tx)
         .await?
         .rows_affected();
@@ -167,45 +168,36 @@ impl Store {
                 "session {id} is not open at step {from} any more; reload the page"
             )));
         }
-        end_step(&mut tx, id, &at).await?;
-        begin_step(&mut tx, id, to, &at).await?;
+        end_step(&mut tx, id, at).await?;
+        begin_step(&mut tx, id, to, at).await?;
         tx.commit().await?;
         Ok(())
     }
 
     /// Ends an open session without a frame.
     pub async fn discard_calib_session(&self, id: i64) -> StoreResult<()> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
-        close_session(&mut tx, id, SessionStatus::Discarded, None, &at).await?;
+        close_session(&mut tx, id, SessionStatus::Discarded, None, at).await?;
         tx.commit().await?;
         Ok(())
     }
 
     pub async fn step_times(&self, id: i64) -> StoreResult<Vec<StepTime>> {
-        let rows: Vec<(String, String, Option<String>)> = sqlx::query_as(
+        Ok(sqlx::query_as(
             "SELECT step, started_at, ended_at FROM session_steps
              WHERE session_id = ? ORDER BY id",
         )
         .bind(id)
         .fetch_all(&self.pool)
-        .await?;
-        rows.into_iter()
-            .map(|(step, started_at, ended_at)| {
-                Ok(StepTime {
-                    step: parse_enum("session_steps.step", &step)?,
-                    started_at,
-                    ended_at,
-                })
-            })
-            .collect()
+        .await?)
     }
 
     /// Stores a computed fit for the session (every solve is kept, the newest is shown).
     pub async fn insert_solution(
         &self,
         session_id: i64,
-        method: &str,
+        method: Method,
         result_json: &str,
     ) -> StoreResult<i64> {
         let id = sqlx::query(
@@ -215,7 +207,7 @@ impl Store {
         .bind(session_id)
         .bind(method)
         .bind(result_json)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&self.pool)
         .await?
         .last_insert_rowid();
@@ -227,18 +219,18 @@ async fn begin_step(
     tx: &mut Transaction<'_, Sqlite>,
     id: i64,
     step: Step,
-    at: &str,
+    at: Timestamp,
 ) -> StoreResult<()> {
     sqlx::query("INSERT INTO session_steps (session_id, step, started_at) VALUES (?, ?, ?)")
         .bind(id)
-        .bind(step.as_str())
+        .bind(step)
         .bind(at)
         .execute(&mut **tx)
         .await?;
     Ok(())
 }
 
-async fn end_step(tx: &mut Transaction<'_, Sqlite>, id: i64, at: &str) -> StoreResult<()> {
+async fn end_step(tx: &mut Transaction<'_, Sqlite>, id: i64, at: Timestamp) -> StoreResult<()> {
     sqlx::query("UPDATE session_steps SET ended_at = ? WHERE session_id = ? AND ended_at IS NULL")
         .bind(at)
         .bind(id)
@@ -253,13 +245,13 @@ pub(super) async fn close_session(
     id: i64,
     status: SessionStatus,
     frame_version_id: Option<i64>,
-    at: &str,
+    at: Timestamp,
 ) -> StoreResult<()> {
     let changed = sqlx::query(
         "UPDATE calib_sessions SET status = ?, frame_version_id = ?, updated_at = ?
          WHERE id = ? AND status = 'open'",
     )
-    .bind(status.as_str())
+    .bind(status)
     .bind(frame_version_id)
     .bind(at)
     .bind(id)

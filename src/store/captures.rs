@@ -1,7 +1,7 @@
 use sqlx::FromRow;
 
-use super::{Store, StoreError, StoreResult, now, parse_enum};
-use crate::kinds::CaptureSource;
+use super::{Store, StoreError, StoreResult};
+use crate::kinds::{CaptureSource, Timestamp};
 
 /// A stored capture: the robot position (mm, robot frame) taken for a marker.
 #[derive(Clone, Debug)]
@@ -12,7 +12,7 @@ pub struct CaptureRow {
     pub spread_mm: Option<f64>,
     pub source: CaptureSource,
     pub captured_by: i64,
-    pub captured_at: String,
+    pub captured_at: Timestamp,
 }
 
 pub struct NewCapture<'a> {
@@ -34,21 +34,21 @@ struct CaptureDbRow {
     y: f64,
     z: f64,
     spread_mm: Option<f64>,
-    source: String,
+    source: CaptureSource,
     captured_by: i64,
-    captured_at: String,
+    captured_at: Timestamp,
 }
 
 impl Store {
     /// Commits a capture at once, so a lost tablet or a restart keeps it. Only for an open
     /// session.
     pub async fn insert_capture(&self, new: NewCapture<'_>) -> StoreResult<i64> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let open = sqlx::query(
             "UPDATE calib_sessions SET updated_at = ? WHERE id = ? AND status = 'open'",
         )
-        .bind(&at)
+        .bind(at)
         .bind(new.session_id)
         .execute(&mut *tx)
         .await?
@@ -72,9 +72,9 @@ impl Store {
         .bind(z)
         .bind(new.spread_mm)
         .bind(new.burst_json)
-        .bind(new.source.as_str())
+        .bind(new.source)
         .bind(new.captured_by)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?
         .last_insert_rowid();
@@ -102,7 +102,7 @@ impl Store {
                     marker: r.marker,
                     robot_mm: [r.x, r.y, r.z],
                     spread_mm: r.spread_mm,
-                    source: parse_enum("captures.source", &r.source)?,
+                    source: r.source,
                     captured_by: r.captured_by,
                     captured_at: r.captured_at,
                 })

@@ -1,8 +1,9 @@
 use sqlx::FromRow;
 
 use super::calib_sessions::close_session;
-use super::{Store, StoreResult, from_json, now};
-use crate::kinds::SessionStatus;
+use super::{Store, StoreResult, from_json};
+use crate::calib::Method;
+use crate::kinds::{SessionStatus, Timestamp};
 
 /// An immutable frame version; the newest one of (robot, station, frame_name) is active.
 #[derive(Clone, Debug)]
@@ -14,19 +15,19 @@ pub struct FrameVersion {
     pub version: i64,
     /// P_robot = M · P_user, mm; row-major 4 × 4.
     pub matrix: [[f64; 4]; 4],
-    pub method: String,
+    pub method: Method,
     pub points: i64,
     pub rms_mm: Option<f64>,
     pub quality_json: String,
     pub session_id: Option<i64>,
     pub accepted_by: i64,
-    pub accepted_at: String,
+    pub accepted_at: Timestamp,
 }
 
 pub struct NewFrameVersion<'a> {
     pub session_id: i64,
     pub matrix: [[f64; 4]; 4],
-    pub method: &'a str,
+    pub method: Method,
     pub points: i64,
     pub rms_mm: Option<f64>,
     pub quality_json: &'a str,
@@ -41,13 +42,13 @@ pub(super) struct FrameRow {
     frame_name: String,
     version: i64,
     matrix_json: String,
-    method: String,
+    method: Method,
     points: i64,
     rms_mm: Option<f64>,
     quality_json: String,
     session_id: Option<i64>,
     accepted_by: i64,
-    accepted_at: String,
+    accepted_at: Timestamp,
 }
 
 impl TryFrom<FrameRow> for FrameVersion {
@@ -119,7 +120,7 @@ impl Store {
     /// Accepts an open session: in one transaction, the next version number of its frame is
     /// inserted and the session is closed as accepted, pointing at it.
     pub async fn accept_calib_session(&self, new: NewFrameVersion<'_>) -> StoreResult<i64> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let id = sqlx::query(
             "INSERT INTO frame_versions (robot, station, frame_name, version, matrix_json, method,
@@ -137,7 +138,7 @@ impl Store {
         .bind(new.rms_mm)
         .bind(new.quality_json)
         .bind(new.accepted_by)
-        .bind(&at)
+        .bind(at)
         .bind(new.session_id)
         .execute(&mut *tx)
         .await?
@@ -147,7 +148,7 @@ impl Store {
             new.session_id,
             SessionStatus::Accepted,
             Some(id),
-            &at,
+            at,
         )
         .await?;
         tx.commit().await?;

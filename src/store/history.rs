@@ -6,15 +6,16 @@ use std::collections::HashMap;
 use std::fmt;
 use std::str::FromStr;
 
-use chrono::{DateTime, NaiveDate, Utc};
+use chrono::NaiveDate;
 use nalgebra::Matrix4;
+use serde::de::IntoDeserializer;
 use serde::{Deserialize, Deserializer, Serialize};
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
 use super::frames::FrameVersion;
-use super::{StepTime, Store, StoreError, StoreResult, parse_enum};
-use crate::calib::Frame;
-use crate::kinds::{CaptureSource, SessionStatus, Step};
+use super::{RunState, StepTime, Store, StoreError, StoreResult};
+use crate::calib::{Frame, Method};
+use crate::kinds::{CaptureSource, SessionStatus, Step, Timestamp};
 
 /// Which sessions the history shows. Every field is optional; an empty value (a blank field
 /// of the filter form) means "any". The same filter serves the pages, the exports and the API
@@ -77,37 +78,42 @@ pub struct HistoryFilter {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TimeBound {
     Day(NaiveDate),
-    At(DateTime<Utc>),
+    At(Timestamp),
 }
+
+/// A time bound that is neither a date nor an RFC 3339 time.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:?} is neither a date (2025-01-31) nor an RFC 3339 time")]
+pub struct TimeBoundError(String);
 
 impl TimeBound {
     /// The earliest stored time the range includes, when this bound is its start.
-    fn start(self) -> String {
+    fn start(self) -> Timestamp {
         match self {
             TimeBound::Day(day) => day_start(day),
-            TimeBound::At(at) => super::format_time(at),
+            TimeBound::At(at) => at,
         }
     }
 
     /// The earliest stored time past the range, when this bound is its end: a day includes
     /// itself, an instant does not.
-    fn end(self) -> String {
+    fn end(self) -> Timestamp {
         match self {
             TimeBound::Day(day) => day_start(day.succ_opt().unwrap_or(day)),
-            TimeBound::At(at) => super::format_time(at),
+            TimeBound::At(at) => at,
         }
     }
 }
 
 impl FromStr for TimeBound {
-    type Err = ();
-    fn from_str(text: &str) -> Result<Self, ()> {
+    type Err = TimeBoundError;
+    fn from_str(text: &str) -> Result<Self, TimeBoundError> {
         if let Ok(day) = NaiveDate::parse_from_str(text, "%Y-%m-%d") {
             return Ok(TimeBound::Day(day));
         }
-        DateTime::parse_from_rfc3339(text)
-            .map(|at| TimeBound::At(at.with_timezone(&Utc)))
-            .map_err(|_| ())
+        text.parse()
+            .map(TimeBound::At)
+            .map_err(|_| TimeBoundError(text.to_owned()))
     }
 }
 
@@ -116,7 +122,7 @@ impl fmt::Display for TimeBound {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             TimeBound::Day(day) => write!(f, "{day}"),
-            TimeBound::At(at) => f.write_str(&super::format_time(*at)),
+            TimeBound::At(at) => write!(f, "{at}"),
         }
     }
 }
@@ -127,20 +133,24 @@ impl Serialize for TimeBound {
     }
 }
 
-/// Reads an optional value by its `FromStr`, a blank string being no value; the error names
-/// the bad text so the page can say what to fix.
+impl<'de> Deserialize<'de> for TimeBound {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(d)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// Reads an optional value, a blank string (an empty field of the filter form) being no
+/// value; the error names the bad text and what is accepted, so the page can say what to fix.
 fn blank_is_none<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
 where
     D: Deserializer<'de>,
-    T: FromStr,
+    T: Deserialize<'de>,
 {
     let text = Option::<String>::deserialize(d)?;
     match text.as_deref().map(str::trim) {
         None | Some("") => Ok(None),
-        Some(t) => t
-            .parse()
-            .map(Some)
-            .map_err(|_| serde::de::Error::custom(format!("{t:?} is not a valid value"))),
+        Some(t) => T::deserialize(t.to_owned().into_deserializer()).map(Some),
     }
 }
 
@@ -149,7 +159,7 @@ where
 /// skips, and a session added meanwhile never shifts a page.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Cursor {
-    pub created_at: String,
+    pub created_at: Timestamp,
     pub id: i64,
 }
 
@@ -167,9 +177,8 @@ impl Cursor {
 
     pub fn decode(text: &str) -> Option<Cursor> {
         let (created_at, id) = text.rsplit_once('~')?;
-        super::parse_time(created_at).ok()?;
         Some(Cursor {
-            created_at: created_at.to_owned(),
+            created_at: created_at.parse().ok()?,
             id: id.parse().ok()?,
         })
     }
@@ -179,19 +188,19 @@ impl Cursor {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HistoryRow {
     pub id: i64,
-    pub created_at: String,
+    pub created_at: Timestamp,
     pub robot: String,
     pub station: String,
     pub frame_name: String,
     pub operator: String,
-    pub method: String,
+    pub method: Method,
     pub layout: String,
     /// Markers of the session's layout.
     pub points: i64,
     pub outcome: SessionStatus,
     /// Where an open session stands.
     pub step: Step,
-    pub updated_at: String,
+    pub updated_at: Timestamp,
     /// RMS residual of the accepted frame, else of the latest fit, mm.
     pub rms_mm: Option<f64>,
     /// RP_all of the latest completed verification run of the session's frame version, mm.
@@ -203,17 +212,17 @@ pub struct HistoryRow {
 #[derive(FromRow)]
 struct HistoryDbRow {
     id: i64,
-    created_at: String,
+    created_at: Timestamp,
     robot: String,
     station: String,
     frame_name: String,
     operator: String,
-    method: String,
+    method: Method,
     layout: String,
     points: i64,
-    status: String,
-    step: String,
-    updated_at: String,
+    status: SessionStatus,
+    step: Step,
+    updated_at: Timestamp,
     rms_mm: Option<f64>,
     rp_all_mm: Option<f64>,
     verification_run_id: Option<i64>,
@@ -263,7 +272,7 @@ fn history_query<'a>(
             .push(")");
     }
     if let Some(outcome) = filter.outcome {
-        q.push(" AND s.status = ").push_bind(outcome.as_str());
+        q.push(" AND s.status = ").push_bind(outcome);
     }
     if let Some(from) = filter.from {
         q.push(" AND s.created_at >= ").push_bind(from.start());
@@ -273,7 +282,7 @@ fn history_query<'a>(
     }
     if let Some(c) = after {
         q.push(" AND (s.created_at, s.id) < (")
-            .push_bind(c.created_at.as_str())
+            .push_bind(c.created_at)
             .push(", ")
             .push_bind(c.id)
             .push(")");
@@ -283,9 +292,9 @@ fn history_query<'a>(
     q
 }
 
-/// Midnight UTC of `day`, as stored timestamps are written.
-fn day_start(day: NaiveDate) -> String {
-    super::format_time(day.and_time(chrono::NaiveTime::MIN).and_utc())
+/// Midnight UTC of `day`.
+fn day_start(day: NaiveDate) -> Timestamp {
+    Timestamp::from(day.and_time(chrono::NaiveTime::MIN).and_utc())
 }
 
 /// Every capture of a session, redone ones too, with its raw burst.
@@ -299,7 +308,7 @@ pub struct CaptureRecord {
     pub burst_json: Option<String>,
     pub source: CaptureSource,
     pub captured_by: String,
-    pub captured_at: String,
+    pub captured_at: Timestamp,
 }
 
 #[derive(FromRow)]
@@ -311,19 +320,19 @@ struct CaptureRecordRow {
     z: f64,
     spread_mm: Option<f64>,
     burst_json: Option<String>,
-    source: String,
+    source: CaptureSource,
     captured_by: String,
-    captured_at: String,
+    captured_at: Timestamp,
 }
 
 /// A stored fit of a session.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, FromRow)]
 pub struct SolutionRecord {
     pub id: i64,
-    pub method: String,
+    pub method: Method,
     /// `{"method", "frame", "quality"}` as the session stored it.
     pub result_json: String,
-    pub created_at: String,
+    pub created_at: Timestamp,
 }
 
 /// A verification run of a session or its frame version, with its latest status and result.
@@ -331,9 +340,9 @@ pub struct SolutionRecord {
 pub struct VerificationSummary {
     pub run_id: i64,
     pub kind: String,
-    pub created_at: String,
+    pub created_at: Timestamp,
     /// The newest event's status (`running`, `completed`, …); none before the first event.
-    pub status: Option<String>,
+    pub status: Option<RunState>,
     pub rp_all_mm: Option<f64>,
     pub ratio_to_reference: Option<f64>,
 }
@@ -360,28 +369,27 @@ impl Store {
             .build_query_as()
             .fetch_all(&self.pool)
             .await?;
-        rows.into_iter()
-            .map(|r| {
-                Ok(HistoryRow {
-                    outcome: parse_enum("calib_sessions.status", &r.status)?,
-                    step: parse_enum("calib_sessions.step", &r.step)?,
-                    updated_at: r.updated_at,
-                    id: r.id,
-                    created_at: r.created_at,
-                    robot: r.robot,
-                    station: r.station,
-                    frame_name: r.frame_name,
-                    operator: r.operator,
-                    method: r.method,
-                    layout: r.layout,
-                    points: r.points,
-                    rms_mm: r.rms_mm,
-                    rp_all_mm: r.rp_all_mm,
-                    verification_run_id: r.verification_run_id,
-                    frame_version_id: r.frame_version_id,
-                })
+        Ok(rows
+            .into_iter()
+            .map(|r| HistoryRow {
+                outcome: r.status,
+                step: r.step,
+                updated_at: r.updated_at,
+                id: r.id,
+                created_at: r.created_at,
+                robot: r.robot,
+                station: r.station,
+                frame_name: r.frame_name,
+                operator: r.operator,
+                method: r.method,
+                layout: r.layout,
+                points: r.points,
+                rms_mm: r.rms_mm,
+                rp_all_mm: r.rp_all_mm,
+                verification_run_id: r.verification_run_id,
+                frame_version_id: r.frame_version_id,
             })
-            .collect()
+            .collect())
     }
 
     /// The step visits of many sessions in one query, by session id.
@@ -398,11 +406,11 @@ impl Store {
             list.push_bind(*id);
         }
         q.push(") ORDER BY session_id, id");
-        let rows: Vec<(i64, String, String, Option<String>)> =
+        let rows: Vec<(i64, Step, Timestamp, Option<Timestamp>)> =
             q.build_query_as().fetch_all(&self.pool).await?;
         for (session_id, step, started_at, ended_at) in rows {
             visits.entry(session_id).or_default().push(StepTime {
-                step: parse_enum("session_steps.step", &step)?,
+                step,
                 started_at,
                 ended_at,
             });
@@ -421,39 +429,30 @@ impl Store {
         .bind(session_id)
         .fetch_all(&self.pool)
         .await?;
-        rows.into_iter()
-            .map(|r| {
-                Ok(CaptureRecord {
-                    source: parse_enum("captures.source", &r.source)?,
-                    id: r.id,
-                    marker: r.marker,
-                    robot_mm: [r.x, r.y, r.z],
-                    spread_mm: r.spread_mm,
-                    burst_json: r.burst_json,
-                    captured_by: r.captured_by,
-                    captured_at: r.captured_at,
-                })
+        Ok(rows
+            .into_iter()
+            .map(|r| CaptureRecord {
+                source: r.source,
+                id: r.id,
+                marker: r.marker,
+                robot_mm: [r.x, r.y, r.z],
+                spread_mm: r.spread_mm,
+                burst_json: r.burst_json,
+                captured_by: r.captured_by,
+                captured_at: r.captured_at,
             })
-            .collect()
+            .collect())
     }
 
     /// The session's newest fit (the one its result screen showed).
     pub async fn latest_solution(&self, session_id: i64) -> StoreResult<Option<SolutionRecord>> {
-        let row: Option<(i64, String, String, String)> = sqlx::query_as(
+        Ok(sqlx::query_as(
             "SELECT id, method, result_json, created_at FROM solutions
              WHERE session_id = ? ORDER BY id DESC LIMIT 1",
         )
         .bind(session_id)
         .fetch_optional(&self.pool)
-        .await?;
-        Ok(
-            row.map(|(id, method, result_json, created_at)| SolutionRecord {
-                id,
-                method,
-                result_json,
-                created_at,
-            }),
-        )
+        .await?)
     }
 
     /// Verification runs made in the session or of the frame version it produced, newest first.
@@ -522,9 +521,10 @@ mod tests {
     #[test]
     fn a_cursor_round_trips_and_junk_is_refused() {
         let c = Cursor {
-            created_at: "2025-01-31T09:15:02.123Z".into(),
+            created_at: "2025-01-31T09:15:02.123Z".parse().unwrap(),
             id: 42,
         };
+        assert_eq!(c.encode(), "2025-01-31T09:15:02.123Z~42");
         assert_eq!(Cursor::decode(&c.encode()), Some(c));
         assert_eq!(Cursor::decode("yesterday~3"), None);
         assert_eq!(Cursor::decode("2025-01-31T09:15:02.123Z~x"), None);
@@ -533,10 +533,10 @@ mod tests {
     #[test]
     fn a_day_bound_covers_the_day_and_an_instant_bound_is_exact() {
         let day: TimeBound = "2025-01-31".parse().unwrap();
-        assert_eq!(day.start(), "2025-01-31T00:00:00.000Z");
-        assert_eq!(day.end(), "2025-02-01T00:00:00.000Z");
+        assert_eq!(day.start().to_string(), "2025-01-31T00:00:00.000Z");
+        assert_eq!(day.end().to_string(), "2025-02-01T00:00:00.000Z");
         let at: TimeBound = "2025-01-31T10:15:00+01:00".parse().unwrap();
-        assert_eq!(at.start(), "2025-01-31T09:15:00.000Z");
+        assert_eq!(at.start().to_string(), "2025-01-31T09:15:00.000Z");
         assert_eq!(at.end(), at.start());
         assert_eq!(at.to_string(), "2025-01-31T09:15:00.000Z");
         assert_eq!(day.to_string(), "2025-01-31");
@@ -590,7 +590,7 @@ mod tests {
             },
         ];
         let cursor = Cursor {
-            created_at: "2025-01-31T09:15:02.123Z".into(),
+            created_at: "2025-01-31T09:15:02.123Z".parse().unwrap(),
             id: 42,
         };
         for filter in &filters {

@@ -1,4 +1,5 @@
-use super::{Store, StoreResult, now};
+use super::{Store, StoreResult};
+use crate::kinds::Timestamp;
 
 /// What an `Idempotency-Key` found when it was claimed.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,7 +33,7 @@ impl Store {
         route: &str,
         request_hash: &str,
     ) -> StoreResult<IdempotencyClaim> {
-        let expired = super::format_time(chrono::Utc::now() - chrono::Duration::hours(KEEP_HOURS));
+        let expired = Timestamp::now() - chrono::Duration::hours(KEEP_HOURS);
         sqlx::query("DELETE FROM idempotency_keys WHERE created_at < ?")
             .bind(expired)
             .execute(&self.pool)
@@ -45,7 +46,7 @@ impl Store {
         .bind(key)
         .bind(route)
         .bind(request_hash)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&self.pool)
         .await?;
         if inserted.rows_affected() == 1 {

@@ -1,4 +1,5 @@
-use super::{Store, StoreError, StoreResult, now};
+use super::{Store, StoreError, StoreResult};
+use crate::kinds::Timestamp;
 use crate::layouts::{Layout, Marker};
 
 impl Store {
@@ -41,7 +42,7 @@ impl Store {
         .bind(name)
         .bind(description)
         .bind(created_by)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&mut *tx)
         .await;
         let id = match inserted {

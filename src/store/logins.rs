@@ -1,24 +1,16 @@
-use chrono::{Duration, Utc};
+use chrono::Duration;
 use sqlx::FromRow;
 
-use super::{Store, StoreResult, format_time, now};
-use crate::kinds::Role;
+use super::{Store, StoreResult};
+use crate::kinds::{Role, Timestamp};
 
 /// A signed-in browser: the user behind a session cookie and the session's CSRF token.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, FromRow)]
 pub struct Login {
     pub user_id: i64,
     pub user_name: String,
     pub role: Role,
     pub csrf_token: String,
-}
-
-#[derive(FromRow)]
-struct LoginRow {
-    user_id: i64,
-    name: String,
-    role: String,
-    csrf_token: String,
 }
 
 impl Store {
@@ -38,8 +30,8 @@ impl Store {
         .bind(token_hash)
         .bind(user_id)
         .bind(csrf_token)
-        .bind(now())
-        .bind(format_time(Utc::now() + lifetime))
+        .bind(Timestamp::now())
+        .bind(Timestamp::now() + lifetime)
         .execute(&self.pool)
         .await?;
         Ok(())
@@ -47,31 +39,22 @@ impl Store {
 
     /// The live (unexpired) session for a token hash.
     pub async fn login(&self, token_hash: &str) -> StoreResult<Option<Login>> {
-        let row: Option<LoginRow> = sqlx::query_as(
-            "SELECT s.user_id, u.name, u.role, s.csrf_token
+        Ok(sqlx::query_as(
+            "SELECT s.user_id, u.name AS user_name, u.role, s.csrf_token
              FROM auth_sessions s JOIN users u ON u.id = s.user_id
              WHERE s.token_hash = ? AND s.expires_at > ?",
         )
         .bind(token_hash)
-        .bind(now())
+        .bind(Timestamp::now())
         .fetch_optional(&self.pool)
-        .await?;
-        row.map(|r| {
-            Ok(Login {
-                user_id: r.user_id,
-                user_name: r.name,
-                role: super::parse_enum("users.role", &r.role)?,
-                csrf_token: r.csrf_token,
-            })
-        })
-        .transpose()
+        .await?)
     }
 
     /// Signs out: the session and every expired one go.
     pub async fn delete_login(&self, token_hash: &str) -> StoreResult<()> {
         sqlx::query("DELETE FROM auth_sessions WHERE token_hash = ? OR expires_at <= ?")
             .bind(token_hash)
-            .bind(now())
+            .bind(Timestamp::now())
             .execute(&self.pool)
             .await?;
         Ok(())

@@ -6,27 +6,25 @@
 
 mod api_queries;
 mod api_tokens;
-mod logins;
 mod calib_sessions;
 mod captures;
 mod frames;
 mod history;
 mod idempotency;
 mod layouts;
+mod logins;
+mod method_column;
 mod users;
 mod verifications;
 mod webhooks;
 
 use std::path::Path;
-use std::str::FromStr;
 use std::time::Duration;
 
-use chrono::{DateTime, SecondsFormat, Utc};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 
 pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
-pub use logins::Login;
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
 pub use frames::{FrameVersion, NewFrameVersion};
@@ -35,11 +33,14 @@ pub use history::{
     VerificationSummary,
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
+pub use logins::Login;
 pub use users::User;
 pub use verifications::{
     Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, VerificationRun, kind_name,
 };
-pub use webhooks::{AttemptOutcome, AttemptRow, DeliveryRow, DueDelivery, EventKind};
+pub use webhooks::{
+    AttemptOutcome, AttemptRow, DeliveryRow, DeliveryStatus, DueDelivery, EventKind,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
@@ -82,27 +83,6 @@ impl Store {
     pub async fn close(&self) {
         self.pool.close().await;
     }
-}
-
-/// Now, as stored: UTC RFC 3339 with milliseconds, which sorts correctly as text.
-pub fn now() -> String {
-    format_time(Utc::now())
-}
-
-pub fn format_time(at: DateTime<Utc>) -> String {
-    at.to_rfc3339_opts(SecondsFormat::Millis, true)
-}
-
-pub fn parse_time(text: &str) -> StoreResult<DateTime<Utc>> {
-    DateTime::parse_from_rfc3339(text)
-        .map(|t| t.with_timezone(&Utc))
-        .map_err(|e| StoreError::Corrupt(format!("timestamp {text:?}: {e}")))
-}
-
-/// Reads an enum stored as its text name.
-fn parse_enum<T: FromStr>(column: &str, text: &str) -> StoreResult<T> {
-    text.parse()
-        .map_err(|_| StoreError::Corrupt(format!("{column} {text:?}")))
 }
 
 fn from_json<T: serde::de::DeserializeOwned>(column: &str, text: &str) -> StoreResult<T> {

@@ -1,37 +1,15 @@
 use sqlx::FromRow;
 
-use super::{Store, StoreResult, now, parse_enum};
-use crate::kinds::Role;
+use super::{Store, StoreResult};
+use crate::kinds::{Role, Timestamp};
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, FromRow)]
 pub struct User {
     pub id: i64,
     pub name: String,
     pub role: Role,
     pub password_hash: String,
     pub pin_hash: Option<String>,
-}
-
-#[derive(FromRow)]
-struct UserRow {
-    id: i64,
-    name: String,
-    role: String,
-    password_hash: String,
-    pin_hash: Option<String>,
-}
-
-impl TryFrom<UserRow> for User {
-    type Error = super::StoreError;
-    fn try_from(row: UserRow) -> StoreResult<Self> {
-        Ok(User {
-            id: row.id,
-            name: row.name,
-            role: parse_enum("users.role", &row.role)?,
-            password_hash: row.password_hash,
-            pin_hash: row.pin_hash,
-        })
-    }
 }
 
 const USER_COLUMNS: &str = "SELECT id, name, role, password_hash, pin_hash FROM users";
@@ -45,19 +23,17 @@ impl Store {
     }
 
     pub async fn user_by_name(&self, name: &str) -> StoreResult<Option<User>> {
-        let row: Option<UserRow> = sqlx::query_as(&format!("{USER_COLUMNS} WHERE name = ?"))
+        Ok(sqlx::query_as(&format!("{USER_COLUMNS} WHERE name = ?"))
             .bind(name)
             .fetch_optional(&self.pool)
-            .await?;
-        row.map(User::try_from).transpose()
+            .await?)
     }
 
     pub async fn user_by_id(&self, id: i64) -> StoreResult<Option<User>> {
-        let row: Option<UserRow> = sqlx::query_as(&format!("{USER_COLUMNS} WHERE id = ?"))
+        Ok(sqlx::query_as(&format!("{USER_COLUMNS} WHERE id = ?"))
             .bind(id)
             .fetch_optional(&self.pool)
-            .await?;
-        row.map(User::try_from).transpose()
+            .await?)
     }
 
     /// Inserts a user; a name already taken is a [`super::StoreError::Conflict`].
@@ -74,10 +50,10 @@ impl Store {
              VALUES (?, ?, ?, ?, ?, ?)",
         )
         .bind(name)
-        .bind(role.as_str())
+        .bind(role)
         .bind(password_hash)
         .bind(pin_hash)
-        .bind(now())
+        .bind(Timestamp::now())
         .bind(created_by)
         .execute(&self.pool)
         .await;

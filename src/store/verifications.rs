@@ -2,13 +2,17 @@
 //! by one as the robot takes them, its lifecycle as a list of events (the newest is the
 //! status), the result written once, and hold-out checks. Nothing here is ever updated.
 
+use serde::Serialize;
 use sqlx::FromRow;
 
-use super::{Store, StoreError, StoreResult, from_json, now, to_json};
+use super::{Store, StoreError, StoreResult, from_json, to_json};
 use crate::iso9283::{Measurement, RunKind, RunSpec, Sample};
+use crate::kinds::Timestamp;
 
 /// Where a run stands: the status of its newest event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, sqlx::Type)]
+#[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum RunState {
     Running,
     Paused,
@@ -28,20 +32,6 @@ impl RunState {
             RunState::Completed => "completed",
             RunState::Discarded => "discarded",
         }
-    }
-
-    fn parse(text: &str) -> StoreResult<Self> {
-        [
-            RunState::Running,
-            RunState::Paused,
-            RunState::Cancelled,
-            RunState::Interrupted,
-            RunState::Completed,
-            RunState::Discarded,
-        ]
-        .into_iter()
-        .find(|s| s.as_str() == text)
-        .ok_or_else(|| StoreError::Corrupt(format!("verification_events.status {text:?}")))
     }
 }
 
@@ -72,10 +62,10 @@ pub struct VerificationRun {
     pub session_id: Option<i64>,
     pub spec: RunSpec,
     pub created_by: i64,
-    pub created_at: String,
+    pub created_at: Timestamp,
     pub state: RunState,
     /// When the newest event happened.
-    pub state_at: String,
+    pub state_at: Timestamp,
 }
 
 pub struct NewVerificationRun<'a> {
@@ -94,7 +84,7 @@ pub struct StoredResult {
     pub reference_rp_all_mm: Option<f64>,
     pub ratio_to_reference: Option<f64>,
     pub result_json: String,
-    pub computed_at: String,
+    pub computed_at: Timestamp,
 }
 
 pub struct NewHoldout<'a> {
@@ -115,7 +105,7 @@ pub struct Holdout {
     pub user_y: f64,
     pub user_z: f64,
     pub error_mm: f64,
-    pub checked_at: String,
+    pub checked_at: Timestamp,
 }
 
 #[derive(FromRow)]
@@ -127,9 +117,9 @@ struct RunRow {
     session_id: Option<i64>,
     spec_json: String,
     created_by: i64,
-    created_at: String,
-    status: String,
-    status_at: String,
+    created_at: Timestamp,
+    status: RunState,
+    status_at: Timestamp,
 }
 
 impl TryFrom<RunRow> for VerificationRun {
@@ -137,7 +127,7 @@ impl TryFrom<RunRow> for VerificationRun {
     fn try_from(r: RunRow) -> StoreResult<Self> {
         Ok(VerificationRun {
             spec: from_json("verification_runs.spec_json", &r.spec_json)?,
-            state: RunState::parse(&r.status)?,
+            state: r.status,
             id: r.id,
             kind: r.kind,
             robot: r.robot,
@@ -157,7 +147,7 @@ struct ResultRow {
     reference_rp_all_mm: Option<f64>,
     ratio_to_reference: Option<f64>,
     result_json: String,
-    computed_at: String,
+    computed_at: Timestamp,
 }
 
 impl From<ResultRow> for StoredResult {
@@ -186,7 +176,7 @@ const RESULT_SELECT: &str = "SELECT run_id, rp_all_mm, reference_rp_all_mm, rati
 impl Store {
     /// Creates a run and its first event, `running`, in one transaction.
     pub async fn create_verification_run(&self, new: NewVerificationRun<'_>) -> StoreResult<i64> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let id = sqlx::query(
             "INSERT INTO verification_runs (kind, robot, frame_version_id, session_id,
@@ -201,7 +191,7 @@ impl Store {
         .bind(new.spec.cycles as i64)
         .bind(to_json(new.spec)?)
         .bind(new.created_by)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?
         .last_insert_rowid();
@@ -211,7 +201,7 @@ impl Store {
         )
         .bind(id)
         .bind(new.created_by)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?;
         tx.commit().await?;
@@ -234,7 +224,7 @@ impl Store {
         .bind(sample.cycle as i64)
         .bind(&sample.pose)
         .bind(to_json(sample)?)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&self.pool)
         .await?;
         Ok(())
@@ -264,9 +254,9 @@ impl Store {
             "INSERT INTO verification_events (run_id, status, by_user, at) VALUES (?, ?, ?, ?)",
         )
         .bind(run_id)
-        .bind(state.as_str())
+        .bind(state)
         .bind(by_user)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&self.pool)
         .await?;
         Ok(())
@@ -299,7 +289,7 @@ impl Store {
         ratio_to_reference: Option<f64>,
         result_json: &str,
     ) -> StoreResult<()> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let written = sqlx::query(
             "INSERT OR IGNORE INTO verification_results (run_id, rp_all_mm, reference_rp_all_mm,
@@ -311,7 +301,7 @@ impl Store {
         .bind(reference_rp_all_mm)
         .bind(ratio_to_reference)
         .bind(result_json)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?
         .rows_affected();
@@ -325,7 +315,7 @@ impl Store {
              VALUES (?, 'completed', NULL, ?)",
         )
         .bind(run_id)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?;
         tx.commit().await?;
@@ -413,7 +403,7 @@ impl Store {
         .bind(rz)
         .bind(new.error_mm)
         .bind(new.checked_by)
-        .bind(now())
+        .bind(Timestamp::now())
         .execute(&self.pool)
         .await?
         .last_insert_rowid();

@@ -4,11 +4,17 @@
 
 use sqlx::FromRow;
 
-use super::{Store, StoreResult, format_time, now};
+use super::{Store, StoreResult};
+use crate::kinds::Timestamp;
 
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// What a webhook announces, stored and sent (`X-Uframe-Event`) by its dotted name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, sqlx::Type)]
 pub enum EventKind {
+    #[serde(rename = "frame.accepted")]
+    #[sqlx(rename = "frame.accepted")]
     FrameAccepted,
+    #[serde(rename = "frame.due")]
+    #[sqlx(rename = "frame.due")]
     FrameDue,
 }
 
@@ -21,12 +27,25 @@ impl EventKind {
     }
 }
 
+/// Where a delivery stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, sqlx::Type)]
+#[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
+pub enum DeliveryStatus {
+    /// Waiting for its next attempt.
+    Pending,
+    /// Answered with a 2xx.
+    Delivered,
+    /// Given up after the last retry.
+    Failed,
+}
+
 /// A delivery whose next attempt is due, with what to send.
 #[derive(Clone, Debug, FromRow)]
 pub struct DueDelivery {
     pub id: i64,
     pub event_id: i64,
-    pub kind: String,
+    pub kind: EventKind,
     pub url: String,
     pub attempts: i64,
     pub payload_json: String,
@@ -37,21 +56,21 @@ pub struct DueDelivery {
 pub struct DeliveryRow {
     pub id: i64,
     pub event_id: i64,
-    pub kind: String,
+    pub kind: EventKind,
     pub frame_version_id: i64,
     pub url: String,
-    pub status: String,
+    pub status: DeliveryStatus,
     pub attempts: i64,
-    pub next_attempt_at: String,
+    pub next_attempt_at: Timestamp,
     pub last_error: Option<String>,
-    pub created_at: String,
-    pub delivered_at: Option<String>,
+    pub created_at: Timestamp,
+    pub delivered_at: Option<Timestamp>,
 }
 
 #[derive(Clone, Debug, FromRow)]
 pub struct AttemptRow {
     pub delivery_id: i64,
-    pub attempted_at: String,
+    pub attempted_at: Timestamp,
     pub http_status: Option<i64>,
     pub error: Option<String>,
     pub duration_ms: i64,
@@ -65,7 +84,7 @@ pub struct AttemptOutcome<'a> {
     /// Delivered (a 2xx answer).
     pub delivered: bool,
     /// When to try again if not delivered; `None` gives up.
-    pub retry_at: Option<chrono::DateTime<chrono::Utc>>,
+    pub retry_at: Option<Timestamp>,
 }
 
 impl Store {
@@ -86,7 +105,7 @@ impl Store {
     /// Active frame versions accepted before `accepted_before` that have no `frame.due` event.
     pub async fn due_versions_without_event(
         &self,
-        accepted_before: chrono::DateTime<chrono::Utc>,
+        accepted_before: Timestamp,
         limit: i64,
     ) -> StoreResult<Vec<i64>> {
         let ids: Vec<(i64,)> = sqlx::query_as(
@@ -99,7 +118,7 @@ impl Store {
                                WHERE e.kind = 'frame.due' AND e.frame_version_id = f.id)
              ORDER BY f.id LIMIT ?",
         )
-        .bind(format_time(accepted_before))
+        .bind(accepted_before)
         .bind(limit)
         .fetch_all(&self.pool)
         .await?;
@@ -115,16 +134,16 @@ impl Store {
         payload_json: &str,
         urls: &[String],
     ) -> StoreResult<()> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         let inserted = sqlx::query(
             "INSERT INTO webhook_events (kind, frame_version_id, payload_json, created_at)
              VALUES (?, ?, ?, ?) ON CONFLICT DO NOTHING",
         )
-        .bind(kind.as_str())
+        .bind(kind)
         .bind(frame_version_id)
         .bind(payload_json)
-        .bind(&at)
+        .bind(at)
         .execute(&mut *tx)
         .await?;
         if inserted.rows_affected() == 1 {
@@ -137,8 +156,8 @@ impl Store {
                 )
                 .bind(event_id)
                 .bind(url)
-                .bind(&at)
-                .bind(&at)
+                .bind(at)
+                .bind(at)
                 .execute(&mut *tx)
                 .await?;
             }
@@ -155,7 +174,7 @@ impl Store {
              WHERE d.status = 'pending' AND d.next_attempt_at <= ?
              ORDER BY d.next_attempt_at, d.id LIMIT ?",
         )
-        .bind(now())
+        .bind(Timestamp::now())
         .bind(limit)
         .fetch_all(&self.pool)
         .await?)
@@ -167,7 +186,7 @@ impl Store {
         delivery_id: i64,
         outcome: &AttemptOutcome<'_>,
     ) -> StoreResult<()> {
-        let at = now();
+        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         sqlx::query(
             "INSERT INTO webhook_attempts
@@ -175,16 +194,16 @@ impl Store {
              VALUES (?, ?, ?, ?, ?)",
         )
         .bind(delivery_id)
-        .bind(&at)
+        .bind(at)
         .bind(outcome.http_status.map(i64::from))
         .bind(outcome.error)
         .bind(outcome.duration_ms)
         .execute(&mut *tx)
         .await?;
         let (status, next) = match (outcome.delivered, outcome.retry_at) {
-            (true, _) => ("delivered", at.clone()),
-            (false, Some(retry)) => ("pending", format_time(retry)),
-            (false, None) => ("failed", at.clone()),
+            (true, _) => (DeliveryStatus::Delivered, at),
+            (false, Some(retry)) => (DeliveryStatus::Pending, retry),
+            (false, None) => (DeliveryStatus::Failed, at),
         };
         sqlx::query(
             "UPDATE webhook_deliveries
@@ -196,7 +215,7 @@ impl Store {
         .bind(next)
         .bind(outcome.error)
         .bind(status)
-        .bind(&at)
+        .bind(at)
         .bind(delivery_id)
         .execute(&mut *tx)
         .await?;

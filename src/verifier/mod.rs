@@ -18,18 +18,17 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::watch;
 
 pub use error::VerificationError;
-pub use report::{Reference, RunReport, RunVerdict, RunView, day};
+pub use report::{Reference, RunReport, RunVerdict, RunView};
 
 use crate::calib::Limits;
 use crate::fleet::{Fleet, FleetRobot};
-use crate::robot::{BurstSpec, RobotBackend};
-use crate::session::parse_method;
-use crate::store::{
-    FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
-};
 use crate::iso9283::{
     self, Marker, Measurement, Offer, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind,
     RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
+};
+use crate::robot::{BurstSpec, RobotBackend};
+use crate::store::{
+    FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
 };
 
 /// How a frame version is verified.
@@ -186,9 +185,7 @@ impl Verifier {
                 frame: frame_version.frame()?,
             },
             Mode::Reteach => RunKind::ReteachPerCycle {
-                method: parse_method(&frame_version.method).ok_or_else(|| {
-                    StoreError::Corrupt(format!("frame method {:?}", frame_version.method))
-                })?,
+                method: frame_version.method,
                 markers: markers.clone(),
                 limits: Limits::default(),
             },

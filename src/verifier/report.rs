@@ -7,8 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{Result, VerificationError};
 use crate::config::Thresholds;
-use crate::store::{RunState, Store, StoreError, VerificationRun};
 use crate::iso9283::{RunKind, RunResult};
+use crate::kinds::Timestamp;
+use crate::store::{RunState, Store, StoreError, VerificationRun};
 
 /// The repeatability a run is compared with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -19,7 +20,8 @@ pub enum Reference {
         run_id: i64,
         rp_all_mm: f64,
         /// When its result was computed (RFC 3339, UTC).
-        measured_at: String,
+        #[schema(value_type = String)]
+        measured_at: Timestamp,
     },
     /// No reference run yet: the robot's configured `reference_rp_mm`.
     Configured { rp_all_mm: f64 },
@@ -43,18 +45,13 @@ impl Reference {
                 measured_at,
             } => format!(
                 "the reference run #{run_id} of {}: RP_all {rp_all_mm:.2} mm",
-                day(measured_at)
+                measured_at.date()
             ),
             Reference::Configured { rp_all_mm } => {
                 format!("no reference run yet; using the configured {rp_all_mm:.2} mm")
             }
         }
     }
-}
-
-/// The date part of a stored timestamp.
-pub fn day(at: &str) -> &str {
-    at.get(..10).unwrap_or(at)
 }
 
 /// Green, amber or red, with the sentence the operator reads.
@@ -73,7 +70,7 @@ pub struct RunReport {
     /// The figures of a completed run.
     pub result: Option<RunResult>,
     /// When the result was written.
-    pub computed_at: Option<String>,
+    pub computed_at: Option<Timestamp>,
     /// What the result was compared with (absent for a reference run).
     pub reference: Option<Reference>,
     /// The reference run's figures, when it ran the same poses (for the table and box plot).

@@ -21,11 +21,11 @@ use tokio_stream::wrappers::WatchStream;
 
 use super::pages::{Chrome, duration, mm};
 use super::wizard::ActionForm;
+use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
-use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
 use crate::iso9283::{ISO_CYCLES, VerifyError};
+use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError};
 
 /// Progress needs no more than ten updates a second on a tablet.
 const LIVE_INTERVAL: Duration = Duration::from_millis(100);
@@ -149,7 +149,7 @@ pub async fn frame_page(
                 id: r.id,
                 kind: kind_label(&r.kind),
                 state: r.state.as_str(),
-                date: day(&r.created_at).to_owned(),
+                date: r.created_at.date().to_string(),
             })
             .collect(),
         holdouts: holdouts
@@ -158,7 +158,7 @@ pub async fn frame_page(
                 marker: h.marker.clone(),
                 user: format!("{}, {}, {}", mm(h.user_x), mm(h.user_y), mm(h.user_z)),
                 error: mm(h.error_mm),
-                date: day(&h.checked_at).to_owned(),
+                date: h.checked_at.date().to_string(),
             })
             .collect(),
         simulated: verifier.robot(&frame.robot)?.backend.sim().is_some(),
@@ -315,10 +315,8 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
         cycles: result.cycles,
         date: report
             .computed_at
-            .as_deref()
-            .map(day)
-            .unwrap_or_default()
-            .to_owned(),
+            .map(|at| at.date().to_string())
+            .unwrap_or_default(),
         rows: result
             .poses
             .iter()
@@ -443,7 +441,7 @@ pub async fn reference_page(
             (
                 run.id,
                 mm(result.rp_all_mm),
-                day(&result.computed_at).to_owned(),
+                result.computed_at.date().to_string(),
             )
         });
     let no_frame = match verifier.newest_frame(&name).await? {

@@ -1,16 +1,16 @@
 //! `/times`, `/methods` and `/drift`: the figures of `review` as tables and SVG charts.
 
+use crate::kinds::Timestamp;
 use askama::Template;
 use axum::extract::{RawQuery, State};
 use axum::response::Html;
-use chrono::Utc;
 
 use super::super::pages::{Chrome, duration, mm};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::history::FilterView;
-use super::{mm_or_dash, query, supervisor, when};
-use crate::gateway::CurrentUser;
+use super::{mm_or_dash, query, supervisor};
 use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
+use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, HistoryFilter, Summary};
 
 /// A chart that cannot be drawn from stored figures is a server fault.
@@ -215,7 +215,7 @@ struct DriftPage {
 pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
     supervisor(&user)?;
     let t = &state.settings.thresholds;
-    let report = reports::drift(&state.store, t, Utc::now()).await?;
+    let report = reports::drift(&state.store, t, Timestamp::now()).await?;
     let mut frames = Vec::with_capacity(report.len());
     for f in report {
         let changed: Vec<_> = f
@@ -227,7 +227,7 @@ pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResul
         if !changed.is_empty() {
             let x_labels: Vec<String> = changed
                 .iter()
-                .map(|(v, _)| format!("v{} {}", v.version, v.accepted_at.get(..10).unwrap_or("")))
+                .map(|(v, _)| format!("v{} {}", v.version, v.accepted_at.date()))
                 .collect();
             let chart = |title: &str, unit: &str, values: Vec<f64>, limit: f64| LineChart {
                 title: format!("{} · {}: {title}", f.robot, f.frame_name),
@@ -274,8 +274,8 @@ pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResul
                 .map(|v| VersionLine {
                     id: v.frame_version_id,
                     version: v.version,
-                    accepted: when(&v.accepted_at),
-                    method: format!("{} · {} points", v.method, v.points),
+                    accepted: v.accepted_at.date_time().to_string(),
+                    method: format!("{} · {} points", v.method.name(), v.points),
                     moved: v
                         .change
                         .map_or("—".into(), |c| format!("{} mm", mm(c.translation_mm))),

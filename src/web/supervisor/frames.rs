@@ -7,10 +7,10 @@ use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::pages::Chrome;
-use crate::gateway::{AppState, WebError, WebResult};
-use super::{supervisor, when};
-use crate::gateway::CurrentUser;
+use super::supervisor;
 use crate::calib::{Formats, Vendor};
+use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, FrameFileKind, ReviewError};
 use crate::store::FrameVersion;
 
@@ -69,7 +69,7 @@ pub async fn page(
         station: f.station.clone(),
         frame_name: f.frame_name.clone(),
         version: f.version,
-        accepted: when(&f.accepted_at),
+        accepted: f.accepted_at.date_time().to_string(),
         verified: state.store.latest_frame_verification(id).await?.map(|v| {
             let ratio = v
                 .ratio_to_reference
@@ -78,10 +78,10 @@ pub async fn page(
                 v.run_id,
                 format!("{:.2}", v.rp_all_mm),
                 ratio,
-                when(&v.computed_at),
+                v.computed_at.date_time().to_string(),
             )
         }),
-        method: format!("{} · {} points", f.method, f.points),
+        method: format!("{} · {} points", f.method.name(), f.points),
         rms: super::mm_or_dash(f.rms_mm),
         session_id: f.session_id,
         matrix: frame
@@ -108,7 +108,14 @@ pub async fn page(
             .collect(),
         versions: versions
             .iter()
-            .map(|v| (v.id, v.version, when(&v.accepted_at), v.id == id))
+            .map(|v| {
+                (
+                    v.id,
+                    v.version,
+                    v.accepted_at.date_time().to_string(),
+                    v.id == id,
+                )
+            })
             .collect(),
     };
     Ok(Html(page.render()?))

@@ -7,10 +7,11 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
-use crate::gateway::{AppState, WebError, WebResult};
-use super::{encode, mm_or_dash, query, supervisor, when};
+use super::{encode, mm_or_dash, query, supervisor};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
+use crate::store::RunState;
 
 #[derive(Deserialize, Default)]
 #[serde(default)]
@@ -88,12 +89,12 @@ impl From<&HistoryEntry> for HistoryLine {
         let r = &e.row;
         Self {
             id: r.id,
-            when: when(&r.created_at),
+            when: r.created_at.date_time().to_string(),
             operator: r.operator.clone(),
             robot: r.robot.clone(),
             station: r.station.clone(),
             frame_name: r.frame_name.clone(),
-            method: r.method.clone(),
+            method: r.method.name().to_owned(),
             points: r.points,
             rms: mm_or_dash(r.rms_mm),
             rp_all: mm_or_dash(r.rp_all_mm),
@@ -298,17 +299,19 @@ pub async fn detail(
         station: d.session.station.clone(),
         frame_name: d.session.frame_name.clone(),
         layout: d.session.layout_name.clone(),
-        method: d.session.method.clone(),
+        method: d.session.method.name().to_owned(),
         operator: d.session.operator_name.clone(),
-        created: when(&d.session.created_at),
+        created: d.session.created_at.date_time().to_string(),
         outcome: d.session.status.as_str(),
         visits: d
             .visits
             .iter()
             .map(|v| VisitLine {
                 step: v.step.title(),
-                started: when(&v.started_at),
-                ended: v.ended_at.as_deref().map_or("running".into(), when),
+                started: v.started_at.date_time().to_string(),
+                ended: v
+                    .ended_at
+                    .map_or("running".into(), |at| at.date_time().to_string()),
                 time: duration(v.seconds),
             })
             .collect(),
@@ -323,7 +326,7 @@ pub async fn detail(
                 spread: mm_or_dash(c.spread_mm),
                 source: c.source.as_str(),
                 by: c.captured_by.clone(),
-                at: when(&c.captured_at),
+                at: c.captured_at.date_time().to_string(),
                 readings: c
                     .burst_json
                     .as_deref()
@@ -339,8 +342,8 @@ pub async fn detail(
             .map(|r| RunLine {
                 id: r.run_id,
                 kind: r.kind.clone(),
-                at: when(&r.created_at),
-                status: r.status.clone().unwrap_or_else(|| "created".into()),
+                at: r.created_at.date_time().to_string(),
+                status: r.status.map_or("created", RunState::as_str).to_owned(),
                 rp_all: mm_or_dash(r.rp_all_mm),
                 ratio: r
                     .ratio_to_reference

@@ -2,16 +2,16 @@
 //! compared, drift and the frame page with its vendor downloads. Each handler checks the
 //! role, parses the query, calls `review` and renders; the figures all come from `review`.
 
+mod figures;
 mod frames;
 mod history;
-mod figures;
 
 use axum::Router;
 use axum::routing::get;
 use serde::de::DeserializeOwned;
 
-use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::CurrentUser;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::kinds::Role;
 use crate::reports::ReviewError;
 
@@ -59,13 +59,6 @@ fn query<T: DeserializeOwned>(raw: Option<&str>) -> WebResult<T> {
 /// The query string of a filter (for links that keep it).
 fn encode<T: serde::Serialize>(value: &T) -> WebResult<String> {
     serde_urlencoded::to_string(value).map_err(|e| WebError::Internal(e.to_string()))
-}
-
-/// A stored timestamp as the pages show it: `2025-01-31 09:15 UTC`.
-fn when(stored: &str) -> String {
-    crate::store::parse_time(stored)
-        .map(|t| t.format("%Y-%m-%d %H:%M UTC").to_string())
-        .unwrap_or_else(|_| stored.to_owned())
 }
 
 /// Optional millimetres with two decimals and the unit, or a dash.

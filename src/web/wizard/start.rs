@@ -8,9 +8,9 @@ use super::super::robots::{RobotStatus, statuses};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::kinds::Role;
+use crate::kinds::Timestamp;
 use crate::layouts::{Layout, RECOMMENDED};
 use crate::session::{StartRequest, Step};
-use crate::store::{format_time, parse_time};
 
 #[derive(Template)]
 #[template(path = "start.html")]
@@ -23,7 +23,7 @@ struct StartPage {
     stations: Vec<String>,
     layouts: Vec<Layout>,
     recommended: &'static str,
-    opened_at: String,
+    opened_at: Timestamp,
 }
 
 pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
@@ -48,7 +48,7 @@ pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult
             .collect(),
         layouts: state.sessions().layouts().await?,
         recommended: RECOMMENDED,
-        opened_at: format_time(chrono::Utc::now()),
+        opened_at: Timestamp::now(),
     };
     Ok(Html(page.render()?))
 }
@@ -85,7 +85,7 @@ pub async fn submit(
                 station: &form.station,
                 frame_name: &form.frame_name,
                 layout: &form.layout,
-                start_opened_at: parse_time(&form.opened_at).ok(),
+                start_opened_at: form.opened_at.parse().ok(),
             },
         )
         .await?;
