@@ -110,6 +110,47 @@ pub fn builtin_named(name: &str) -> Option<Layout> {
     builtin().into_iter().find(|l| l.name == name)
 }
 
+/// Why a supervisor's layout is refused, in the words the layouts page shows.
+#[derive(Debug, thiserror::Error)]
+pub enum LayoutError {
+    #[error("the layout name must be 1 to 40 letters, digits, '-', '_' or '.'")]
+    BadName,
+    #[error("{0} is a built-in layout; choose another name")]
+    BuiltinName(String),
+    #[error(
+        "line {line_no} ({line:?}): write the marker name and its x, y and optional z in mm, e.g. \"P1 0 0\""
+    )]
+    BadLine { line_no: usize, line: String },
+    #[error("line {line_no}: marker name {marker:?} must be up to 16 letters, digits, '-' or '_'")]
+    BadMarkerName { line_no: usize, marker: String },
+    #[error("line {line_no}: there is already a marker {marker}")]
+    DuplicateMarker { line_no: usize, marker: String },
+    #[error("line {line_no}: {marker} {axis} = {text:?} is not a number (mm)")]
+    NotANumber {
+        line_no: usize,
+        marker: String,
+        axis: &'static str,
+        text: String,
+    },
+    #[error(transparent)]
+    Calib(#[from] crate::calib::CalibError),
+    #[error(
+        "{close} and {marker} are {distance_mm:.1} mm apart; markers must be at least {min_separation_mm:.0} mm apart"
+    )]
+    TooClose {
+        close: String,
+        marker: String,
+        distance_mm: f64,
+        min_separation_mm: f64,
+    },
+    #[error("a layout needs at least 3 markers; {0} given")]
+    TooFew(usize),
+    #[error(
+        "the markers lie almost on one line: no frame can be fitted to them; spread them over the plane"
+    )]
+    Collinear,
+}
+
 /// A supervisor's layout as typed on the layouts page: one marker per line,
 /// `NAME X Y [Z]` in mm (commas or spaces between the values).
 ///
@@ -121,7 +162,7 @@ pub fn parse_custom(
     description: &str,
     text: &str,
     min_separation_mm: f64,
-) -> Result<Layout, String> {
+) -> Result<Layout, LayoutError> {
     let name = name.trim();
     let name_ok = !name.is_empty()
         && name.len() <= 40
@@ -129,10 +170,10 @@ pub fn parse_custom(
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
     if !name_ok {
-        return Err("the layout name must be 1 to 40 letters, digits, '-', '_' or '.'".into());
+        return Err(LayoutError::BadName);
     }
     if builtin_named(name).is_some() {
-        return Err(format!("{name} is a built-in layout; choose another name"));
+        return Err(LayoutError::BuiltinName(name.to_owned()));
     }
     let mut markers: Vec<Marker> = Vec::new();
     for (n, line) in text
@@ -148,10 +189,10 @@ pub fn parse_custom(
         let (marker, values) = match fields.as_slice() {
             [marker, values @ ..] if (2..=3).contains(&values.len()) => (*marker, values),
             _ => {
-                return Err(format!(
-                    "line {line_no} ({:?}): write the marker name and its x, y and optional z in mm, e.g. \"P1 0 0\"",
-                    line.trim()
-                ));
+                return Err(LayoutError::BadLine {
+                    line_no,
+                    line: line.trim().to_owned(),
+                });
             }
         };
         if marker.len() > 16
@@ -159,22 +200,26 @@ pub fn parse_custom(
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || "-_".contains(c))
         {
-            return Err(format!(
-                "line {line_no}: marker name {marker:?} must be up to 16 letters, digits, '-' or '_'"
-            ));
+            return Err(LayoutError::BadMarkerName {
+                line_no,
+                marker: marker.to_owned(),
+            });
         }
         if markers.iter().any(|m| m.name == marker) {
-            return Err(format!(
-                "line {line_no}: there is already a marker {marker}"
-            ));
+            return Err(LayoutError::DuplicateMarker {
+                line_no,
+                marker: marker.to_owned(),
+            });
         }
         let mut xyz = [0.0; 3];
         for (axis, (slot, text)) in ["x", "y", "z"].iter().zip(xyz.iter_mut().zip(values)) {
-            let value: f64 = text.parse().map_err(|_| {
-                format!("line {line_no}: {marker} {axis} = {text:?} is not a number (mm)")
+            let value: f64 = text.parse().map_err(|_| LayoutError::NotANumber {
+                line_no,
+                marker: marker.to_owned(),
+                axis,
+                text: (*text).to_owned(),
             })?;
-            crate::calib::check_number(&format!("{marker} {axis}"), value)
-                .map_err(|e| e.to_string())?;
+            crate::calib::check_number(&format!("{marker} {axis}"), value)?;
             *slot = value;
         }
         let [x, y, z] = xyz;
@@ -182,11 +227,12 @@ pub fn parse_custom(
             .iter()
             .find(|m| (m.user_mm() - Vector3::new(x, y, z)).norm() < min_separation_mm)
         {
-            return Err(format!(
-                "{} and {marker} are {:.1} mm apart; markers must be at least {min_separation_mm:.0} mm apart",
-                close.name,
-                (close.user_mm() - Vector3::new(x, y, z)).norm()
-            ));
+            return Err(LayoutError::TooClose {
+                close: close.name.clone(),
+                marker: marker.to_owned(),
+                distance_mm: (close.user_mm() - Vector3::new(x, y, z)).norm(),
+                min_separation_mm,
+            });
         }
         markers.push(Marker {
             name: marker.to_string(),
@@ -196,15 +242,12 @@ pub fn parse_custom(
         });
     }
     if markers.len() < 3 {
-        return Err(format!(
-            "a layout needs at least 3 markers; {} given",
-            markers.len()
-        ));
+        return Err(LayoutError::TooFew(markers.len()));
     }
     let users: Vec<Vector3<f64>> = markers.iter().map(Marker::user_mm).collect();
     let [s1, s2, _] = crate::calib::geometry::spread(&users).singular_values;
     if s2 < crate::calib::Limits::default().collinear_ratio * s1 {
-        return Err("the markers lie almost on one line: no frame can be fitted to them; spread them over the plane".into());
+        return Err(LayoutError::Collinear);
     }
     Ok(Layout {
         name: name.to_string(),
@@ -262,7 +305,7 @@ mod tests {
             ("x", "P1 0", "line 1"),
         ];
         for (name, text, expected) in cases {
-            let err = parse_custom(name, "", text, 10.0).unwrap_err();
+            let err = parse_custom(name, "", text, 10.0).unwrap_err().to_string();
             assert!(err.contains(expected), "{name} {text:?}: {err}");
         }
     }

@@ -14,7 +14,7 @@ pub async fn ensure_admin(store: &Store, password: Option<&str>) -> Result<(), S
     };
     let hash = hash_secret_async(password.clone())
         .await
-        .map_err(StoreError::Corrupt)?;
+        .map_err(|e| StoreError::Corrupt(e.to_string()))?;
     store
         .create_user("admin", Role::Admin, &hash, None, None)
         .await?;

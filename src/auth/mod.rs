@@ -11,10 +11,9 @@ mod secrets;
 pub use api_token::{IssuedToken, TokenError, issue_api_token};
 pub use bootstrap::ensure_admin;
 
-pub use rate_limit::LoginLimiter;
 pub use crate::kinds::{Role, TokenScope};
+pub use rate_limit::LoginLimiter;
 pub use secrets::{
-    hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash, verify_secret,
-    verify_secret_async,
+    HashError, hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash,
+    verify_secret, verify_secret_async,
 };
-

@@ -24,11 +24,20 @@ pub fn verify_secret(hash: &str, secret: &str) -> bool {
         .unwrap_or(false)
 }
 
+/// Why a secret could not be hashed.
+#[derive(Debug, thiserror::Error)]
+pub enum HashError {
+    #[error("{0}")]
+    Argon2(argon2::password_hash::Error),
+    #[error("{0}")]
+    Task(#[from] tokio::task::JoinError),
+}
+
 /// [`hash_secret`] off the async runtime (argon2 takes tens of milliseconds of CPU).
-pub async fn hash_secret_async(secret: String) -> Result<String, String> {
-    tokio::task::spawn_blocking(move || hash_secret(&secret).map_err(|e| e.to_string()))
-        .await
-        .map_err(|e| e.to_string())?
+pub async fn hash_secret_async(secret: String) -> Result<String, HashError> {
+    tokio::task::spawn_blocking(move || hash_secret(&secret))
+        .await?
+        .map_err(HashError::Argon2)
 }
 
 /// [`verify_secret`] off the async runtime.

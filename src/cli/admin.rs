@@ -8,10 +8,10 @@ use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
 
-use crate::auth::{hash_secret_async, is_valid_pin};
+use crate::auth::{HashError, hash_secret_async, is_valid_pin};
+use crate::config::{ConfigError, Overrides, Settings};
 use crate::kinds::Role;
-use crate::config::{Overrides, Settings};
-use crate::store::Store;
+use crate::store::{Store, StoreError};
 
 #[derive(Args, Debug)]
 pub struct AdminArgs {
@@ -56,13 +56,44 @@ pub fn run(args: AdminArgs) -> ExitCode {
     }
 }
 
-fn run_inner(args: AdminArgs) -> Result<String, String> {
-    let settings = Settings::load(args.config.as_deref())
-        .map_err(|e| e.to_string())?
-        .with_overrides(Overrides {
-            database: args.database,
-            ..Overrides::default()
-        });
+/// Why an admin command did nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum AdminError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("{}: {source}", path.display())]
+    Open { path: PathBuf, source: StoreError },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error(transparent)]
+    Hash(#[from] HashError),
+    #[error(transparent)]
+    Token(#[from] crate::auth::TokenError),
+    #[error("the password needs at least 8 characters")]
+    ShortPassword,
+    #[error("a PIN is 4 to 8 digits")]
+    BadPin,
+    #[error("there is no admin named {0}")]
+    NoAdmin(String),
+}
+
+/// Opens the database the settings name, saying which file could not be opened.
+pub(super) async fn open_store(settings: &Settings) -> Result<Store, AdminError> {
+    Store::open(&settings.database)
+        .await
+        .map_err(|source| AdminError::Open {
+            path: settings.database.clone(),
+            source,
+        })
+}
+
+fn run_inner(args: AdminArgs) -> Result<String, AdminError> {
+    let settings = Settings::load(args.config.as_deref())?.with_overrides(Overrides {
+        database: args.database,
+        ..Overrides::default()
+    });
     let (name, role, password, pin) = match args.command {
         AdminCommand::CreateUser {
             name,
@@ -77,18 +108,16 @@ fn run_inner(args: AdminArgs) -> Result<String, String> {
         None => read_password()?,
     };
     if password.chars().count() < 8 {
-        return Err("the password needs at least 8 characters".into());
+        return Err(AdminError::ShortPassword);
     }
     if let Some(pin) = &pin
         && !is_valid_pin(pin)
     {
-        return Err("a PIN is 4 to 8 digits".into());
+        return Err(AdminError::BadPin);
     }
-    let runtime = tokio::runtime::Runtime::new().map_err(|e| e.to_string())?;
+    let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async {
-        let store = Store::open(&settings.database)
-            .await
-            .map_err(|e| format!("{}: {e}", settings.database.display()))?;
+        let store = open_store(&settings).await?;
         let hash = hash_secret_async(password).await?;
         let pin_hash = match pin {
             Some(pin) => Some(hash_secret_async(pin).await?),
@@ -96,19 +125,15 @@ fn run_inner(args: AdminArgs) -> Result<String, String> {
         };
         let id = store
             .create_user(name.trim(), role, &hash, pin_hash.as_deref(), None)
-            .await
-            .map_err(|e| e.to_string())?;
+            .await?;
         store.close().await;
         Ok(format!("created user {} ({role}), id {id}", name.trim()))
     })
 }
 
-fn read_password() -> Result<String, String> {
+fn read_password() -> Result<String, std::io::Error> {
     eprintln!("password (one line on standard input):");
     let mut line = String::new();
-    std::io::stdin()
-        .lock()
-        .read_line(&mut line)
-        .map_err(|e| e.to_string())?;
+    std::io::stdin().lock().read_line(&mut line)?;
     Ok(line.trim_end_matches(['\r', '\n']).to_owned())
 }

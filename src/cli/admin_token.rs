@@ -3,10 +3,10 @@
 
 use clap::Args;
 
+use super::admin::{AdminError, open_store};
 use crate::auth::issue_api_token;
-use crate::kinds::{Role, TokenScope};
 use crate::config::Settings;
-use crate::store::Store;
+use crate::kinds::{Role, TokenScope};
 
 #[derive(Args, Debug)]
 pub struct CreateTokenArgs {
@@ -22,21 +22,16 @@ pub struct CreateTokenArgs {
 }
 
 /// Prints only the token on standard output, so `TOKEN=$(uframe admin create-token ...)` works.
-pub fn run(settings: &Settings, args: CreateTokenArgs) -> Result<String, String> {
-    let runtime = tokio::runtime::Runtime::new().map_err(|e| e.to_string())?;
+pub fn run(settings: &Settings, args: CreateTokenArgs) -> Result<String, AdminError> {
+    let runtime = tokio::runtime::Runtime::new()?;
     runtime.block_on(async {
-        let store = Store::open(&settings.database)
-            .await
-            .map_err(|e| format!("{}: {e}", settings.database.display()))?;
+        let store = open_store(settings).await?;
         let admin = store
             .user_by_name(&args.created_by)
-            .await
-            .map_err(|e| e.to_string())?
+            .await?
             .filter(|u| u.role == Role::Admin)
-            .ok_or_else(|| format!("there is no admin named {}", args.created_by))?;
-        let issued = issue_api_token(&store, &args.name, args.scope, admin.id)
-            .await
-            .map_err(|e| e.to_string())?;
+            .ok_or_else(|| AdminError::NoAdmin(args.created_by.clone()))?;
+        let issued = issue_api_token(&store, &args.name, args.scope, admin.id).await?;
         store.close().await;
         eprintln!(
             "created API token {} ({}, id {}); it is shown only now:",

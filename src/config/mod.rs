@@ -101,9 +101,9 @@ impl Settings {
                     path: path.to_owned(),
                     source,
                 })?;
-                Self::from_toml(&text).map_err(|message| ConfigError::Parse {
+                Self::from_toml(&text).map_err(|e| ConfigError::Parse {
                     path: path.to_owned(),
-                    message,
+                    message: e.to_string(),
                 })?
             }
         };
@@ -112,8 +112,8 @@ impl Settings {
     }
 
     /// Parses TOML text; the error message names the offending key and line.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    pub fn from_toml(text: &str) -> Result<Self, toml::de::Error> {
+        toml::from_str(text)
     }
 
     pub fn with_overrides(mut self, overrides: Overrides) -> Self {
@@ -249,7 +249,7 @@ mod tests {
         ] {
             let toml = format!("[[robots]]\nname = \"r\"\n{robot}\n");
             let err = match Settings::from_toml(&toml) {
-                Err(e) => e,
+                Err(e) => e.to_string(),
                 Ok(s) => s.validate().expect_err(&toml).to_string(),
             };
             assert!(err.contains(key), "{toml}: {err}");
@@ -275,9 +275,9 @@ mod tests {
     #[test]
     fn an_unknown_key_is_named() {
         let err = Settings::from_toml("bnid = \"0.0.0.0:1\"").unwrap_err();
-        assert!(err.contains("bnid"), "{err}");
+        assert!(err.to_string().contains("bnid"), "{err}");
         let err = Settings::from_toml("[thresholds]\ngreen = 1.0").unwrap_err();
-        assert!(err.contains("green"), "{err}");
+        assert!(err.to_string().contains("green"), "{err}");
     }
 
     #[test]

@@ -142,10 +142,12 @@ impl RobotSettings {
         ];
         for (key, topic) in topics {
             if let Some(topic) = topic {
-                validate_topic(key, topic).map_err(|m| fail(key, m))?;
+                validate_topic(key, topic).map_err(|e| fail(key, e.to_string()))?;
             }
         }
-        self.ros.validate().map_err(|m| fail("ros", m))?;
+        self.ros
+            .validate()
+            .map_err(|e| fail("ros", e.to_string()))?;
         Ok(Some(RosConfig {
             name: self.name.clone(),
             transport,
@@ -169,6 +171,6 @@ impl RobotSettings {
         self.ros_config()?;
         self.sim
             .validate()
-            .map_err(|message| invalid("robots.sim", format!("robot {}: {message}", self.name)))
+            .map_err(|e| invalid("robots.sim", format!("robot {}: {e}", self.name)))
     }
 }

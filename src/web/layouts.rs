@@ -90,7 +90,7 @@ pub async fn create(
             Err(crate::store::StoreError::Conflict(why)) => (StatusCode::CONFLICT, why),
             Err(e) => return Err(WebError::from(e)),
         },
-        Err(why) => (StatusCode::UNPROCESSABLE_ENTITY, why),
+        Err(why) => (StatusCode::UNPROCESSABLE_ENTITY, why.to_string()),
     };
     let (status, why) = refused;
     let html = render(&state, &user, Some(why), form).await?;

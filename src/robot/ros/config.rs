@@ -87,8 +87,28 @@ impl Default for RosTuning {
     }
 }
 
+/// A ROS setting that cannot work.
+#[derive(Debug, thiserror::Error)]
+pub enum RosSettingError {
+    #[error("{key} must be a positive number, not {value}")]
+    NotPositive { key: &'static str, value: f64 },
+    #[error(
+        "reconnect_after_s ({reconnect_after_s} s) must be longer than max_pose_age_s ({max_pose_age_s} s)"
+    )]
+    ReconnectTooSoon {
+        reconnect_after_s: f64,
+        max_pose_age_s: f64,
+    },
+    #[error("probe_range_mm must be [lowest, highest] in mm, not [{low}, {high}]")]
+    ProbeRange { low: f64, high: f64 },
+    #[error("base_frame must name the robot's base frame")]
+    NoBaseFrame,
+    #[error("{key} = {topic:?} is not a global ROS topic name (like /robot/tcp_pose)")]
+    Topic { key: String, topic: String },
+}
+
 impl RosTuning {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), RosSettingError> {
         let positive = [
             ("max_pose_age_s", self.max_pose_age_s),
             ("connect_timeout_s", self.connect_timeout_s),
@@ -101,23 +121,21 @@ impl RosTuning {
         ];
         for (key, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!("{key} must be a positive number, not {value}"));
+                return Err(RosSettingError::NotPositive { key, value });
             }
         }
         if self.reconnect_after_s <= self.max_pose_age_s {
-            return Err(format!(
-                "reconnect_after_s ({} s) must be longer than max_pose_age_s ({} s)",
-                self.reconnect_after_s, self.max_pose_age_s
-            ));
+            return Err(RosSettingError::ReconnectTooSoon {
+                reconnect_after_s: self.reconnect_after_s,
+                max_pose_age_s: self.max_pose_age_s,
+            });
         }
         let [low, high] = self.probe_range_mm;
         if !(low.is_finite() && high.is_finite() && low < high) {
-            return Err(format!(
-                "probe_range_mm must be [lowest, highest] in mm, not [{low}, {high}]"
-            ));
+            return Err(RosSettingError::ProbeRange { low, high });
         }
         if self.base_frame.trim().is_empty() {
-            return Err("base_frame must name the robot's base frame".into());
+            return Err(RosSettingError::NoBaseFrame);
         }
         Ok(())
     }
@@ -150,7 +168,7 @@ impl RosTuning {
 }
 
 /// A ROS topic name as roslibrust takes it: global, starting with `/`.
-pub fn validate_topic(key: &str, topic: &str) -> Result<(), String> {
+pub fn validate_topic(key: &str, topic: &str) -> Result<(), RosSettingError> {
     let valid = topic.starts_with('/')
         && topic.len() > 1
         && topic.split('/').skip(1).all(|part| {
@@ -160,9 +178,10 @@ pub fn validate_topic(key: &str, topic: &str) -> Result<(), String> {
     if valid {
         Ok(())
     } else {
-        Err(format!(
-            "{key} = {topic:?} is not a global ROS topic name (like /robot/tcp_pose)"
-        ))
+        Err(RosSettingError::Topic {
+            key: key.to_owned(),
+            topic: topic.to_owned(),
+        })
     }
 }
 
@@ -202,12 +221,18 @@ mod tests {
             stalled
                 .validate()
                 .unwrap_err()
+                .to_string()
                 .contains("reconnect_after_s")
         );
         let nan = RosTuning {
             max_pose_age_s: f64::NAN,
             ..RosTuning::default()
         };
-        assert!(nan.validate().unwrap_err().contains("max_pose_age_s"));
+        assert!(
+            nan.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("max_pose_age_s")
+        );
     }
 }

@@ -9,17 +9,24 @@ use super::msgs::{geometry_msgs, std_msgs};
 
 const MM_PER_M: f64 = 1000.0;
 
+/// Why a pose message cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PoseError {
+    #[error("the pose has a non-finite position ({position_m:?} m)")]
+    NonFinite { position_m: Vector3<f64> },
+    #[error("the pose's orientation is not a unit quaternion (norm {norm:.4})")]
+    NotUnit { norm: f64 },
+}
+
 /// A pose message as uframe uses it: the TCP position in mm and its orientation, or why the
 /// message cannot be used.
 pub fn pose_from_msg(
     msg: &geometry_msgs::PoseStamped,
-) -> Result<(Vector3<f64>, UnitQuaternion<f64>), String> {
+) -> Result<(Vector3<f64>, UnitQuaternion<f64>), PoseError> {
     let p = &msg.pose.position;
     let position_m = Vector3::new(p.x, p.y, p.z);
     if !position_m.iter().all(|v| v.is_finite()) {
-        return Err(format!(
-            "the pose has a non-finite position ({position_m:?} m)"
-        ));
+        return Err(PoseError::NonFinite { position_m });
     }
     let q = &msg.pose.orientation;
     let quaternion = Quaternion::new(q.w, q.x, q.y, q.z);
@@ -27,9 +34,7 @@ pub fn pose_from_msg(
     // A zero quaternion (a publisher that leaves the orientation unset) or garbage is refused
     // rather than silently turned into some rotation.
     if !(norm.is_finite() && (norm - 1.0).abs() < 1e-3) {
-        return Err(format!(
-            "the pose's orientation is not a unit quaternion (norm {norm:.4})"
-        ));
+        return Err(PoseError::NotUnit { norm });
     }
     Ok((
         position_m * MM_PER_M,
@@ -94,9 +99,19 @@ mod tests {
     fn unusable_poses_are_refused_with_the_reason() {
         let mut msg = goal_msg(&Vector3::zeros(), &UnitQuaternion::identity(), "base", 0);
         msg.pose.orientation = geometry_msgs::Quaternion::default();
-        assert!(pose_from_msg(&msg).unwrap_err().contains("unit quaternion"));
+        assert!(
+            pose_from_msg(&msg)
+                .unwrap_err()
+                .to_string()
+                .contains("unit quaternion")
+        );
         let mut msg = goal_msg(&Vector3::zeros(), &UnitQuaternion::identity(), "base", 0);
         msg.pose.position.y = f64::NAN;
-        assert!(pose_from_msg(&msg).unwrap_err().contains("non-finite"));
+        assert!(
+            pose_from_msg(&msg)
+                .unwrap_err()
+                .to_string()
+                .contains("non-finite")
+        );
     }
 }

@@ -102,7 +102,7 @@ pub async fn run<T: Transport>(transport: T, shared: Arc<Shared>) {
                 shared.config.transport.describe(),
                 tuning.connect_timeout_s
             ),
-            Ok(Err(reason)) => reason,
+            Ok(Err(refused)) => refused.to_string(),
             Ok(Ok(ros)) => {
                 let (reason, had_poses) = serve(&ros, &shared).await;
                 if had_poses {
@@ -256,7 +256,7 @@ async fn drain<M, S, F>(mut subscriber: S, shared: Arc<Shared>, topic: String, m
 where
     M: RosMessageType,
     S: Subscribe<M>,
-    F: FnMut(M) -> Result<(), String>,
+    F: FnMut(M) -> Result<(), convert::PoseError>,
 {
     let mut last_warning: Option<Instant> = None;
     let mut warn = |what: String| {
@@ -285,7 +285,7 @@ fn record_pose(
     shared: &Shared,
     history: &mut VecDeque<(Instant, Vector3<f64>)>,
     msg: &geometry_msgs::PoseStamped,
-) -> Result<(), String> {
+) -> Result<(), convert::PoseError> {
     let (position_mm, orientation) = convert::pose_from_msg(msg)?;
     let now = Instant::now();
     while history

@@ -21,7 +21,7 @@ struct Mock(MockRos);
 
 impl Transport for Mock {
     type Ros = MockRos;
-    async fn connect(&self) -> Result<MockRos, String> {
+    async fn connect(&self) -> Result<MockRos, transport::ConnectError> {
         Ok(self.0.clone())
     }
 }
@@ -31,9 +31,12 @@ struct Refusing(Arc<AtomicUsize>);
 
 impl Transport for Refusing {
     type Ros = MockRos;
-    async fn connect(&self) -> Result<MockRos, String> {
+    async fn connect(&self) -> Result<MockRos, transport::ConnectError> {
         self.0.fetch_add(1, Ordering::SeqCst);
-        Err("connection refused".into())
+        Err(transport::ConnectError::Bridge {
+            url: "ws://127.0.0.1:9".into(),
+            source: roslibrust::Error::IoError(std::io::ErrorKind::ConnectionRefused.into()),
+        })
     }
 }
 
@@ -42,7 +45,7 @@ struct Silent;
 
 impl Transport for Silent {
     type Ros = MockRos;
-    async fn connect(&self) -> Result<MockRos, String> {
+    async fn connect(&self) -> Result<MockRos, transport::ConnectError> {
         std::future::pending().await
     }
 }

@@ -14,7 +14,24 @@ pub trait Transport: Send + Sync + 'static {
     type Ros: TopicProvider + Send + Sync + 'static;
 
     /// Connects once. The caller bounds it with the configured timeout.
-    fn connect(&self) -> impl Future<Output = Result<Self::Ros, String>> + Send;
+    fn connect(&self) -> impl Future<Output = Result<Self::Ros, ConnectError>> + Send;
+}
+
+/// Why a connection to the ROS graph was not made; the robot shows it as its reason.
+#[derive(Debug, thiserror::Error)]
+pub enum ConnectError {
+    #[error("the ROS master at {master_uri} refused the node: {source}")]
+    MasterRefused {
+        master_uri: String,
+        source: roslibrust::ros1::NodeError,
+    },
+    #[error("the rosbridge server at {url} did not answer within {seconds:.1} s")]
+    BridgeSilent { url: String, seconds: f64 },
+    #[error("the rosbridge server at {url}: {source}")]
+    Bridge {
+        url: String,
+        source: roslibrust::Error,
+    },
 }
 
 /// Native ROS 1: registers a node with the ROS master and talks TCPROS to the publishers.
@@ -26,14 +43,12 @@ pub struct Ros1 {
 impl Transport for Ros1 {
     type Ros = roslibrust::ros1::NodeHandle;
 
-    async fn connect(&self) -> Result<Self::Ros, String> {
+    async fn connect(&self) -> Result<Self::Ros, ConnectError> {
         roslibrust::ros1::NodeHandle::new(&self.master_uri, &self.node_name)
             .await
-            .map_err(|e| {
-                format!(
-                    "the ROS master at {} refused the node: {e}",
-                    self.master_uri
-                )
+            .map_err(|source| ConnectError::MasterRefused {
+                master_uri: self.master_uri.clone(),
+                source,
             })
     }
 }
@@ -48,19 +63,21 @@ pub struct Rosbridge {
 impl Transport for Rosbridge {
     type Ros = roslibrust::rosbridge::ClientHandle;
 
-    async fn connect(&self) -> Result<Self::Ros, String> {
+    async fn connect(&self) -> Result<Self::Ros, ConnectError> {
         let options =
             roslibrust::rosbridge::ClientHandleOptions::new(self.url.clone()).timeout(self.timeout);
         roslibrust::rosbridge::ClientHandle::new_with_options(options)
             .await
             .map_err(|e| match e {
                 // roslibrust retries a refused connection until its timeout.
-                roslibrust::Error::Timeout(_) => format!(
-                    "the rosbridge server at {} did not answer within {:.1} s",
-                    self.url,
-                    self.timeout.as_secs_f64()
-                ),
-                other => format!("the rosbridge server at {}: {other}", self.url),
+                roslibrust::Error::Timeout(_) => ConnectError::BridgeSilent {
+                    url: self.url.clone(),
+                    seconds: self.timeout.as_secs_f64(),
+                },
+                source => ConnectError::Bridge {
+                    url: self.url.clone(),
+                    source,
+                },
             })
     }
 }

@@ -131,9 +131,20 @@ impl Default for SimConfig {
     }
 }
 
+/// A simulator setting that would make the simulation meaningless, in operator language.
+#[derive(Debug, thiserror::Error)]
+pub enum SimConfigError {
+    #[error("sim config: {key} must be a finite number ≥ 0, got {value}")]
+    Negative { key: &'static str, value: f64 },
+    #[error("sim config: {key} must be a finite number > 0, got {value}")]
+    NotPositive { key: &'static str, value: f64 },
+    #[error("sim config: the probe range {min_mm:.2} to {max_mm:.2} mm is empty")]
+    EmptyProbeRange { min_mm: f64, max_mm: f64 },
+}
+
 impl SimConfig {
-    /// Checks the values that would make the simulation meaningless, in operator language.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the values that would make the simulation meaningless.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
         let non_negative = [
             ("repeatability_sigma_mm", self.repeatability_sigma_mm),
             (
@@ -151,9 +162,7 @@ impl SimConfig {
         ];
         for (key, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(format!(
-                    "sim config: {key} must be a finite number ≥ 0, got {value}"
-                ));
+                return Err(SimConfigError::Negative { key, value });
             }
         }
         let positive = [
@@ -165,16 +174,14 @@ impl SimConfig {
         ];
         for (key, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(format!(
-                    "sim config: {key} must be a finite number > 0, got {value}"
-                ));
+                return Err(SimConfigError::NotPositive { key, value });
             }
         }
         if !(self.probe_min_mm >= 0.0 && self.probe_max_mm > self.probe_min_mm) {
-            return Err(format!(
-                "sim config: the probe range {:.2} to {:.2} mm is empty",
-                self.probe_min_mm, self.probe_max_mm
-            ));
+            return Err(SimConfigError::EmptyProbeRange {
+                min_mm: self.probe_min_mm,
+                max_mm: self.probe_max_mm,
+            });
         }
         Ok(())
     }

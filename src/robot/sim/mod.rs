@@ -140,9 +140,9 @@ fn tool_down() -> UnitQuaternion<f64> {
 impl SimRobot {
     /// Builds the simulator with the tip parked 100 mm above the user origin.
     pub fn new(config: SimConfig) -> Result<Self, RobotError> {
-        config.validate().map_err(|message| RobotError::Invalid {
+        config.validate().map_err(|e| RobotError::Invalid {
             robot: config.name.clone(),
-            message,
+            message: e.to_string(),
         })?;
         let world = World::new(&config);
         let physical = world.user_to_robot(&Vector3::new(0.0, 0.0, 100.0));
