@@ -543,6 +543,29 @@ mod tests {
         assert!("yesterday".parse::<TimeBound>().is_err());
     }
 
+    #[test]
+    fn a_bad_filter_value_says_what_is_accepted() {
+        let read = |q: &str| serde_urlencoded::from_str::<HistoryFilter>(q);
+        let outcome = read("outcome=maybe").unwrap_err().to_string();
+        assert!(
+            outcome.contains("maybe") && outcome.contains("accepted"),
+            "{outcome}"
+        );
+        let from = read("from=yesterday").unwrap_err().to_string();
+        assert!(
+            from.contains("yesterday") && from.contains("RFC 3339"),
+            "{from}"
+        );
+        let blank = read("outcome=&from=&to=2025-01-31").unwrap();
+        assert_eq!(blank.outcome, None);
+        assert_eq!(
+            blank.to,
+            Some(TimeBound::Day(
+                NaiveDate::from_ymd_opt(2025, 1, 31).unwrap()
+            ))
+        );
+    }
+
     /// The plan of a history page for each single filter: read off an index, no sort, no scan
     /// of the whole table (at 100 000 sessions a sort or a scan is what makes a page slow).
     #[tokio::test]

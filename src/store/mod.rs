@@ -14,6 +14,8 @@ mod idempotency;
 mod layouts;
 mod logins;
 mod method_column;
+#[cfg(test)]
+mod typed_rows_tests;
 mod users;
 mod verifications;
 mod webhooks;
