@@ -17,6 +17,7 @@ use crate::calib::repeatability::PoseRepeatability;
 use crate::gateway::AppState;
 use crate::iso9283::{ISO_CYCLES, Measurement};
 use crate::kinds::Timestamp;
+use crate::store::StoredRunKind;
 use crate::verifier::{Mode, Reference, RunVerdict, RunView, VerificationError};
 
 /// How the frame is verified.
@@ -68,7 +69,8 @@ pub struct NewReferenceRun {
 pub struct VerificationView {
     pub id: i64,
     /// `reference` (the robot's own repeatability, no frame), `frame_fixed` or `reteach`.
-    pub kind: String,
+    #[schema(value_type = String)]
+    pub kind: StoredRunKind,
     pub robot: String,
     /// The frame version verified; none for a reference run.
     pub frame_version_id: Option<i64>,

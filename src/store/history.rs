@@ -13,7 +13,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
 use super::frames::FrameVersion;
-use super::{RunState, StepTime, Store, StoreError, StoreResult};
+use super::{RunState, StepTime, Store, StoreError, StoreResult, StoredRunKind};
 use crate::calib::{Frame, Method};
 use crate::kinds::{CaptureSource, SessionStatus, Step, Timestamp};
 
@@ -339,7 +339,7 @@ pub struct SolutionRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, FromRow)]
 pub struct VerificationSummary {
     pub run_id: i64,
-    pub kind: String,
+    pub kind: StoredRunKind,
     pub created_at: Timestamp,
     /// The newest event's status (`running`, `completed`, …); none before the first event.
     pub status: Option<RunState>,

@@ -38,7 +38,7 @@ pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
 pub use users::User;
 pub use verifications::{
-    Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, VerificationRun, kind_name,
+    Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, StoredRunKind, VerificationRun,
 };
 pub use webhooks::{
     AttemptOutcome, AttemptRow, DeliveryRow, DeliveryStatus, DueDelivery, EventKind,

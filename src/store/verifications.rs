@@ -35,12 +35,31 @@ impl RunState {
     }
 }
 
-/// The stored name of a run's kind.
-pub fn kind_name(kind: &RunKind) -> &'static str {
-    match kind {
-        RunKind::Reference => "reference",
-        RunKind::FrameFixed { .. } => "frame_fixed",
-        RunKind::ReteachPerCycle { .. } => "reteach",
+/// A run's kind as stored (without its frame or markers, which are in the spec).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, sqlx::Type)]
+#[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
+pub enum StoredRunKind {
+    Reference,
+    FrameFixed,
+    Reteach,
+}
+
+impl StoredRunKind {
+    pub fn of(kind: &RunKind) -> Self {
+        match kind {
+            RunKind::Reference => StoredRunKind::Reference,
+            RunKind::FrameFixed { .. } => StoredRunKind::FrameFixed,
+            RunKind::ReteachPerCycle { .. } => StoredRunKind::Reteach,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StoredRunKind::Reference => "reference",
+            StoredRunKind::FrameFixed => "frame_fixed",
+            StoredRunKind::Reteach => "reteach",
+        }
     }
 }
 
@@ -55,8 +74,7 @@ fn measurement_name(m: Measurement) -> &'static str {
 #[derive(Clone, Debug)]
 pub struct VerificationRun {
     pub id: i64,
-    /// `reference`, `frame_fixed` or `reteach`.
-    pub kind: String,
+    pub kind: StoredRunKind,
     pub robot: String,
     pub frame_version_id: Option<i64>,
     pub session_id: Option<i64>,
@@ -111,7 +129,7 @@ pub struct Holdout {
 #[derive(FromRow)]
 struct RunRow {
     id: i64,
-    kind: String,
+    kind: StoredRunKind,
     robot: String,
     frame_version_id: Option<i64>,
     session_id: Option<i64>,
@@ -183,7 +201,7 @@ impl Store {
                 measurement, cycles, spec_json, created_by, created_at)
              VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
         )
-        .bind(kind_name(&new.spec.kind))
+        .bind(StoredRunKind::of(&new.spec.kind))
         .bind(new.robot)
         .bind(new.frame_version_id)
         .bind(new.session_id)

@@ -25,6 +25,7 @@ use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::iso9283::{ISO_CYCLES, VerifyError};
+use crate::store::StoredRunKind;
 use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError};
 
 /// Progress needs no more than ten updates a second on a tablet.
@@ -120,11 +121,11 @@ struct FramePage {
     simulated: bool,
 }
 
-fn kind_label(kind: &str) -> &'static str {
+fn kind_label(kind: StoredRunKind) -> &'static str {
     match kind {
-        "reference" => "reference run",
-        "reteach" => "re-teach per cycle",
-        _ => "frame fixed",
+        StoredRunKind::Reference => "reference run",
+        StoredRunKind::Reteach => "re-teach per cycle",
+        StoredRunKind::FrameFixed => "frame fixed",
     }
 }
 
@@ -147,7 +148,7 @@ pub async fn frame_page(
             .iter()
             .map(|r| RunRow {
                 id: r.id,
-                kind: kind_label(&r.kind),
+                kind: kind_label(r.kind),
                 state: r.state.as_str(),
                 date: r.created_at.date().to_string(),
             })
@@ -282,7 +283,7 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
     let Some(result) = &report.result else {
         return Ok(None);
     };
-    let is_reference = report.run.kind == "reference";
+    let is_reference = report.run.kind == StoredRunKind::Reference;
     let mut series = Vec::new();
     if let Some(reference) = &report.reference_result {
         series.push(BoxSeries::of_run("reference", reference));
@@ -347,7 +348,7 @@ pub async fn run_page(
     let page = RunPage {
         chrome: Chrome::from(&user),
         id,
-        kind: kind_label(&report.run.kind),
+        kind: kind_label(report.run.kind),
         robot: report.run.robot.clone(),
         frame_id: report.run.frame_version_id,
         state: report.run.state.as_str(),

@@ -341,7 +341,7 @@ pub async fn detail(
             .iter()
             .map(|r| RunLine {
                 id: r.run_id,
-                kind: r.kind.clone(),
+                kind: r.kind.as_str().to_owned(),
                 at: r.created_at.date_time().to_string(),
                 status: r.status.map_or("created", RunState::as_str).to_owned(),
                 rp_all: mm_or_dash(r.rp_all_mm),
