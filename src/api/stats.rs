@@ -1,9 +1,9 @@
 //! The supervisor's figures as JSON: `/stats/times` is what `/times` shows and
 //! `/stats/drift` what `/drift` shows, from the same `review` functions with the same filter.
 
+use crate::kinds::Timestamp;
 use axum::Json;
 use axum::extract::State;
-use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
 
@@ -69,7 +69,7 @@ pub async fn drift(
     _caller: Supervisor,
 ) -> ApiResult<Json<DriftReport>> {
     let t = &state.settings.thresholds;
-    let frames = reports::drift(&state.store, t, Utc::now())
+    let frames = reports::drift(&state.store, t, Timestamp::now())
         .await?
         .into_iter()
         .map(|drift| FrameDriftView {
