@@ -7,6 +7,7 @@ pub mod charts;
 pub mod cli;
 pub mod config;
 pub mod contract;
+pub mod failure;
 pub mod fleet;
 pub mod gateway;
 pub mod iso9283;

@@ -1,7 +1,9 @@
 //! Who calls the API. A machine sends `Authorization: Bearer <token>` (created by an admin,
 //! stored hashed); the UI's own calls send the browser's session cookie, and for anything but
 //! GET also the session's CSRF token in `X-CSRF-Token`, so another site cannot post with the
-//! cookie. Handlers take [`Reader`], [`Writer`], [`Supervisor`] or [`Admin`], so no route forgets the check.
+//! cookie. Handlers take [`Reader`], [`Writer`], [`Supervisor`] or [`Admin`], so no route forgets the
+//! check; the login lookup, the CSRF comparison and the role check are the gateway's, shared
+//! with the pages.
 
 use axum::extract::FromRequestParts;
 use axum::http::request::Parts;
@@ -10,11 +12,10 @@ use axum_extra::extract::cookie::CookieJar;
 
 use super::error::ApiError;
 use crate::auth::token_hash;
-use crate::gateway::{CurrentUser, LOGIN_COOKIE};
+use crate::gateway::{
+    AccessError, AppState, CSRF_HEADER, CurrentUser, LOGIN_COOKIE, check_csrf, require_role,
+};
 use crate::kinds::{Role, TokenScope};
-use crate::gateway::AppState;
-
-const CSRF_HEADER: &str = "x-csrf-token";
 
 /// The caller: the user on whose behalf captures and accepts are recorded (a token acts for
 /// the admin who created it) and what the credential allows.
@@ -52,12 +53,12 @@ impl FromRequestParts<AppState> for Caller {
             return Ok(caller.clone());
         }
         if parts.headers.contains_key(header::AUTHORIZATION) {
-            let token = bearer(&parts.headers).ok_or_else(ApiError::unauthorized)?;
+            let token = bearer(&parts.headers).ok_or(AccessError::SignInNeeded)?;
             let owner = state
                 .store
                 .api_token_owner(&token_hash(token))
                 .await?
-                .ok_or_else(ApiError::unauthorized)?;
+                .ok_or(AccessError::SignInNeeded)?;
             return Ok(Caller {
                 user_id: owner.user_id,
                 name: format!("token {}", owner.token_name),
@@ -65,27 +66,14 @@ impl FromRequestParts<AppState> for Caller {
                 role: owner.role,
             });
         }
-        if CookieJar::from_headers(&parts.headers)
-            .get(LOGIN_COOKIE)
-            .is_none()
-        {
-            return Err(ApiError::unauthorized());
-        }
-        let user = CurrentUser::from_request_parts(parts, state)
-            .await
-            .map_err(|_| ApiError::unauthorized())?;
+        let user = CurrentUser::of_login(&parts.headers, state).await?;
         if !matches!(parts.method, Method::GET | Method::HEAD) {
             let given = parts
                 .headers
                 .get(CSRF_HEADER)
                 .and_then(|v| v.to_str().ok())
                 .unwrap_or_default();
-            // Comparing digests keeps the comparison time independent of the secret.
-            if token_hash(given) != token_hash(&user.csrf_token) {
-                return Err(ApiError::forbidden(
-                    "a signed-in browser must send its CSRF token in X-CSRF-Token",
-                ));
-            }
+            check_csrf(given, &user.csrf_token)?;
         }
         Ok(Caller {
             user_id: user.id,
@@ -108,17 +96,6 @@ pub struct Admin;
 /// A supervisor or admin signed in, or a token: the supervisor's figures.
 pub struct Supervisor;
 
-/// Refuses a caller whose role is below `needed`.
-fn require_role(caller: &Caller, needed: Role) -> Result<(), ApiError> {
-    if caller.role < needed {
-        return Err(ApiError::forbidden(format!(
-            "this needs the {needed} role; {} is {}",
-            caller.name, caller.role
-        )));
-    }
-    Ok(())
-}
-
 impl FromRequestParts<AppState> for Reader {
     type Rejection = ApiError;
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
@@ -131,9 +108,7 @@ impl FromRequestParts<AppState> for Writer {
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
         let caller = Caller::from_request_parts(parts, state).await?;
         if caller.scope < TokenScope::Write {
-            return Err(ApiError::forbidden(
-                "this token has the read scope; this route needs a write token",
-            ));
+            return Err(AccessError::ReadScope.into());
         }
         Ok(Writer(caller))
     }
@@ -143,7 +118,7 @@ impl FromRequestParts<AppState> for Admin {
     type Rejection = ApiError;
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
         let Writer(caller) = Writer::from_request_parts(parts, state).await?;
-        require_role(&caller, Role::Admin)?;
+        require_role(&caller.name, caller.role, Role::Admin)?;
         Ok(Admin)
     }
 }
@@ -152,7 +127,7 @@ impl FromRequestParts<AppState> for Supervisor {
     type Rejection = ApiError;
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
         let Reader(caller) = Reader::from_request_parts(parts, state).await?;
-        require_role(&caller, Role::Supervisor)?;
+        require_role(&caller.name, caller.role, Role::Supervisor)?;
         Ok(Supervisor)
     }
 }

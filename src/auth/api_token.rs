@@ -1,6 +1,7 @@
 //! Issuing API tokens, for the admin page and `uframe admin create-token` alike: a long random
 //! value shown once, stored only as its SHA-256.
 
+use crate::failure::{Failure, FailureKind};
 use crate::store::{Store, StoreError};
 
 use super::{TokenScope, random_token, token_hash};
@@ -14,6 +15,15 @@ pub enum TokenError {
     BadName,
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+impl Failure for TokenError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            TokenError::BadName => (FailureKind::BadRequest, "bad_token_name"),
+            TokenError::Store(store) => store.failure(),
+        }
+    }
 }
 
 /// A new token: its id and the secret value, which nobody can read again.

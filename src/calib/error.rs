@@ -109,3 +109,10 @@ impl CalibError {
         }
     }
 }
+
+/// Invalid geometry or numbers: the caller can fix the input.
+impl crate::failure::Failure for CalibError {
+    fn failure(&self) -> (crate::failure::FailureKind, &'static str) {
+        (crate::failure::FailureKind::Unprocessable, self.code())
+    }
+}

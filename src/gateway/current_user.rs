@@ -1,20 +1,25 @@
-//! The signed-in user, from the session cookie, and forms that carry the session's CSRF token.
+//! The signed-in user, from the login cookie; the role a page needs; forms that carry the
+//! login's CSRF token.
+
+use std::marker::PhantomData;
 
 use axum::Form;
 use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::HeaderMap;
 use axum::http::request::Parts;
 use axum_extra::extract::cookie::CookieJar;
 use serde::de::DeserializeOwned;
 
+use super::access::{AccessError, NeedsRole, Operator, check_csrf, require_role};
+use super::{AppState, WebError};
 use crate::auth::token_hash;
 use crate::kinds::Role;
-use super::{AppState, WebError};
 
-/// The cookie that holds the session token (HttpOnly, SameSite=Strict).
+/// The cookie that holds the login token (HttpOnly, SameSite=Strict).
 pub const LOGIN_COOKIE: &str = "uframe_session";
 
 /// The header through which JavaScript `fetch` calls send the CSRF token.
-const CSRF_HEADER: &str = "x-csrf-token";
+pub const CSRF_HEADER: &str = "x-csrf-token";
 
 /// The user behind the request; extracting it fails with "please sign in" otherwise.
 #[derive(Clone, Debug)]
@@ -27,16 +32,26 @@ pub struct CurrentUser {
 }
 
 impl CurrentUser {
-    /// Refuses unless the user has at least `role`.
-    pub fn require(&self, role: Role) -> Result<(), WebError> {
-        if self.role >= role {
-            Ok(())
-        } else {
-            Err(WebError::Forbidden(format!(
-                "this needs the {role} role; {} is signed in as {}",
-                self.name, self.role
-            )))
-        }
+    /// The user of the login cookie in `headers`: the one lookup the pages and the API share.
+    pub async fn of_login(headers: &HeaderMap, state: &AppState) -> Result<Self, AccessError> {
+        let jar = CookieJar::from_headers(headers);
+        let token = jar.get(LOGIN_COOKIE).ok_or(AccessError::SignInNeeded)?;
+        let login = state
+            .store
+            .login(&token_hash(token.value()))
+            .await?
+            .ok_or(AccessError::SignInNeeded)?;
+        Ok(CurrentUser {
+            id: login.user_id,
+            name: login.user_name,
+            role: login.role,
+            csrf_token: login.csrf_token,
+        })
+    }
+
+    /// Refuses unless the user has at least `R`'s role.
+    fn require<R: NeedsRole>(&self) -> Result<(), AccessError> {
+        require_role(&self.name, self.role, R::ROLE)
     }
 }
 
@@ -44,18 +59,25 @@ impl FromRequestParts<AppState> for CurrentUser {
     type Rejection = WebError;
 
     async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, WebError> {
-        let jar = CookieJar::from_headers(&parts.headers);
-        let token = jar.get(LOGIN_COOKIE).ok_or(WebError::SignInNeeded)?;
-        let session = state
-            .store
-            .login(&token_hash(token.value()))
-            .await?
-            .ok_or(WebError::SignInNeeded)?;
-        Ok(CurrentUser {
-            id: session.user_id,
-            name: session.user_name,
-            role: session.role,
-            csrf_token: session.csrf_token,
+        Ok(CurrentUser::of_login(&parts.headers, state).await?)
+    }
+}
+
+/// A signed-in user with at least `R`'s role; anyone else is told which role the page needs.
+pub struct SignedIn<R: NeedsRole> {
+    pub user: CurrentUser,
+    role: PhantomData<R>,
+}
+
+impl<R: NeedsRole> FromRequestParts<AppState> for SignedIn<R> {
+    type Rejection = WebError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, WebError> {
+        let user = CurrentUser::of_login(&parts.headers, state).await?;
+        user.require::<R>()?;
+        Ok(SignedIn {
+            user,
+            role: PhantomData,
         })
     }
 }
@@ -65,23 +87,25 @@ pub trait HasCsrf {
     fn csrf(&self) -> &str;
 }
 
-/// A state-changing form post by a signed-in user, whose CSRF token (form field, or the
-/// `x-csrf-token` header for fetch calls) matched the session's. Handlers that change state
-/// take this instead of a bare `Form`, so the check cannot be forgotten.
-pub struct CsrfForm<T> {
+/// A state-changing form post by a signed-in user with at least `R`'s role, whose CSRF token
+/// (form field, or the `x-csrf-token` header for fetch calls) matched the login's. Handlers
+/// that change state take this instead of a bare `Form`, so the checks cannot be forgotten.
+pub struct CsrfForm<T, R: NeedsRole = Operator> {
     pub user: CurrentUser,
     pub form: T,
+    role: PhantomData<R>,
 }
 
-impl<T> FromRequest<AppState> for CsrfForm<T>
+impl<T, R> FromRequest<AppState> for CsrfForm<T, R>
 where
     T: DeserializeOwned + HasCsrf + Send,
+    R: NeedsRole,
 {
     type Rejection = WebError;
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, WebError> {
-        let (mut parts, body) = req.into_parts();
-        let user = CurrentUser::from_request_parts(&mut parts, state).await?;
+        let (parts, body) = req.into_parts();
+        let user = CurrentUser::of_login(&parts.headers, state).await?;
         let header = parts
             .headers
             .get(CSRF_HEADER)
@@ -90,17 +114,14 @@ where
         let Form(form) = Form::<T>::from_request(Request::from_parts(parts, body), state)
             .await
             .map_err(|e| {
-                WebError::BadRequest(format!("the form is not valid: {}", e.body_text()))
+                WebError::bad_request(format!("the form is not valid: {}", e.body_text()))
             })?;
-        let given = header.as_deref().unwrap_or(form.csrf());
-        // Comparing digests keeps the comparison time independent of the secret.
-        if token_hash(given) != token_hash(&user.csrf_token) {
-            return Err(WebError::Forbidden(
-                "this form has expired (its security token does not match your session): \
-                 reload the page and try again"
-                    .into(),
-            ));
-        }
-        Ok(CsrfForm { user, form })
+        check_csrf(header.as_deref().unwrap_or(form.csrf()), &user.csrf_token)?;
+        user.require::<R>()?;
+        Ok(CsrfForm {
+            user,
+            form,
+            role: PhantomData,
+        })
     }
 }

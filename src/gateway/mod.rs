@@ -1,11 +1,15 @@
 //! What every request passes through before a page or an API handler, shared by `web` and
-//! `api` (which never import each other): the state, who is calling, and the map from domain
-//! errors to HTTP.
+//! `api` (which never import each other): the state, who is calling and what they may do, and
+//! the map from domain errors to HTTP.
 
+mod access;
 mod current_user;
+mod error;
 mod page_error;
 mod state;
 
-pub use current_user::{CsrfForm, CurrentUser, HasCsrf, LOGIN_COOKIE};
+pub use access::{AccessError, Admin, NeedsRole, Operator, Supervisor, check_csrf, require_role};
+pub use current_user::{CSRF_HEADER, CsrfForm, CurrentUser, HasCsrf, LOGIN_COOKIE, SignedIn};
+pub use error::{log_refusal, status_of};
 pub use page_error::{WebError, WebResult};
 pub use state::AppState;

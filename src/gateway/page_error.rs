@@ -1,118 +1,76 @@
-//! The one error type of the web layer. Every failure maps to a status and an operator-readable
+//! The one error type of the pages. Every failure is a page with the status and the stable
+//! code the API gives the same error (see [`super::status_of`]) and an operator-readable
 //! reason: bad input is always a 4xx with the reason on the page, never a 500 or a panic.
 
 use askama::Template;
 use axum::http::StatusCode;
 use axum::response::{Html, IntoResponse, Redirect, Response};
 
-use crate::robot::RobotError;
-use crate::session::SessionError;
-use crate::store::StoreError;
+use super::error::{log_refusal, status_of};
+use crate::failure::{Failure, FailureKind};
 
 #[derive(Debug, thiserror::Error)]
-pub enum WebError {
-    /// No valid session cookie: the browser goes to the login page.
-    #[error("please sign in")]
-    SignInNeeded,
-    #[error("{0}")]
-    Forbidden(String),
-    #[error("{0}")]
-    BadRequest(String),
-    #[error("{0}")]
-    NotFound(String),
-    #[error("{0}")]
-    Conflict(String),
-    #[error("{0}")]
-    Unprocessable(String),
-    #[error("{0}")]
-    TooManyRequests(String),
-    #[error("{0}")]
-    Unavailable(String),
-    /// A fault of the server; the detail goes to the log, the page says only that it failed.
-    #[error("internal error: {0}")]
-    Internal(String),
+#[error("{detail}")]
+pub struct WebError {
+    kind: FailureKind,
+    code: &'static str,
+    /// What the operator reads; for an internal error, what the log gets instead.
+    detail: String,
 }
 
 impl WebError {
-    pub fn status(&self) -> StatusCode {
-        match self {
-            WebError::SignInNeeded => StatusCode::UNAUTHORIZED,
-            WebError::Forbidden(_) => StatusCode::FORBIDDEN,
-            WebError::BadRequest(_) => StatusCode::BAD_REQUEST,
-            WebError::NotFound(_) => StatusCode::NOT_FOUND,
-            WebError::Conflict(_) => StatusCode::CONFLICT,
-            WebError::Unprocessable(_) => StatusCode::UNPROCESSABLE_ENTITY,
-            WebError::TooManyRequests(_) => StatusCode::TOO_MANY_REQUESTS,
-            WebError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
-            WebError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+    fn of_kind(kind: FailureKind, detail: impl Into<String>) -> Self {
+        Self {
+            kind,
+            code: kind.code(),
+            detail: detail.into(),
         }
+    }
+
+    /// A form or query field that does not parse.
+    pub fn bad_request(detail: impl Into<String>) -> Self {
+        Self::of_kind(FailureKind::BadRequest, detail)
+    }
+
+    pub fn not_found(detail: impl Into<String>) -> Self {
+        Self::of_kind(FailureKind::NotFound, detail)
+    }
+
+    /// A fault of the server; the detail goes to the log, the page says only that it failed.
+    pub fn internal(detail: impl std::fmt::Display) -> Self {
+        Self::of_kind(FailureKind::Internal, detail.to_string())
+    }
+
+    pub fn status(&self) -> StatusCode {
+        status_of(self.kind)
     }
 
     /// What the operator reads.
     pub fn reason(&self) -> String {
-        match self {
-            WebError::Internal(_) => {
-                "Something went wrong on the server; the log has the details. Your captures \
-                 are saved: reload the page to go on."
-                    .into()
-            }
-            other => other.to_string(),
+        match self.kind {
+            FailureKind::Internal => "Something went wrong on the server; the log has the \
+                                      details. Your captures are saved: reload the page to go on."
+                .into(),
+            _ => self.detail.clone(),
         }
     }
 }
 
-impl From<StoreError> for WebError {
-    fn from(e: StoreError) -> Self {
-        match e {
-            StoreError::Conflict(message) => WebError::Conflict(message),
-            other => WebError::Internal(other.to_string()),
+/// Every domain error, with the kind and code it says it has.
+impl<E: Failure> From<E> for WebError {
+    fn from(e: E) -> Self {
+        let (kind, code) = e.failure();
+        Self {
+            kind,
+            code,
+            detail: e.to_string(),
         }
     }
 }
 
 impl From<askama::Error> for WebError {
     fn from(e: askama::Error) -> Self {
-        WebError::Internal(format!("template: {e}"))
-    }
-}
-
-impl From<RobotError> for WebError {
-    fn from(e: RobotError) -> Self {
-        let message = e.to_string();
-        match e {
-            RobotError::NotConnected { .. } | RobotError::Timeout { .. } => {
-                WebError::Unavailable(message)
-            }
-            RobotError::Invalid { .. } => WebError::BadRequest(message),
-            RobotError::Moving { .. }
-            | RobotError::Unsupported { .. }
-            | RobotError::ProbeOutOfRange { .. } => WebError::Conflict(message),
-        }
-    }
-}
-
-impl From<SessionError> for WebError {
-    fn from(e: SessionError) -> Self {
-        use SessionError as E;
-        let message = e.to_string();
-        match e {
-            E::Store(store) => store.into(),
-            E::Robot(robot) => robot.into(),
-            E::NotFound(_) => WebError::NotFound(message),
-            E::UnknownRobot(_)
-            | E::UnknownStation(_)
-            | E::UnknownLayout(_)
-            | E::UnknownMarker { .. }
-            | E::BadFrameName(_)
-            | E::BadCoordinates(_) => WebError::BadRequest(message),
-            E::Calib(_) => WebError::Unprocessable(message),
-            E::WrongStep { .. }
-            | E::Closed(_)
-            | E::Incomplete { .. }
-            | E::NeedsPrediction
-            | E::CannotMove(_)
-            | E::NotSimulated(_) => WebError::Conflict(message),
-        }
+        WebError::internal(format!("template: {e}"))
     }
 }
 
@@ -121,20 +79,21 @@ impl From<SessionError> for WebError {
 struct ErrorPage {
     title: &'static str,
     reason: String,
+    code: &'static str,
 }
 
 impl IntoResponse for WebError {
     fn into_response(self) -> Response {
-        if matches!(self, WebError::SignInNeeded) {
+        // No valid login cookie: the browser goes to the login page.
+        if self.kind == FailureKind::Unauthorized {
             return Redirect::to("/login").into_response();
         }
         let status = self.status();
-        if let WebError::Internal(detail) = &self {
-            tracing::error!(%detail, "request failed");
-        }
+        log_refusal(status, self.code, &self.detail);
         let page = ErrorPage {
             title: status.canonical_reason().unwrap_or("Error"),
             reason: self.reason(),
+            code: self.code,
         };
         match page.render() {
             Ok(html) => (status, Html(html)).into_response(),

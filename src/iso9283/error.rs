@@ -1,6 +1,7 @@
 //! Why a run could not start, stopped, or could not be evaluated; in operator language.
 
 use crate::calib::CalibError;
+use crate::failure::{Failure, FailureKind};
 use crate::robot::RobotError;
 
 use super::SinkError;
@@ -35,5 +36,21 @@ pub enum VerifyError {
 impl VerifyError {
     pub(crate) fn calib(e: CalibError) -> Self {
         VerifyError::Calib(Box::new(e))
+    }
+}
+
+/// What a robot cannot do and a spec that is not valid are the caller's (422), as is a resume
+/// whose samples do not fit (409); a run that fails while teaching or storing is the server's.
+impl Failure for VerifyError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            VerifyError::InvalidSpec { .. } => (FailureKind::Unprocessable, "invalid_input"),
+            VerifyError::Unable { .. } => (FailureKind::Unprocessable, "robot_unable"),
+            VerifyError::Resume { .. } => (FailureKind::Conflict, "resume_mismatch"),
+            VerifyError::Robot(robot) => robot.failure(),
+            VerifyError::Teach { .. } | VerifyError::Calib(_) | VerifyError::Sink(_) => {
+                (FailureKind::Internal, "internal")
+            }
+        }
     }
 }

@@ -34,6 +34,7 @@ pub use times::{
     MethodKey, MethodTimes, OperatorTimes, TimesReport, WeekTimes, times, times_report,
 };
 
+use crate::failure::{Failure, FailureKind};
 use crate::store::StoreError;
 pub use crate::store::{Cursor, HistoryFilter};
 
@@ -46,6 +47,16 @@ pub enum ReviewError {
     SessionNotFound(i64),
     #[error("frame version {0} does not exist")]
     FrameNotFound(i64),
+}
+
+impl Failure for ReviewError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            ReviewError::Store(store) => store.failure(),
+            ReviewError::SessionNotFound(_) => (FailureKind::NotFound, "session_not_found"),
+            ReviewError::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
+        }
+    }
 }
 
 pub type ReviewResult<T> = Result<T, ReviewError>;

@@ -14,6 +14,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 use tokio::sync::watch;
 
+use crate::failure::{Failure, FailureKind};
+
 /// What a backend can do; the UI and the API offer only what is possible.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Capabilities {
@@ -160,6 +162,21 @@ pub enum RobotError {
     Invalid { robot: String, message: String },
     #[error("robot {robot} did not answer in time: {what}")]
     Timeout { robot: String, what: String },
+}
+
+/// A robot out of reach is a 503 worth a retry; one that moves or cannot do an action is a
+/// state conflict.
+impl Failure for RobotError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            RobotError::NotConnected { .. } => (FailureKind::Unavailable, "robot_not_connected"),
+            RobotError::Timeout { .. } => (FailureKind::Unavailable, "robot_timeout"),
+            RobotError::Invalid { .. } => (FailureKind::BadRequest, "robot_invalid"),
+            RobotError::Moving { .. } => (FailureKind::Conflict, "robot_moving"),
+            RobotError::Unsupported { .. } => (FailureKind::Conflict, "robot_unsupported"),
+            RobotError::ProbeOutOfRange { .. } => (FailureKind::Conflict, "probe_out_of_range"),
+        }
+    }
 }
 
 /// A robot as uframe uses it. Object safe: the server keeps `Arc<dyn RobotBackend>`.

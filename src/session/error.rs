@@ -1,4 +1,5 @@
 use crate::calib::CalibError;
+use crate::failure::{Failure, FailureKind};
 use crate::robot::RobotError;
 use crate::store::StoreError;
 
@@ -45,4 +46,34 @@ pub enum SessionError {
     Calib(#[from] CalibError),
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+/// Unknown names and invalid values are 422 as the API documents them (the request is well
+/// formed JSON or a well formed form, its content is not valid); the state of the session or
+/// the robot refusing an action is a 409.
+impl Failure for SessionError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        use SessionError as E;
+        match self {
+            E::Store(store) => store.failure(),
+            E::Robot(robot) => robot.failure(),
+            E::Calib(calib) => calib.failure(),
+            E::NotFound(_) => (FailureKind::NotFound, "session_not_found"),
+            // The simulator's extra actions (its guide) do not exist for a real robot: as for a
+            // route that is not there, 404, which the API has always answered. A 409 would tell
+            // a client to retry once the state changes, and it never will.
+            E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
+            E::UnknownRobot(_) => (FailureKind::Unprocessable, "unknown_robot"),
+            E::UnknownStation(_) => (FailureKind::Unprocessable, "unknown_station"),
+            E::UnknownLayout(_) => (FailureKind::Unprocessable, "unknown_layout"),
+            E::UnknownMarker { .. } => (FailureKind::Unprocessable, "unknown_marker"),
+            E::BadFrameName(_) => (FailureKind::Unprocessable, "bad_frame_name"),
+            E::BadCoordinates(_) => (FailureKind::Unprocessable, "not_finite"),
+            E::WrongStep { .. } => (FailureKind::Conflict, "wrong_step"),
+            E::Closed(_) => (FailureKind::Conflict, "session_closed"),
+            E::Incomplete { .. } => (FailureKind::Conflict, "incomplete"),
+            E::NeedsPrediction => (FailureKind::Conflict, "needs_prediction"),
+            E::CannotMove(_) => (FailureKind::Conflict, "cannot_move"),
+        }
+    }
 }

@@ -24,6 +24,8 @@ use std::time::Duration;
 use chrono::{DateTime, SecondsFormat, Utc};
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 
+use crate::failure::{Failure, FailureKind};
+
 pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use logins::Login;
@@ -51,6 +53,18 @@ pub enum StoreError {
     Corrupt(String),
     #[error("{0}")]
     Conflict(String),
+}
+
+/// A uniqueness conflict is the caller's (409); anything else is a fault of the server.
+impl Failure for StoreError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            StoreError::Conflict(_) => (FailureKind::Conflict, "conflict"),
+            StoreError::Sql(_) | StoreError::Migrate(_) | StoreError::Corrupt(_) => {
+                (FailureKind::Internal, "internal")
+            }
+        }
+    }
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;

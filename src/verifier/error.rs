@@ -1,8 +1,9 @@
 //! Why a verification action was refused, in words an operator can act on.
 
+use crate::failure::{Failure, FailureKind};
+use crate::iso9283::VerifyError;
 use crate::robot::RobotError;
 use crate::store::StoreError;
-use crate::iso9283::VerifyError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum VerificationError {
@@ -43,4 +44,28 @@ pub enum VerificationError {
     Robot(#[from] RobotError),
     #[error(transparent)]
     Store(#[from] StoreError),
+}
+
+/// A run that does not fit (no frame, no markers known, cycles out of range, an unknown
+/// robot) is a 422 the operator can act on, as the API documents; a run in another state or
+/// a robot already busy is a 409.
+impl Failure for VerificationError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        use VerificationError as E;
+        match self {
+            E::Store(store) => store.failure(),
+            E::Robot(robot) => robot.failure(),
+            E::Verify(verify) => verify.failure(),
+            E::NotFound(_) => (FailureKind::NotFound, "verification_not_found"),
+            E::NoSuchFrame(_) => (FailureKind::NotFound, "frame_not_found"),
+            // As for a calibration session: the simulator's guide does not exist here.
+            E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
+            E::UnknownRobot(_) => (FailureKind::Unprocessable, "unknown_robot"),
+            E::NoFrame(_) => (FailureKind::Unprocessable, "no_frame"),
+            E::NoLayout(_) => (FailureKind::Unprocessable, "no_layout"),
+            E::BadInput(_) => (FailureKind::Unprocessable, "invalid_input"),
+            E::WrongState { .. } => (FailureKind::Conflict, "wrong_state"),
+            E::RobotBusy { .. } => (FailureKind::Conflict, "robot_busy"),
+        }
+    }
 }

@@ -8,10 +8,10 @@ use serde::Deserialize;
 
 use super::pages::Chrome;
 use super::wizard::ActionForm;
-use crate::gateway::{AppState, WebError, WebResult};
-use crate::auth::{TokenError, issue_api_token};
-use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::kinds::{Role, TokenScope};
+use crate::auth::issue_api_token;
+use crate::gateway::{Admin, CsrfForm, CurrentUser, HasCsrf, SignedIn};
+use crate::gateway::{AppState, WebResult};
+use crate::kinds::TokenScope;
 use crate::store::ApiToken;
 
 #[derive(Template)]
@@ -52,22 +52,18 @@ async fn render(
     ))
 }
 
-pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
-    user.require(Role::Admin)?;
+pub async fn page(
+    State(state): State<AppState>,
+    SignedIn { user, .. }: SignedIn<Admin>,
+) -> WebResult<Html<String>> {
     render(&state, &user, None).await
 }
 
 pub async fn create(
     State(state): State<AppState>,
-    CsrfForm { user, form }: CsrfForm<CreateForm>,
+    CsrfForm { user, form, .. }: CsrfForm<CreateForm, Admin>,
 ) -> WebResult<Html<String>> {
-    user.require(Role::Admin)?;
-    let issued = issue_api_token(&state.store, &form.name, form.scope, user.id)
-        .await
-        .map_err(|e| match e {
-            TokenError::BadName => WebError::BadRequest(e.to_string()),
-            TokenError::Store(store) => store.into(),
-        })?;
+    let issued = issue_api_token(&state.store, &form.name, form.scope, user.id).await?;
     render(
         &state,
         &user,
@@ -79,9 +75,8 @@ pub async fn create(
 pub async fn revoke(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, .. }: CsrfForm<ActionForm>,
+    CsrfForm { .. }: CsrfForm<ActionForm, Admin>,
 ) -> WebResult<Redirect> {
-    user.require(Role::Admin)?;
     state.store.revoke_api_token(id).await?;
     Ok(Redirect::to("/admin/tokens"))
 }

@@ -10,7 +10,7 @@ use serde::Deserialize;
 
 use super::pages::{Chrome, mm};
 use crate::gateway::{AppState, WebError, WebResult};
-use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf, Supervisor, require_role};
 use crate::kinds::Role;
 use crate::layouts::{self, Layout};
 
@@ -57,7 +57,7 @@ async fn render(
     Ok(LayoutsPage {
         chrome: Chrome::from(user),
         layouts: state.sessions().layouts().await?,
-        can_define: user.require(Role::Supervisor).is_ok(),
+        can_define: require_role(&user.name, user.role, Role::Supervisor).is_ok(),
         error,
         form,
     }
@@ -65,7 +65,6 @@ async fn render(
 }
 
 pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
-    user.require(Role::Operator)?;
     Ok(Html(
         render(&state, &user, None, LayoutForm::default()).await?,
     ))
@@ -74,9 +73,8 @@ pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult
 /// Defines a layout; a refused one comes back on the page with the reason and the typed text.
 pub async fn create(
     State(state): State<AppState>,
-    CsrfForm { user, form }: CsrfForm<LayoutForm>,
+    CsrfForm { user, form, .. }: CsrfForm<LayoutForm, Supervisor>,
 ) -> WebResult<Response> {
-    user.require(Role::Supervisor)?;
     let min_separation = crate::calib::Limits::default().min_separation_mm;
     let parsed =
         layouts::parse_custom(&form.name, &form.description, &form.markers, min_separation);

@@ -78,5 +78,5 @@ pub fn routes() -> Router<AppState> {
         .merge(supervisor::routes())
         .merge(live)
         .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
-        .fallback(|| async { WebError::NotFound("there is no such page".into()) })
+        .fallback(|| async { WebError::not_found("there is no such page") })
 }

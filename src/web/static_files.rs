@@ -34,7 +34,7 @@ pub async fn serve(Path(file): Path<String>) -> Result<impl IntoResponse, WebErr
     let (_, mime, body) = ASSETS
         .iter()
         .find(|(name, _, _)| *name == file)
-        .ok_or_else(|| WebError::NotFound(format!("no static file {file}")))?;
+        .ok_or_else(|| WebError::not_found(format!("no static file {file}")))?;
     Ok((
         [
             (header::CONTENT_TYPE, *mime),

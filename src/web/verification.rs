@@ -21,11 +21,11 @@ use tokio_stream::wrappers::WatchStream;
 
 use super::pages::{Chrome, duration, mm};
 use super::wizard::ActionForm;
+use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
+use crate::iso9283::ISO_CYCLES;
 use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
-use crate::iso9283::{ISO_CYCLES, VerifyError};
 
 /// Progress needs no more than ten updates a second on a tablet.
 const LIVE_INTERVAL: Duration = Duration::from_millis(100);
@@ -45,29 +45,6 @@ pub fn pages() -> Router<AppState> {
 
 pub fn live() -> Router<AppState> {
     Router::new().route("/verifications/{id}/live", get(live_events))
-}
-
-impl From<VerificationError> for WebError {
-    fn from(e: VerificationError) -> Self {
-        use VerificationError as E;
-        let message = e.to_string();
-        match e {
-            E::NotFound(_) | E::NoSuchFrame(_) => WebError::NotFound(message),
-            E::UnknownRobot(_) | E::BadInput(_) => WebError::BadRequest(message),
-            E::NoFrame(_)
-            | E::NoLayout(_)
-            | E::WrongState { .. }
-            | E::RobotBusy { .. }
-            | E::NotSimulated(_) => WebError::Conflict(message),
-            E::Verify(VerifyError::InvalidSpec { .. }) => WebError::BadRequest(message),
-            E::Verify(VerifyError::Robot(robot)) | E::Robot(robot) => robot.into(),
-            E::Verify(VerifyError::Unable { .. } | VerifyError::Resume { .. }) => {
-                WebError::Conflict(message)
-            }
-            E::Verify(_) => WebError::Unprocessable(message),
-            E::Store(store) => store.into(),
-        }
-    }
 }
 
 /// One run in a list.
@@ -191,7 +168,7 @@ impl HasCsrf for StartForm {
 pub async fn start_frame_run(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, form }: CsrfForm<StartForm>,
+    CsrfForm { user, form, .. }: CsrfForm<StartForm>,
 ) -> WebResult<Redirect> {
     let run = state
         .verifier
@@ -221,7 +198,7 @@ impl HasCsrf for HoldoutForm {
 pub async fn holdout(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, form }: CsrfForm<HoldoutForm>,
+    CsrfForm { user, form, .. }: CsrfForm<HoldoutForm>,
 ) -> WebResult<Redirect> {
     let outcome = state
         .verifier
@@ -303,7 +280,7 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
     };
     let svg = plot
         .svg()
-        .map_err(|e| WebError::Internal(format!("box plot: {e}")))?;
+        .map_err(|e| WebError::internal(format!("box plot: {e}")))?;
     let verdict = report.verdict(&state.settings.thresholds);
     Ok(Some(Figures {
         rp_all: mm(result.rp_all_mm),
@@ -381,7 +358,7 @@ pub async fn control(
         "cancel" => verifier.cancel(user.id, id).await?,
         "discard" => verifier.discard(user.id, id).await?,
         other => {
-            return Err(WebError::NotFound(format!(
+            return Err(WebError::not_found(format!(
                 "a run cannot be told to {other:?}; it can be paused, resumed, cancelled or \
                  discarded"
             )));
@@ -477,7 +454,7 @@ impl HasCsrf for ReferenceForm {
 pub async fn start_reference_run(
     State(state): State<AppState>,
     Path(name): Path<String>,
-    CsrfForm { user, form }: CsrfForm<ReferenceForm>,
+    CsrfForm { user, form, .. }: CsrfForm<ReferenceForm>,
 ) -> WebResult<Redirect> {
     let run = state
         .verifier

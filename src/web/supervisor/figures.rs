@@ -6,16 +6,16 @@ use axum::response::Html;
 use chrono::Utc;
 
 use super::super::pages::{Chrome, duration, mm};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::history::FilterView;
-use super::{mm_or_dash, query, supervisor, when};
-use crate::gateway::CurrentUser;
+use super::{mm_or_dash, query, when};
 use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, HistoryFilter, Summary};
 
 /// A chart that cannot be drawn from stored figures is a server fault.
 fn chart_failed(e: ChartError) -> WebError {
-    WebError::Internal(e.to_string())
+    WebError::internal(e.to_string())
 }
 
 /// `m:ss ± m:ss (n = 4)`.
@@ -45,10 +45,9 @@ struct TimesPage {
 
 pub async fn times(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
     RawQuery(raw): RawQuery,
 ) -> WebResult<Html<String>> {
-    supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
     let report = reports::times(&state.store, &filter).await?;
     let chart = (!report.by_method.is_empty())
@@ -146,10 +145,9 @@ struct MethodsPage {
 
 pub async fn methods(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
     RawQuery(raw): RawQuery,
 ) -> WebResult<Html<String>> {
-    supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
     let comparison = reports::methods(&state.store, &filter).await?;
     let page = MethodsPage {
@@ -212,8 +210,10 @@ struct DriftPage {
     frames: Vec<FrameBlock>,
 }
 
-pub async fn drift(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
-    supervisor(&user)?;
+pub async fn drift(
+    State(state): State<AppState>,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
+) -> WebResult<Html<String>> {
     let t = &state.settings.thresholds;
     let report = reports::drift(&state.store, t, Utc::now()).await?;
     let mut frames = Vec::with_capacity(report.len());

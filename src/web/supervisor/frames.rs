@@ -7,10 +7,10 @@ use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::pages::Chrome;
-use crate::gateway::{AppState, WebError, WebResult};
-use super::{supervisor, when};
-use crate::gateway::CurrentUser;
+use super::when;
 use crate::calib::{Formats, Vendor};
+use crate::gateway::{AppState, WebError, WebResult};
+use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, FrameFileKind, ReviewError};
 use crate::store::FrameVersion;
 
@@ -51,10 +51,9 @@ async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
 
 pub async fn page(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
     Path(id): Path<i64>,
 ) -> WebResult<Html<String>> {
-    supervisor(&user)?;
     let f = frame_version(&state, id).await?;
     let frame = f.frame()?;
     let formats = Formats::from_frame(&frame);
@@ -116,12 +115,11 @@ pub async fn page(
 
 pub async fn download(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { .. }: SignedIn<Supervisor>,
     Path((id, file)): Path<(i64, String)>,
 ) -> WebResult<Response> {
-    supervisor(&user)?;
     let kind = FrameFileKind::from_name(&file).ok_or_else(|| {
-        WebError::NotFound(format!(
+        WebError::not_found(format!(
             "there is no download {file:?}; use one of {}",
             FrameFileKind::ALL.map(|k| k.name()).join(", ")
         ))

@@ -7,9 +7,9 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
+use super::{encode, mm_or_dash, query, when};
 use crate::gateway::{AppState, WebError, WebResult};
-use super::{encode, mm_or_dash, query, supervisor, when};
-use crate::gateway::CurrentUser;
+use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
 
 #[derive(Deserialize, Default)]
@@ -119,10 +119,9 @@ struct HistoryPage {
 
 pub async fn page(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
     RawQuery(raw): RawQuery,
 ) -> WebResult<Html<String>> {
-    supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
     let paging: PageQuery = query(raw.as_deref())?;
     let cursor = paging
@@ -130,7 +129,7 @@ pub async fn page(
         .as_deref()
         .map(|c| {
             Cursor::decode(c).ok_or_else(|| {
-                WebError::BadRequest(format!("the page position {c:?} is not valid"))
+                WebError::bad_request(format!("the page position {c:?} is not valid"))
             })
         })
         .transpose()?;
@@ -175,10 +174,9 @@ fn download(mime: &'static str, file_name: &str, body: String) -> Response {
 
 pub async fn csv(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { .. }: SignedIn<Supervisor>,
     RawQuery(raw): RawQuery,
 ) -> WebResult<Response> {
-    supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
     let entries = reports::all_history(&state.store, &filter).await?;
     Ok(download(
@@ -190,14 +188,13 @@ pub async fn csv(
 
 pub async fn json(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { .. }: SignedIn<Supervisor>,
     RawQuery(raw): RawQuery,
 ) -> WebResult<Response> {
-    supervisor(&user)?;
     let filter: HistoryFilter = query(raw.as_deref())?;
     let entries = reports::all_history(&state.store, &filter).await?;
     let body = reports::history_json(&filter, &entries)
-        .map_err(|e| WebError::Internal(format!("history JSON: {e}")))?;
+        .map_err(|e| WebError::internal(format!("history JSON: {e}")))?;
     Ok(download("application/json", "uframe-history.json", body))
 }
 
@@ -261,10 +258,9 @@ struct DetailPage {
 
 pub async fn detail(
     State(state): State<AppState>,
-    user: CurrentUser,
+    SignedIn { user, .. }: SignedIn<Supervisor>,
     Path(id): Path<i64>,
 ) -> WebResult<Html<String>> {
-    supervisor(&user)?;
     let d = reports::session_detail(&state.store, id).await?;
     let quality = d.quality.as_ref().map(|q| QualityView {
         rms: mm(q.rms_mm),

@@ -1,19 +1,17 @@
 //! The supervisor pages: history (with CSV and JSON exports), session detail, times, methods
-//! compared, drift and the frame page with its vendor downloads. Each handler checks the
-//! role, parses the query, calls `review` and renders; the figures all come from `review`.
+//! compared, drift and the frame page with its vendor downloads. Each handler takes a
+//! supervisor (`SignedIn<Supervisor>`), parses the query, calls `review` and renders; the
+//! figures all come from `review`.
 
+mod figures;
 mod frames;
 mod history;
-mod figures;
 
 use axum::Router;
 use axum::routing::get;
 use serde::de::DeserializeOwned;
 
 use crate::gateway::{AppState, WebError, WebResult};
-use crate::gateway::CurrentUser;
-use crate::kinds::Role;
-use crate::reports::ReviewError;
 
 pub fn routes() -> Router<AppState> {
     Router::new()
@@ -28,37 +26,15 @@ pub fn routes() -> Router<AppState> {
         .route("/frames/{id}/download/{file}", get(frames::download))
 }
 
-impl From<ReviewError> for WebError {
-    fn from(e: ReviewError) -> Self {
-        match e {
-            ReviewError::Store(store) => store.into(),
-            not_found @ (ReviewError::SessionNotFound(_) | ReviewError::FrameNotFound(_)) => {
-                WebError::NotFound(not_found.to_string())
-            }
-        }
-    }
-}
-
-/// Supervisors and admins only; operators are told why.
-fn supervisor(user: &CurrentUser) -> WebResult<()> {
-    user.require(Role::Supervisor).map_err(|_| {
-        WebError::Forbidden(format!(
-            "the history, statistics and frame pages are for supervisors; {} is signed in as \
-             {}. Ask a supervisor, or sign in as one.",
-            user.name, user.role
-        ))
-    })
-}
-
 /// Reads the query string; a bad value is a 400 that names it.
 fn query<T: DeserializeOwned>(raw: Option<&str>) -> WebResult<T> {
     serde_urlencoded::from_str(raw.unwrap_or(""))
-        .map_err(|e| WebError::BadRequest(format!("the filter is not valid: {e}")))
+        .map_err(|e| WebError::bad_request(format!("the filter is not valid: {e}")))
 }
 
 /// The query string of a filter (for links that keep it).
 fn encode<T: serde::Serialize>(value: &T) -> WebResult<String> {
-    serde_urlencoded::to_string(value).map_err(|e| WebError::Internal(e.to_string()))
+    serde_urlencoded::to_string(value).map_err(|e| WebError::internal(e.to_string()))
 }
 
 /// A stored timestamp as the pages show it: `2025-01-31 09:15 UTC`.

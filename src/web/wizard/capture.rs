@@ -9,8 +9,8 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, mm, step_marks};
-use crate::gateway::{AppState, WebError, WebResult};
 use super::{ActionForm, MarkerForm, at_step};
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::session::{APPROACH_HEIGHT_MM, SessionState, Step};
 
@@ -247,7 +247,7 @@ impl CaptureForm {
         let mut values = [0.0; 3];
         for ((value, text), axis) in values.iter_mut().zip(fields).zip(["X", "Y", "Z"]) {
             *value = text.trim().parse().map_err(|_| {
-                WebError::BadRequest(format!(
+                WebError::bad_request(format!(
                     "{axis} = {:?} is not a number of mm: enter all three coordinates",
                     text.trim()
                 ))
@@ -260,7 +260,7 @@ impl CaptureForm {
 pub async fn capture(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, form }: CsrfForm<CaptureForm>,
+    CsrfForm { user, form, .. }: CsrfForm<CaptureForm>,
 ) -> WebResult<Response> {
     let sessions = state.sessions();
     let outcome = match form.manual() {
@@ -285,7 +285,7 @@ pub async fn capture(
 pub async fn guide(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, form }: CsrfForm<MarkerForm>,
+    CsrfForm { user, form, .. }: CsrfForm<MarkerForm>,
 ) -> WebResult<Response> {
     match state.sessions().guide_to_marker(id, &form.marker).await {
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
@@ -296,7 +296,7 @@ pub async fn guide(
 pub async fn move_near(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, form }: CsrfForm<MarkerForm>,
+    CsrfForm { user, form, .. }: CsrfForm<MarkerForm>,
 ) -> WebResult<Response> {
     match state.sessions().move_near_marker(id, &form.marker).await {
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),

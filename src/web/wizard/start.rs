@@ -7,7 +7,6 @@ use super::super::pages::{Chrome, StepMark, step_marks};
 use super::super::robots::{RobotStatus, statuses};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::kinds::Role;
 use crate::layouts::{Layout, RECOMMENDED};
 use crate::session::{StartRequest, Step};
 use crate::store::{format_time, parse_time};
@@ -27,7 +26,6 @@ struct StartPage {
 }
 
 pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
-    user.require(Role::Operator)?;
     let robot_status = statuses(&state.fleet);
     let preselected = robot_status
         .iter()
@@ -73,9 +71,8 @@ impl HasCsrf for StartForm {
 
 pub async fn submit(
     State(state): State<AppState>,
-    CsrfForm { user, form }: CsrfForm<StartForm>,
+    CsrfForm { user, form, .. }: CsrfForm<StartForm>,
 ) -> WebResult<Redirect> {
-    user.require(Role::Operator)?;
     let id = state
         .sessions()
         .start(
