@@ -218,6 +218,15 @@ async fn browser_sessions_work_with_the_csrf_header() {
         without.headers()["content-type"],
         "application/problem+json"
     );
+    let refused: Value = without.json().await.unwrap();
+    assert_eq!(refused["code"], "forbidden", "{refused}");
+    assert!(
+        refused["detail"]
+            .as_str()
+            .unwrap()
+            .contains("must send its CSRF token in X-CSRF-Token"),
+        "{refused}"
+    );
     let csrf = f.admin.csrf().await;
     let with = f
         .admin
@@ -721,7 +730,7 @@ impl RobotBackend for RealRobot {
 }
 
 #[tokio::test]
-async fn sim_guide_is_404_on_a_real_robot() {
+async fn sim_guide_is_404_on_a_real_robot_on_the_api_and_the_page() {
     let dir = tempfile::tempdir().unwrap();
     let fleet = Fleet::new([FleetRobot {
         settings: RobotSettings::default_sim(),
@@ -731,10 +740,8 @@ async fn sim_guide_is_404_on_a_real_robot() {
         .await
         .unwrap();
     let base = format!("http://{}", server.addr);
-    let api = Api::new(
-        &base,
-        Some(&create_token(&admin(&base).await, "w", "write").await),
-    );
+    let browser = admin(&base).await;
+    let api = Api::new(&base, Some(&create_token(&browser, "w", "write").await));
     let id = new_session(&api, "three-point").await;
     let r = api
         .post(
@@ -743,6 +750,16 @@ async fn sim_guide_is_404_on_a_real_robot() {
         )
         .await;
     assert_problem(&r, StatusCode::NOT_FOUND, "not_simulated");
+    // The wizard's guide button refuses it with the same status, on the capture screen.
+    let csrf = browser.csrf().await;
+    let page = browser
+        .post(
+            &format!("/wizard/{id}/guide"),
+            &[("csrf", csrf.as_str()), ("marker", "P1")],
+        )
+        .await;
+    assert_eq!(page.status, StatusCode::NOT_FOUND, "{}", page.html);
+    assert!(page.html.contains("is not the simulator"), "{}", page.html);
     server.stop().await.unwrap();
 }
 
@@ -825,5 +842,113 @@ async fn a_revoked_token_cannot_replay_an_idempotent_answer() {
     let after = f.write.send(create()).await;
     assert_problem(&after, StatusCode::UNAUTHORIZED, "unauthorized");
     assert!(after.headers.get("idempotent-replayed").is_none());
+    f.server.server.stop().await.unwrap();
+}
+
+/// The code an error page shows (`code: unknown_robot`), empty when the page has none.
+fn page_code(html: &str) -> &str {
+    html.split("data-testid=\"error-code\">code: ")
+        .nth(1)
+        .and_then(|rest| rest.split('<').next())
+        .unwrap_or("")
+}
+
+/// The page and the API refused the same domain error with the same status and code.
+fn assert_same_refusal(page: &common::Page, reply: &Reply, status: StatusCode, code: &str) {
+    assert_problem(reply, status, code);
+    assert_eq!(page.status, status, "{code}: {}", page.html);
+    assert_eq!(page_code(&page.html), code, "{}", page.html);
+}
+
+#[tokio::test]
+async fn the_same_domain_error_has_the_same_status_and_code_on_a_page_and_on_the_api() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fixture(&dir).await;
+    let csrf = f.admin.csrf().await;
+    let start = |robot: &'static str, station: &'static str| {
+        let csrf = csrf.clone();
+        let f = &f;
+        async move {
+            let page = f
+                .admin
+                .post(
+                    "/wizard",
+                    &[
+                        ("csrf", csrf.as_str()),
+                        ("robot", robot),
+                        ("station", station),
+                        ("frame_name", "table-A"),
+                        ("layout", "three-point"),
+                    ],
+                )
+                .await;
+            let reply = f
+                .write
+                .post(
+                    "/api/v1/sessions",
+                    json!({"robot": robot, "station": station, "frame_name": "table-A", "layout": "three-point"}),
+                )
+                .await;
+            (page, reply)
+        }
+    };
+    let (page, reply) = start("robot-9", "station-1").await;
+    assert_same_refusal(
+        &page,
+        &reply,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "unknown_robot",
+    );
+    let (page, reply) = start("sim-1", "nowhere").await;
+    assert_same_refusal(
+        &page,
+        &reply,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "unknown_station",
+    );
+
+    let page = f.admin.get("/wizard/999999").await;
+    let reply = f.read.get("/api/v1/sessions/999999").await;
+    assert_same_refusal(&page, &reply, StatusCode::NOT_FOUND, "session_not_found");
+
+    // Accepting a session that stands at Capture: the wrong step, then a closed session.
+    let id = new_session(&f.write, "three-point").await;
+    let accept = format!("/wizard/{id}/accept");
+    let api_accept = format!("/api/v1/sessions/{id}/accept");
+    let page = f.admin.post(&accept, &[("csrf", &csrf)]).await;
+    let reply = f.write.post(&api_accept, json!({})).await;
+    assert_same_refusal(&page, &reply, StatusCode::CONFLICT, reply.code());
+    let discarded = f
+        .write
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
+    let page = f.admin.post(&accept, &[("csrf", &csrf)]).await;
+    let reply = f.write.post(&api_accept, json!({})).await;
+    assert_same_refusal(&page, &reply, StatusCode::CONFLICT, "session_closed");
+
+    // A reference run before any frame was accepted (or on a robot without a probe).
+    let page = f
+        .admin
+        .post(
+            "/robots/sim-1/reference",
+            &[("csrf", csrf.as_str()), ("cycles", "5")],
+        )
+        .await;
+    let reply = f
+        .write
+        .post("/api/v1/robots/sim-1/reference-runs", json!({"cycles": 5}))
+        .await;
+    assert!(
+        ["no_frame", "robot_unable"].contains(&reply.code()),
+        "{}",
+        reply.json
+    );
+    assert_same_refusal(
+        &page,
+        &reply,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        reply.code(),
+    );
     f.server.server.stop().await.unwrap();
 }

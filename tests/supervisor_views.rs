@@ -16,8 +16,8 @@ use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
 use uframe::auth::hash_secret;
-use uframe::kinds::Role;
 use uframe::calib::Frame;
+use uframe::kinds::Role;
 use uframe::store::Store;
 
 const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
@@ -493,7 +493,7 @@ async fn operators_are_refused_with_a_reason() {
         assert_eq!(page.status, StatusCode::FORBIDDEN, "{path}");
         assert!(
             page.html
-                .contains("for supervisors; olga is signed in as operator"),
+                .contains("needs the supervisor role; olga is signed in as operator"),
             "{path}: {}",
             page.html
         );
@@ -510,7 +510,7 @@ async fn operators_are_refused_with_a_reason() {
         assert!(
             refused
                 .html
-                .contains("needs the supervisor role; olga is operator"),
+                .contains("needs the supervisor role; olga is signed in as operator"),
             "{path}: {}",
             refused.html
         );

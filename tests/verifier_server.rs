@@ -275,7 +275,12 @@ async fn a_frame_fixed_verification_shows_its_figures_next_to_the_reference() {
             &[("csrf", &csrf), ("marker", "P5"), ("x", "100"), ("y", "75")],
         )
         .await;
-    assert_eq!(refused.status, StatusCode::BAD_REQUEST, "{}", refused.html);
+    assert_eq!(
+        refused.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        refused.html
+    );
     assert!(refused.html.contains("used in the fit"));
     server.stop().await.unwrap();
 }
@@ -297,6 +302,13 @@ async fn a_cancelled_run_keeps_its_samples_and_resumes_to_exactly_cycles_times_p
             )
             .await;
         assert_eq!(forged.status, StatusCode::FORBIDDEN, "{}", forged.html);
+        assert!(
+            forged
+                .html
+                .contains("its security token does not match your session"),
+            "{}",
+            forged.html
+        );
     }
     let csrf = browser.csrf().await;
     let paused = browser
@@ -379,7 +391,18 @@ async fn a_robot_without_a_probe_gets_a_clear_message_instead_of_a_run() {
             &[("csrf", &csrf), ("mode", "frame_fixed"), ("cycles", "5")],
         )
         .await;
-    assert_eq!(refused.status, StatusCode::CONFLICT, "{}", refused.html);
+    // What the robot cannot do is a 422 with the API's code.
+    assert_eq!(
+        refused.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        refused.html
+    );
+    assert!(
+        refused.html.contains("code: robot_unable"),
+        "{}",
+        refused.html
+    );
     assert!(
         refused.html.contains("no proximity probe"),
         "{}",

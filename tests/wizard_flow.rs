@@ -231,15 +231,18 @@ async fn bad_input_gets_a_clear_4xx_reason() {
                 .await
         }
     };
+    // Unknown names and invalid values are 422, as on the API.
     let page = start_with("robot-9", "iso5-close", "table-A").await;
-    assert_eq!(page.status, StatusCode::BAD_REQUEST);
+    assert_eq!(page.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(page.html.contains("code: unknown_robot"), "{}", page.html);
     assert!(page.html.contains("no robot named"), "{}", page.html);
     assert!(page.html.contains("robot-9"), "{}", page.html);
     let page = start_with("sim-1", "nope", "table-A").await;
-    assert_eq!(page.status, StatusCode::BAD_REQUEST);
+    assert_eq!(page.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(page.html.contains("code: unknown_layout"), "{}", page.html);
     assert!(page.html.contains("no layout named"), "{}", page.html);
     let page = start_with("sim-1", "iso5-close", "bad name <script>").await;
-    assert_eq!(page.status, StatusCode::BAD_REQUEST);
+    assert_eq!(page.status, StatusCode::UNPROCESSABLE_ENTITY);
     assert!(!page.html.contains("<script>"), "escaped");
 
     let id = browser.start_session("iso5-close", "table-A").await;
@@ -254,7 +257,12 @@ async fn bad_input_gets_a_clear_4xx_reason() {
         }
     };
     let page = capture(vec![("marker", "P1"), ("x", "NaN"), ("y", "0"), ("z", "0")]).await;
-    assert_eq!(page.status, StatusCode::BAD_REQUEST, "{}", page.html);
+    assert_eq!(
+        page.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        page.html
+    );
     assert!(page.html.contains("finite number of mm"), "{}", page.html);
     let page = capture(vec![
         ("marker", "P1"),
@@ -266,7 +274,12 @@ async fn bad_input_gets_a_clear_4xx_reason() {
     assert_eq!(page.status, StatusCode::BAD_REQUEST, "{}", page.html);
     assert!(page.html.contains("not a number of mm"), "{}", page.html);
     let page = capture(vec![("marker", "P9")]).await;
-    assert_eq!(page.status, StatusCode::BAD_REQUEST, "{}", page.html);
+    assert_eq!(
+        page.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        page.html
+    );
     assert!(
         page.html.contains("not in layout iso5-close"),
         "{}",
@@ -293,8 +306,28 @@ async fn bad_input_gets_a_clear_4xx_reason() {
         )
         .await;
     assert_eq!(forged.status, StatusCode::FORBIDDEN);
+    assert!(
+        forged
+            .html
+            .contains("its security token does not match your session"),
+        "{}",
+        forged.html
+    );
+    assert!(forged.html.contains("code: forbidden"), "{}", forged.html);
     let missing = browser.get("/wizard/999999").await;
     assert_eq!(missing.status, StatusCode::NOT_FOUND);
+    assert!(
+        missing
+            .html
+            .contains("calibration session 999999 does not exist"),
+        "{}",
+        missing.html
+    );
+    assert!(
+        missing.html.contains("code: session_not_found"),
+        "{}",
+        missing.html
+    );
     assert_eq!(field(&browser.get("/").await.html, "csrf"), csrf);
     server.server.stop().await.unwrap();
 }
