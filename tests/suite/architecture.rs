@@ -243,7 +243,7 @@ fn edges<'g>(graph: &'g Graph, from: &str) -> &'g BTreeSet<String> {
 }
 
 #[test]
-fn api_and_web_are_siblings_and_kinds_and_calib_are_leaves() {
+fn api_and_web_are_siblings_and_the_leaves_import_nothing() {
     let graph = import_graph();
     let mut wrong: Vec<String> = [
         ("api", "web"),
@@ -255,11 +255,18 @@ fn api_and_web_are_siblings_and_kinds_and_calib_are_leaves() {
     .filter(|(from, to)| edges(&graph, from).contains(*to))
     .map(|(from, to)| format!("{from} -> {to}"))
     .collect();
-    for leaf in ["kinds", "calib"] {
+    // The leaves import nothing; the pure math imports only `failure`, the leaf trait that
+    // says what kind of error a `CalibError` is (no I/O, no HTTP in it).
+    for (module, allowed) in [
+        ("kinds", &[][..]),
+        ("failure", &[][..]),
+        ("calib", &["failure"][..]),
+    ] {
         wrong.extend(
-            edges(&graph, leaf)
+            edges(&graph, module)
                 .iter()
-                .map(|to| format!("{leaf} -> {to}")),
+                .filter(|to| !allowed.contains(&to.as_str()))
+                .map(|to| format!("{module} -> {to}")),
         );
     }
     assert!(
