@@ -2,7 +2,8 @@
 //! size (800 × 1280, portrait), with a screenshot of every step under
 //! `target/tmp/screenshots/`. Needs Debian's `chromium` and `chromium-driver`: without them
 //! the test is skipped with the reason printed, except where `CI` (or
-//! `UFRAME_REQUIRE_BROWSER`) is set, where it fails.
+//! `UFRAME_REQUIRE_BROWSER`) is set, where it fails. Every page it visits, the supervisor's
+//! and the admin's included, must load without a Content-Security-Policy violation.
 
 mod common;
 
@@ -10,6 +11,7 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use fantoccini::wd::WebDriverCompatibleCommand;
 use fantoccini::{Client, ClientBuilder, Locator};
 use serde_json::json;
 
@@ -83,7 +85,9 @@ async fn open_browser(driver: &Driver, width: u32, height: u32) -> Client {
                 "--disable-component-update", "--disable-sync",
                 format!("--window-size={width},{height}"),
             ],
-        }
+        },
+        // The console, where Chromium reports what the Content-Security-Policy blocked.
+        "goog:loggingPrefs": { "browser": "ALL" },
     });
     let caps = match caps {
         serde_json::Value::Object(map) => map,
@@ -102,9 +106,58 @@ fn screenshot_dir() -> PathBuf {
     dir
 }
 
+/// Saves a screenshot of the page, after checking that nothing on it (or on the pages since
+/// the last check) was blocked by the Content-Security-Policy.
 async fn screenshot(client: &Client, name: &str) {
+    assert_no_csp_violation(client, name).await;
     let png = client.screenshot().await.expect("screenshot");
     std::fs::write(screenshot_dir().join(format!("{name}.png")), png).expect("write screenshot");
+}
+
+/// chromedriver's console log since the last read (the log empties on every read).
+#[derive(Debug)]
+struct BrowserLog;
+
+impl WebDriverCompatibleCommand for BrowserLog {
+    fn endpoint(
+        &self,
+        base: &url::Url,
+        session: Option<&str>,
+    ) -> Result<url::Url, url::ParseError> {
+        base.join(&format!("session/{}/se/log", session.unwrap_or_default()))
+    }
+
+    fn method_and_body(&self, _: &url::Url) -> (axum::http::Method, Option<String>) {
+        (
+            axum::http::Method::POST,
+            Some(json!({"type": "browser"}).to_string()),
+        )
+    }
+}
+
+async fn assert_no_csp_violation(client: &Client, page: &str) {
+    let log = client.issue_cmd(BrowserLog).await.expect("the browser log");
+    let violations: Vec<&str> = log
+        .as_array()
+        .expect("log entries")
+        .iter()
+        .filter_map(|entry| entry["message"].as_str())
+        .filter(|message| message.contains("Content Security Policy"))
+        .collect();
+    assert!(violations.is_empty(), "{page}: {violations:#?}");
+}
+
+/// Opens `path` as the signed-in user, waits for its `content` and checks that the page
+/// loaded without a CSP violation.
+async fn visit(client: &Client, base: &str, path: &str, content: &str) {
+    client.goto(&format!("{base}{path}")).await.unwrap();
+    client
+        .wait()
+        .at_most(Duration::from_secs(10))
+        .for_element(Locator::Css(content))
+        .await
+        .unwrap_or_else(|e| panic!("{path} has no {content}: {e}"));
+    assert_no_csp_violation(client, path).await;
 }
 
 /// Taps a button or link that loads a new page, and waits until the new page has replaced
@@ -235,6 +288,12 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
     tap(&client, "accept").await;
     assert_eq!(text_of(&client, "frame-version").await, "1");
     screenshot(&client, "5-accepted").await;
+    let verify = find(&client, "verify-frame")
+        .await
+        .attr("href")
+        .await
+        .unwrap();
+    let frame = verify.unwrap_or_default().replace("/verify", "");
 
     // A second calibration's screens in landscape, and the capture screen on a phone.
     client.set_window_size(1280, 800).await.unwrap();
@@ -259,6 +318,23 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
     let capture = find(&client, "capture").await;
     let (_, _, width, _) = capture.rectangle().await.unwrap();
     assert!(width <= 390.0, "{width}");
+    assert_no_csp_violation(&client, "the second calibration").await;
+
+    // The supervisor's and the admin's pages.
+    client.set_window_size(1280, 800).await.unwrap();
+    for (path, content) in [
+        ("/history", "[data-testid='history']"),
+        ("/times", "[data-testid='step-times']"),
+        ("/methods", "[data-testid='layout-iso5-close']"),
+        ("/drift", "[data-testid^='drift-']"),
+        (frame.as_str(), "[data-testid='matrix']"),
+        ("/layouts", "[data-testid='layout-create']"),
+        ("/admin/tokens", "[data-testid='create-token']"),
+        // Built by api-docs.js from the OpenAPI document.
+        ("/api/docs", "details.api-op"),
+    ] {
+        visit(&client, &base, path, content).await;
+    }
 
     client.close().await.unwrap();
     server.stop().await.unwrap();

@@ -3,29 +3,71 @@
 use std::time::Instant;
 
 use axum::Router;
-use axum::extract::{MatchedPath, Request, State};
+use axum::extract::{Request, State};
+use axum::http::{HeaderName, HeaderValue, header};
 use axum::middleware::Next;
 use axum::response::Response;
+use tower::ServiceBuilder;
+use tower_http::compression::CompressionLayer;
+use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::trace::TraceLayer;
 
+use super::span::{request_span, route_of};
+use super::timeout::{self, REQUEST_TIMEOUT};
 use crate::gateway::AppState;
 use crate::{api, web};
 
+/// Only the server's own files: no inline script or style, no framing, no plugins. Charts and
+/// drawings are inline SVG with presentation attributes, which this allows.
+const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; style-src 'self'; \
+    img-src 'self' data:; connect-src 'self'; frame-ancestors 'none'; base-uri 'self'; \
+    form-action 'self'; object-src 'none'";
+
 /// The whole HTTP application on `state`: pages and API, metrics and request spans.
 pub fn make_app(state: AppState) -> Router {
-    web::routes()
-        .merge(api::router(&state))
-        .route_layer(axum::middleware::from_fn_with_state(state.clone(), track))
-        .layer(TraceLayer::new_for_http())
-        .with_state(state)
+    with_stack(
+        web::routes()
+            .merge(api::router(&state))
+            .route_layer(axum::middleware::from_fn_with_state(state.clone(), track)),
+    )
+    .with_state(state)
+}
+
+/// The separate metrics listener's application: `/metrics` alone, without credentials.
+pub fn make_metrics_app(state: AppState) -> Router {
+    with_stack(api::open_metrics_router()).with_state(state)
+}
+
+/// What every response passes through, whatever answered it (a handler, a fallback, an
+/// extractor's rejection): its span, the security headers, compression and the timeout.
+fn with_stack(routes: Router<AppState>) -> Router<AppState> {
+    routes.layer(
+        ServiceBuilder::new()
+            .layer(TraceLayer::new_for_http().make_span_with(request_span))
+            .layer(always(
+                header::CONTENT_SECURITY_POLICY,
+                CONTENT_SECURITY_POLICY,
+            ))
+            .layer(always(header::X_CONTENT_TYPE_OPTIONS, "nosniff"))
+            .layer(always(header::X_FRAME_OPTIONS, "DENY"))
+            .layer(always(header::REFERRER_POLICY, "same-origin"))
+            // The default predicate leaves out images, tiny bodies and event streams (which
+            // must not be buffered).
+            .layer(CompressionLayer::new().gzip(true).br(true))
+            .layer(axum::middleware::from_fn_with_state(
+                REQUEST_TIMEOUT,
+                timeout::bound,
+            )),
+    )
+}
+
+fn always(name: HeaderName, value: &'static str) -> SetResponseHeaderLayer<HeaderValue> {
+    SetResponseHeaderLayer::overriding(name, HeaderValue::from_static(value))
 }
 
 /// Counts every routed request under its route template.
 async fn track(State(state): State<AppState>, request: Request, next: Next) -> Response {
-    let route = request
-        .extensions()
-        .get::<MatchedPath>()
-        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let route = route_of(&request).to_owned();
     let method = request.method().to_string();
     let started = Instant::now();
     let response = next.run(request).await;
@@ -37,4 +79,3 @@ async fn track(State(state): State<AppState>, request: Request, next: Next) -> R
     );
     response
 }
-

@@ -3,6 +3,8 @@
 //! shutdown. `make_app` is the one place where the pages and the API are put together.
 
 mod app;
+mod span;
+mod timeout;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -12,6 +14,7 @@ use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
 pub use app::make_app;
+use app::make_metrics_app;
 
 use crate::auth::{LoginLimiter, ensure_admin};
 use crate::config::Settings;
@@ -20,7 +23,7 @@ use crate::gateway::AppState;
 use crate::metrics::Metrics;
 use crate::store::{Store, StoreError};
 use crate::verifier::Verifier;
-use crate::{api, webhooks};
+use crate::webhooks;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
@@ -145,7 +148,7 @@ async fn serve_metrics(
         .await
         .map_err(|source| ServeError::Bind { addr: bind, source })?;
     let addr = listener.local_addr()?;
-    let app = api::open_metrics_router().with_state(state);
+    let app = make_metrics_app(state);
     let task = tokio::spawn(async move {
         if let Err(e) = axum::serve(listener, app).await {
             tracing::error!(error = %e, "metrics listener stopped");

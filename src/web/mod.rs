@@ -17,27 +17,19 @@ mod supervisor;
 mod verification;
 mod wizard;
 
-use std::time::Duration;
-
 use axum::Router;
 use axum::routing::{get, post};
 use tower_http::limit::RequestBodyLimitLayer;
-use tower_http::timeout::TimeoutLayer;
 
 use crate::gateway::{AppState, WebError};
 
 /// Forms are small; anything bigger is refused before it is read.
 const BODY_LIMIT_BYTES: usize = 64 * 1024;
-/// Long enough for "Move near marker" to finish its motion.
-const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// Every page route; unknown paths get the "no such page" page.
+/// Every page route; unknown paths get the "no such page" page. The request timeout and the
+/// security headers come from the server's middleware stack.
 pub fn routes() -> Router<AppState> {
-    // Server-sent events stay open for as long as the page does: no request timeout there.
-    let live = Router::new()
-        .route("/robots/{name}/live", get(live::tcp_events))
-        .merge(verification::live());
-    let pages = Router::new()
+    Router::new()
         .route("/", get(home::page))
         .route("/login", get(login::page).post(login::submit))
         .route("/logout", post(login::logout))
@@ -70,13 +62,9 @@ pub fn routes() -> Router<AppState> {
         .route("/api/docs", get(api_docs::page))
         .route("/healthz", get(health::healthz))
         .route("/static/{*file}", get(static_files::serve))
-        .layer(TimeoutLayer::with_status_code(
-            axum::http::StatusCode::REQUEST_TIMEOUT,
-            REQUEST_TIMEOUT,
-        ));
-    pages
+        .route("/robots/{name}/live", get(live::tcp_events))
+        .merge(verification::live())
         .merge(supervisor::routes())
-        .merge(live)
         .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
         .fallback(|| async { WebError::NotFound("there is no such page".into()) })
 }
