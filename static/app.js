@@ -5,6 +5,12 @@
 // - no double submission of a form while a capture or a move runs
 (function () {
   "use strict";
+  // "Back" on the error page: the previous page where there is one (no inline script: CSP).
+  document.querySelectorAll("a[data-back]").forEach(function (a) {
+    a.addEventListener("click", function (event) {
+      if (window.history.length > 1) { event.preventDefault(); window.history.back(); }
+    });
+  });
   document.querySelectorAll("form").forEach(function (form) {
     form.addEventListener("submit", function () {
       form.querySelectorAll("button").forEach(function (b) { b.disabled = true; });

@@ -10,7 +10,7 @@ use axum::response::Response;
 use tower::ServiceBuilder;
 use tower_http::compression::CompressionLayer;
 use tower_http::set_header::SetResponseHeaderLayer;
-use tower_http::trace::TraceLayer;
+use tower_http::trace::{DefaultOnFailure, TraceLayer};
 
 use super::span::{request_span, route_of};
 use super::timeout::{self, REQUEST_TIMEOUT};
@@ -43,7 +43,13 @@ pub fn make_metrics_app(state: AppState) -> Router {
 fn with_stack(routes: Router<AppState>) -> Router<AppState> {
     routes.layer(
         ServiceBuilder::new()
-            .layer(TraceLayer::new_for_http().make_span_with(request_span))
+            // Refusals are logged once, by severity, where the error map renders them (a 503
+            // `robot_not_connected` is a warning, not an error); the trace layer only at DEBUG.
+            .layer(
+                TraceLayer::new_for_http()
+                    .make_span_with(request_span)
+                    .on_failure(DefaultOnFailure::new().level(tracing::Level::DEBUG)),
+            )
             .layer(always(
                 header::CONTENT_SECURITY_POLICY,
                 CONTENT_SECURITY_POLICY,

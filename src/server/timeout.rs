@@ -5,18 +5,28 @@
 use std::time::Duration;
 
 use axum::extract::{OriginalUri, Request, State};
-use axum::http::StatusCode;
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
 use crate::api::{self, ApiError};
+use crate::failure::{Failure, FailureKind};
 use crate::gateway::WebError;
 
 /// Long enough for "Move near marker" (pages) and `sim/guide` (API) to finish their motion.
 pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
 
-/// The stable code of a request that took longer than the timeout, on pages and API alike.
-const CODE: &str = "request_timeout";
+/// A request that took longer than the timeout: the same status and code on pages and API.
+#[derive(Debug, thiserror::Error)]
+#[error("the server took longer than {seconds} s to answer; nothing was lost: try again")]
+struct TimedOut {
+    seconds: u64,
+}
+
+impl Failure for TimedOut {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        (FailureKind::Unavailable, "request_timeout")
+    }
+}
 
 /// Answers 503 `request_timeout` when the handler takes longer than `limit`: problem+json on
 /// the API, the error page elsewhere.
@@ -25,14 +35,13 @@ pub async fn bound(State(limit): State<Duration>, request: Request, next: Next) 
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,
         Err(_) => {
-            let detail = format!(
-                "the server took longer than {} s to answer; nothing was lost: try again",
-                limit.as_secs()
-            );
+            let timed_out = TimedOut {
+                seconds: limit.as_secs(),
+            };
             if on_api {
-                ApiError::new(StatusCode::SERVICE_UNAVAILABLE, CODE, detail).into_response()
+                ApiError::from(timed_out).into_response()
             } else {
-                WebError::Unavailable(detail).into_response()
+                WebError::from(timed_out).into_response()
             }
         }
     }
@@ -50,6 +59,7 @@ fn is_api(request: &Request) -> bool {
 
 #[cfg(test)]
 mod tests {
+    use axum::http::StatusCode;
     use std::convert::Infallible;
 
     use axum::Router;
@@ -106,7 +116,7 @@ mod tests {
             "application/problem+json"
         );
         let problem: serde_json::Value = serde_json::from_str(&text(response).await).unwrap();
-        assert_eq!(problem["code"], CODE);
+        assert_eq!(problem["code"], "request_timeout");
     }
 
     #[tokio::test]

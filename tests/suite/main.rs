@@ -18,6 +18,7 @@ mod charts;
 mod cli_compute;
 mod cli_simulate;
 mod iso9283;
+mod middleware_stack;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;

@@ -1,7 +1,7 @@
 //! The server's one middleware stack, over HTTP: the security headers on every kind of
 //! response, compression of pages, and live streams that compression leaves alone.
 
-mod common;
+use crate::common;
 
 use reqwest::header::{ACCEPT_ENCODING, CONTENT_ENCODING, HeaderMap};
 use reqwest::redirect::Policy;
@@ -63,7 +63,7 @@ async fn every_kind_of_response_carries_the_security_headers() {
     assert_eq!(api_missing.status(), StatusCode::NOT_FOUND);
     assert_secured("an API 404", api_missing.headers());
 
-    let admin = common::api::admin(&base).await;
+    let admin = common::signed_in(&base).await;
     let page = admin
         .client
         .get(format!("{base}/history"))
@@ -108,7 +108,7 @@ async fn pages_are_compressed_for_a_browser_that_accepts_gzip() {
 async fn the_live_stream_is_not_compressed_and_delivers_events() {
     let dir = tempfile::tempdir().unwrap();
     let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
-    let admin = common::api::admin(&base).await;
+    let admin = common::signed_in(&base).await;
     let mut live = admin
         .client
         .get(format!("{base}/robots/sim-1/live"))
