@@ -19,16 +19,26 @@ pub struct FleetRobot {
 #[derive(Clone, Default)]
 pub struct Fleet {
     robots: BTreeMap<String, FleetRobot>,
+    /// One lock per robot, held while work on it (a calibration session, a verification run)
+    /// checks that the robot is free and starts, so two starts in the same instant cannot
+    /// both pass the check.
+    claims: BTreeMap<String, Arc<tokio::sync::Mutex<()>>>,
 }
+
+/// Held while starting work on a robot; see [`Fleet::claim`].
+pub type RobotClaim = tokio::sync::OwnedMutexGuard<()>;
 
 impl Fleet {
     pub fn new(robots: impl IntoIterator<Item = FleetRobot>) -> Self {
-        Self {
-            robots: robots
-                .into_iter()
-                .map(|r| (r.settings.name.clone(), r))
-                .collect(),
-        }
+        let robots: BTreeMap<String, FleetRobot> = robots
+            .into_iter()
+            .map(|r| (r.settings.name.clone(), r))
+            .collect();
+        let claims = robots
+            .keys()
+            .map(|name| (name.clone(), Arc::default()))
+            .collect();
+        Self { robots, claims }
     }
 
     /// Builds every configured robot's backend; ROS robots start connecting in the background
@@ -61,6 +71,12 @@ impl Fleet {
 
     pub fn get(&self, name: &str) -> Option<&FleetRobot> {
         self.robots.get(name)
+    }
+
+    /// Waits for the robot's claim; `None` for a robot that is not configured. Check that the
+    /// robot is free and start the work while holding it.
+    pub async fn claim(&self, name: &str) -> Option<RobotClaim> {
+        Some(self.claims.get(name)?.clone().lock_owned().await)
     }
 
     pub fn iter(&self) -> impl Iterator<Item = &FleetRobot> {

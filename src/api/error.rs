@@ -163,12 +163,13 @@ impl From<SessionError> for ApiError {
             E::UnknownLayout(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unknown_layout"),
             E::UnknownMarker { .. } => (StatusCode::UNPROCESSABLE_ENTITY, "unknown_marker"),
             E::BadFrameName(_) => (StatusCode::UNPROCESSABLE_ENTITY, "bad_frame_name"),
-            E::BadCoordinates(_) => (StatusCode::UNPROCESSABLE_ENTITY, "not_finite"),
             E::WrongStep { .. } => (StatusCode::CONFLICT, "wrong_step"),
             E::Closed(_) => (StatusCode::CONFLICT, "session_closed"),
             E::Incomplete { .. } => (StatusCode::CONFLICT, "incomplete"),
             E::NeedsPrediction => (StatusCode::CONFLICT, "needs_prediction"),
             E::CannotMove(_) => (StatusCode::CONFLICT, "cannot_move"),
+            E::RobotInUse { .. } => (StatusCode::CONFLICT, "robot_in_use"),
+            E::RobotVerifying { .. } => (StatusCode::CONFLICT, "robot_busy"),
         };
         Self::new(status, code, detail)
     }
@@ -197,6 +198,7 @@ impl From<VerificationError> for ApiError {
         let detail = e.to_string();
         let (status, code) = match e {
             E::Store(store) => return store.into(),
+            E::Session(session) => return session.into(),
             E::Robot(robot) | E::Verify(VerifyError::Robot(robot)) => return robot.into(),
             E::Verify(VerifyError::Teach { .. } | VerifyError::Calib(_) | VerifyError::Sink(_)) => {
                 return Self::internal(detail);

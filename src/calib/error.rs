@@ -11,7 +11,7 @@ pub enum CalibError {
 
     /// A coordinate far beyond any robot's reach: almost always a unit mistake.
     #[error(
-        "{what} = {value_mm} mm is beyond any robot's reach (limit {limit_mm} mm); coordinates are in millimetres"
+        "{what} = {value_mm:e} mm is beyond any robot's reach (limit {limit_mm} mm); coordinates are in millimetres"
     )]
     OutOfRange {
         what: String,

@@ -103,15 +103,16 @@ impl From<SessionError> for WebError {
             | E::UnknownStation(_)
             | E::UnknownLayout(_)
             | E::UnknownMarker { .. }
-            | E::BadFrameName(_)
-            | E::BadCoordinates(_) => WebError::BadRequest(message),
+            | E::BadFrameName(_) => WebError::BadRequest(message),
             E::Calib(_) => WebError::Unprocessable(message),
             E::WrongStep { .. }
             | E::Closed(_)
             | E::Incomplete { .. }
             | E::NeedsPrediction
             | E::CannotMove(_)
-            | E::NotSimulated(_) => WebError::Conflict(message),
+            | E::NotSimulated(_)
+            | E::RobotInUse { .. }
+            | E::RobotVerifying { .. } => WebError::Conflict(message),
         }
     }
 }

@@ -25,8 +25,6 @@ pub enum SessionError {
         "frame name {0:?} is not valid: use 1 to 40 letters, digits, '-', '_' or '.', e.g. table-A"
     )]
     BadFrameName(String),
-    #[error("bad coordinates: {0}")]
-    BadCoordinates(String),
     #[error("session {id} is at step {at}, not {wanted}: reload the page")]
     WrongStep { id: i64, at: Step, wanted: Step },
     #[error("session {0} is finished (accepted or discarded)")]
@@ -39,6 +37,30 @@ pub enum SessionError {
     CannotMove(String),
     #[error("robot {0} is not the simulator: guide it by hand")]
     NotSimulated(String),
+    /// One robot, one calibration at a time: another session holds the robot.
+    #[error(
+        "robot {robot} is in use by calibration session {session} ({operator}, since {since}, \
+         {captured} of {markers} markers captured): resume that session, or ask a supervisor \
+         to discard it"
+    )]
+    RobotInUse {
+        robot: String,
+        session: i64,
+        operator: String,
+        since: String,
+        captured: i64,
+        markers: usize,
+    },
+    /// A verification run drives the robot.
+    #[error(
+        "robot {robot} is busy with verification run {run} (started {since}): wait until it \
+         ends, or cancel it on its page"
+    )]
+    RobotVerifying {
+        robot: String,
+        run: i64,
+        since: String,
+    },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]

@@ -116,7 +116,8 @@ impl<'a> Context<'a> {
             .ok_or_else(|| SessionError::UnknownRobot(name.into()))
     }
 
-    /// Starts a session; it stands at Placement.
+    /// Starts a session; it stands at Placement. Refused while the robot has an open session
+    /// or a verification run: captures from two jobs on one robot would mix.
     pub async fn start(&self, user_id: i64, req: StartRequest<'_>) -> Result<i64, SessionError> {
         self.robot(req.robot)?;
         if self.settings.station(req.station).is_none() {
@@ -133,6 +134,9 @@ impl<'a> Context<'a> {
             .start_opened_at
             .filter(|t| *t <= now && now - *t <= MAX_START_STEP)
             .unwrap_or(now);
+        // The check and the insert are one step: held until the session exists.
+        let _claim = self.fleet.claim(req.robot).await;
+        check_robot_free(self.store, req.robot).await?;
         let id = self
             .store
             .create_calib_session(NewCalibSession {
@@ -190,6 +194,7 @@ impl<'a> Context<'a> {
         find_marker(&session, marker)?;
         let robot = self.robot(&session.robot)?;
         let capture = robot.backend.capture(BurstSpec::default()).await?;
+        check_position(marker, &capture.position_mm)?;
         let burst_json = serde_json::to_string(&capture.readings).ok();
         let p = capture.position_mm;
         self.store
@@ -215,11 +220,7 @@ impl<'a> Context<'a> {
         marker: &str,
         robot_mm: [f64; 3],
     ) -> Result<SessionState, SessionError> {
-        if robot_mm.iter().any(|v| !v.is_finite()) {
-            return Err(SessionError::BadCoordinates(format!(
-                "{marker}: every coordinate must be a finite number of mm, got {robot_mm:?}"
-            )));
-        }
+        check_position(marker, &Vector3::from(robot_mm))?;
         let session = self.open_at(id, Step::Capture).await?;
         find_marker(&session, marker)?;
         self.store
@@ -419,6 +420,29 @@ pub fn parse_method(name: &str) -> Option<Method> {
     serde_json::from_value(serde_json::Value::String(name.to_owned())).ok()
 }
 
+/// Refuses when an open session or a live verification run holds the robot; call it while
+/// holding the robot's claim ([`Fleet::claim`]), and start the new work before letting go.
+pub async fn check_robot_free(store: &Store, robot: &str) -> Result<(), SessionError> {
+    if let Some((open, captured)) = store.open_calib_session_of_robot(robot).await? {
+        return Err(SessionError::RobotInUse {
+            robot: robot.into(),
+            session: open.id,
+            operator: open.operator_name,
+            since: clock_of(&open.created_at),
+            captured,
+            markers: open.markers.len(),
+        });
+    }
+    if let Some(run) = store.live_verification_run_of_robot(robot).await? {
+        return Err(SessionError::RobotVerifying {
+            robot: robot.into(),
+            run: run.id,
+            since: clock_of(&run.created_at),
+        });
+    }
+    Ok(())
+}
+
 /// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.
 fn method_for(layout: &Layout) -> Method {
     if layout.markers.len() == 3 {
@@ -426,6 +450,15 @@ fn method_for(layout: &Layout) -> Method {
     } else {
         Method::BestFit
     }
+}
+
+/// The limits every fit applies (finite, within the core's coordinate range), applied when a
+/// position is captured, so a capture the fit would refuse is never stored.
+fn check_position(marker: &str, robot_mm: &Vector3<f64>) -> Result<(), SessionError> {
+    Ok(calib::check_vector(
+        &format!("{marker} robot position"),
+        robot_mm,
+    )?)
 }
 
 fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, SessionError> {
@@ -463,6 +496,13 @@ fn is_valid_frame_name(name: &str) -> bool {
 /// The fitted points of a session, for callers that show them (result drawing).
 pub fn fitted_points(state: &SessionState) -> Vec<Point> {
     analysis::points(&state.session.markers, &state.captures)
+}
+
+/// A stored timestamp as an operator reads it: `2026-12-13 09:15 UTC`.
+fn clock_of(timestamp: &str) -> String {
+    crate::store::parse_time(timestamp)
+        .map(|t| t.format("%Y-%m-%d %H:%M UTC").to_string())
+        .unwrap_or_else(|_| timestamp.to_owned())
 }
 
 /// The day of an RFC 3339 timestamp (`2026-12-13T09:15:02.123Z` → `2026-12-13`).

@@ -135,6 +135,29 @@ impl Store {
         row.map(CalibSession::try_from).transpose()
     }
 
+    /// The robot's open session (the newest, should there be several from before the rule of
+    /// one open session per robot), with how many markers it has captured.
+    pub async fn open_calib_session_of_robot(
+        &self,
+        robot: &str,
+    ) -> StoreResult<Option<(CalibSession, i64)>> {
+        let row: Option<CalibSessionRow> = sqlx::query_as(&format!(
+            "{SESSION_SELECT} WHERE s.robot = ? AND s.status = 'open' ORDER BY s.id DESC LIMIT 1"
+        ))
+        .bind(robot)
+        .fetch_optional(&self.pool)
+        .await?;
+        let Some(session) = row.map(CalibSession::try_from).transpose()? else {
+            return Ok(None);
+        };
+        let captured: i64 =
+            sqlx::query_scalar("SELECT COUNT(DISTINCT marker) FROM captures WHERE session_id = ?")
+                .bind(session.id)
+                .fetch_one(&self.pool)
+                .await?;
+        Ok(Some((session, captured)))
+    }
+
     /// Open sessions, newest first, for the home screen's "resume" list.
     pub async fn open_calib_sessions(&self, limit: i64) -> StoreResult<Vec<CalibSession>> {
         let rows: Vec<CalibSessionRow> = sqlx::query_as(&format!(

@@ -280,6 +280,21 @@ impl Store {
         row.map(VerificationRun::try_from).transpose()
     }
 
+    /// The robot's run that is `running` or `paused`, if any: it holds the robot.
+    pub async fn live_verification_run_of_robot(
+        &self,
+        robot: &str,
+    ) -> StoreResult<Option<VerificationRun>> {
+        let row: Option<RunRow> = sqlx::query_as(&format!(
+            "{RUN_SELECT} WHERE r.robot = ? AND e.status IN ('running', 'paused')
+             ORDER BY r.id DESC LIMIT 1"
+        ))
+        .bind(robot)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(VerificationRun::try_from).transpose()
+    }
+
     /// Runs whose status is `running` or `paused`: after a restart, none of them has a task.
     pub async fn unfinished_verification_runs(&self) -> StoreResult<Vec<VerificationRun>> {
         let rows: Vec<RunRow> = sqlx::query_as(&format!(

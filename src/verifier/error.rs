@@ -2,6 +2,7 @@
 
 use crate::iso9283::VerifyError;
 use crate::robot::RobotError;
+use crate::session::SessionError;
 use crate::store::StoreError;
 
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +40,9 @@ pub enum VerificationError {
     /// The robot cannot do the run, the spec is invalid, or the run's samples do not fit.
     #[error(transparent)]
     Verify(#[from] VerifyError),
+    /// A calibration session holds the robot.
+    #[error(transparent)]
+    Session(#[from] SessionError),
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]

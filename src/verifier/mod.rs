@@ -27,7 +27,7 @@ use crate::iso9283::{
     RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
 };
 use crate::robot::{BurstSpec, RobotBackend};
-use crate::session::parse_method;
+use crate::session::{self, parse_method};
 use crate::store::{
     FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
 };
@@ -234,7 +234,10 @@ impl Verifier {
             )));
         }
         iso9283::check(backend.as_ref(), &spec)?;
+        // The checks and the start are one step: held until the run is stored.
+        let _claim = self.fleet.claim(robot).await;
         self.check_idle(robot)?;
+        session::check_robot_free(&self.store, robot).await?;
         let id = self
             .store
             .create_verification_run(NewVerificationRun {
@@ -471,7 +474,9 @@ impl Verifier {
             return Err(wrong_state(&run, "resumed"));
         }
         let backend = self.robot(&run.robot)?.backend.clone();
+        let _claim = self.fleet.claim(&run.robot).await;
         self.check_idle(&run.robot)?;
+        session::check_robot_free(&self.store, &run.robot).await?;
         let taken = self.store.verification_samples(id).await?;
         iso9283::check(backend.as_ref(), &run.spec)?;
         run.spec.check_taken(&taken)?;

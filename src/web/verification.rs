@@ -66,6 +66,7 @@ impl From<VerificationError> for WebError {
             }
             E::Verify(_) => WebError::Unprocessable(message),
             E::Store(store) => store.into(),
+            E::Session(session) => session.into(),
         }
     }
 }

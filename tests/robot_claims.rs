@@ -1,0 +1,246 @@
+//! One robot, one job: at most one open calibration session per robot and no verification run
+//! beside it, with the check and the start as one step, so many clients on one robot never
+//! mix their captures into a wrong frame.
+
+mod common;
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use common::api::{Api, admin, assert_problem, create_token};
+use nalgebra::Vector3;
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+
+const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
+
+async fn writer(base: &str) -> Api {
+    let browser = admin(base).await;
+    let token = create_token(&browser, "mes", "write").await;
+    Api::new(base, Some(&token))
+}
+
+fn start_body(frame_name: &str) -> Value {
+    json!({"robot": "sim-1", "station": "station-1", "frame_name": frame_name, "layout": "iso5-close"})
+}
+
+#[tokio::test]
+async fn a_second_session_on_a_robot_is_refused_with_the_open_one_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let api = writer(&base).await;
+    let first = api.post("/api/v1/sessions", start_body("table-A")).await;
+    assert_eq!(first.status, StatusCode::CREATED, "{}", first.json);
+    let id = first.json["id"].as_i64().unwrap();
+    for marker in ["P1", "P2"] {
+        api.post(
+            &format!("/api/v1/sessions/{id}/sim/guide"),
+            json!({"marker": marker}),
+        )
+        .await;
+        let captured = api
+            .post(
+                &format!("/api/v1/sessions/{id}/captures"),
+                json!({"marker": marker}),
+            )
+            .await;
+        assert_eq!(captured.status, StatusCode::CREATED, "{}", captured.json);
+    }
+
+    // Another frame name on the same robot: still the same robot.
+    let second = api.post("/api/v1/sessions", start_body("table-B")).await;
+    assert_problem(&second, StatusCode::CONFLICT, "robot_in_use");
+    let detail = second.json["detail"].as_str().unwrap();
+    assert!(
+        detail.contains(&format!("calibration session {id}")),
+        "{detail}"
+    );
+    assert!(detail.contains("2 of 5 markers captured"), "{detail}");
+    assert!(detail.contains("admin"), "{detail}");
+    assert!(detail.contains("UTC"), "{detail}");
+
+    // The same refusal on the wizard's Start page, with the same reason.
+    let browser = admin(&base).await;
+    let start = browser.get("/wizard/new").await;
+    let csrf = common::field(&start.html, "csrf");
+    let page = browser
+        .post(
+            "/wizard",
+            &[
+                ("csrf", csrf.as_str()),
+                ("robot", "sim-1"),
+                ("station", "station-1"),
+                ("frame_name", "table-C"),
+                ("layout", "iso5-close"),
+            ],
+        )
+        .await;
+    assert_eq!(page.status, StatusCode::CONFLICT, "{}", page.html);
+    assert!(
+        page.html.contains("2 of 5 markers captured"),
+        "{}",
+        page.html
+    );
+
+    // Once the open session ends, the robot is free again.
+    let discarded = api
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
+    let again = api.post("/api/v1/sessions", start_body("table-B")).await;
+    assert_eq!(again.status, StatusCode::CREATED, "{}", again.json);
+    server.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn a_verification_run_and_a_session_never_share_a_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    // A slow robot, so the run below is still going when the session is tried.
+    let (server, base) = common::start_on_simulator_at(&common::db_path(&dir), 0.05).await;
+    let api = writer(&base).await;
+    let frame = calibrate(&api, "table-A").await.expect("a first frame");
+    let frame_id = frame["id"].as_i64().unwrap();
+
+    // An open session holds the robot: no verification run beside it.
+    let open = api.post("/api/v1/sessions", start_body("table-B")).await;
+    assert_eq!(open.status, StatusCode::CREATED, "{}", open.json);
+    let session = open.json["id"].as_i64().unwrap();
+    let run = api
+        .post(
+            &format!("/api/v1/frames/{frame_id}/verifications"),
+            json!({"cycles": 2}),
+        )
+        .await;
+    assert_problem(&run, StatusCode::CONFLICT, "robot_in_use");
+    api.post(&format!("/api/v1/sessions/{session}/discard"), json!({}))
+        .await;
+
+    let run = api
+        .post(
+            &format!("/api/v1/frames/{frame_id}/verifications"),
+            json!({"cycles": 30}),
+        )
+        .await;
+    assert_eq!(run.status, StatusCode::ACCEPTED, "{}", run.json);
+    let refused = api.post("/api/v1/sessions", start_body("table-B")).await;
+    assert_problem(&refused, StatusCode::CONFLICT, "robot_busy");
+    let detail = refused.json["detail"].as_str().unwrap();
+    assert!(detail.contains("verification run"), "{detail}");
+    server.stop().await.unwrap();
+}
+
+/// One client's calibration: `None` when the robot was taken (409), else the accepted frame
+/// (or the discarded session's verdict, for a red one).
+async fn calibrate(api: &Api, frame_name: &str) -> Option<Value> {
+    let created = api.post("/api/v1/sessions", start_body(frame_name)).await;
+    if created.status == StatusCode::CONFLICT {
+        assert!(
+            matches!(created.code(), "robot_in_use" | "robot_busy"),
+            "{}",
+            created.json
+        );
+        return None;
+    }
+    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
+    let id = created.json["id"].as_i64().unwrap();
+    for marker in FIVE {
+        let guided = api
+            .post(
+                &format!("/api/v1/sessions/{id}/sim/guide"),
+                json!({"marker": marker}),
+            )
+            .await;
+        assert_eq!(guided.status, StatusCode::OK, "{}", guided.json);
+        let captured = api
+            .post(
+                &format!("/api/v1/sessions/{id}/captures"),
+                json!({"marker": marker}),
+            )
+            .await;
+        assert_eq!(captured.status, StatusCode::CREATED, "{}", captured.json);
+    }
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    let accepted = api
+        .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
+        .await;
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    let mut frame = accepted.json;
+    frame["verdict"] = solved.json["verdict"].clone();
+    Some(frame)
+}
+
+/// 64 clients on one simulated robot (time_scale 0) for 20 s, each trying to calibrate and
+/// backing off when the robot is taken: every accepted frame matches the simulator's truth,
+/// where without the rule of one job per robot most of them were tens of millimetres off.
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn many_clients_on_one_robot_accept_no_wrong_frame() {
+    const CLIENTS: usize = 64;
+    let dir = tempfile::tempdir().unwrap();
+    let settings = common::settings(&common::db_path(&dir));
+    let (server, base, fleet) = common::start_with(settings).await;
+    let api = Arc::new(writer(&base).await);
+    let refused = Arc::new(AtomicUsize::new(0));
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let clients: Vec<_> = (0..CLIENTS)
+        .map(|client| {
+            let api = api.clone();
+            let refused = refused.clone();
+            tokio::spawn(async move {
+                while Instant::now() < deadline {
+                    match calibrate(&api, &format!("frame-{client}")).await {
+                        Some(frame) => return Some(frame),
+                        None => {
+                            // As a client would: back off, spread out.
+                            let n = refused.fetch_add(1, Ordering::Relaxed);
+                            let wait = 50 + (n * 37 + client * 11) % 100;
+                            tokio::time::sleep(Duration::from_millis(wait as u64)).await;
+                        }
+                    }
+                }
+                None
+            })
+        })
+        .collect();
+    let mut frames = Vec::new();
+    for client in clients {
+        frames.extend(client.await.unwrap());
+    }
+    let truth = fleet.get("sim-1").unwrap().backend.sim().unwrap().truth();
+    let layout = uframe::layouts::builtin_named("iso5-close").unwrap();
+    let mut worst_mm: f64 = 0.0;
+    for frame in &frames {
+        let m = &frame["matrix"];
+        let at = |r: usize, c: usize| m[r][c].as_f64().unwrap();
+        for marker in &layout.markers {
+            let u = marker.user_mm();
+            let fitted = Vector3::new(
+                at(0, 0) * u.x + at(0, 1) * u.y + at(0, 2) * u.z + at(0, 3),
+                at(1, 0) * u.x + at(1, 1) * u.y + at(1, 2) * u.z + at(1, 3),
+                at(2, 0) * u.x + at(2, 1) * u.y + at(2, 2) * u.z + at(2, 3),
+            );
+            let true_mm = truth.rotation * u + truth.translation_mm;
+            worst_mm = worst_mm.max((fitted - true_mm).norm());
+        }
+        assert_ne!(frame["verdict"]["level"], "red", "{frame}");
+    }
+    println!(
+        "{CLIENTS} clients on one robot: {} sessions, {} accepted, {} starts refused \
+         (robot in use); worst accepted frame {worst_mm:.3} mm from the simulator's truth",
+        frames.len(),
+        frames.len(),
+        refused.load(Ordering::Relaxed),
+    );
+    assert!(
+        frames.len() >= 2,
+        "clients calibrated in turn: {}",
+        frames.len()
+    );
+    // The five-point fit on the simulator is within a few tenths of a millimetre of the
+    // truth (bowed table, centering error); a mixed-up frame is tens of millimetres off.
+    assert!(worst_mm < 1.0, "an accepted frame is {worst_mm:.3} mm off");
+    server.stop().await.unwrap();
+}
