@@ -131,7 +131,7 @@ async fn a_verification_run_and_a_session_never_share_a_robot() {
 }
 
 /// One client's calibration: `None` when the robot was taken (409), else the accepted frame
-/// (or the discarded session's verdict, for a red one).
+/// with the verdict it was accepted on; a red result is discarded, as the wizard requires.
 async fn calibrate(api: &Api, frame_name: &str) -> Option<Value> {
     let created = api.post("/api/v1/sessions", start_body(frame_name)).await;
     if created.status == StatusCode::CONFLICT {
@@ -164,6 +164,13 @@ async fn calibrate(api: &Api, frame_name: &str) -> Option<Value> {
         .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
         .await;
     assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    if solved.json["verdict"]["level"] == "red" {
+        let discarded = api
+            .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+            .await;
+        assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
+        return Some(json!({"discarded": solved.json["verdict"]}));
+    }
     let accepted = api
         .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
         .await;
@@ -180,7 +187,8 @@ async fn calibrate(api: &Api, frame_name: &str) -> Option<Value> {
 async fn many_clients_on_one_robot_accept_no_wrong_frame() {
     const CLIENTS: usize = 64;
     let dir = tempfile::tempdir().unwrap();
-    let settings = common::settings(&common::db_path(&dir));
+    let mut settings = common::settings(&common::db_path(&dir));
+    settings.robots[0].sim.time_scale = 0.0;
     let (server, base, fleet) = common::start_with(settings).await;
     let api = Arc::new(writer(&base).await);
     let refused = Arc::new(AtomicUsize::new(0));
@@ -196,7 +204,7 @@ async fn many_clients_on_one_robot_accept_no_wrong_frame() {
                         None => {
                             // As a client would: back off, spread out.
                             let n = refused.fetch_add(1, Ordering::Relaxed);
-                            let wait = 50 + (n * 37 + client * 11) % 100;
+                            let wait = 20 + (n * 37 + client * 11) % 80;
                             tokio::time::sleep(Duration::from_millis(wait as u64)).await;
                         }
                     }
@@ -206,8 +214,13 @@ async fn many_clients_on_one_robot_accept_no_wrong_frame() {
         })
         .collect();
     let mut frames = Vec::new();
+    let mut discarded = 0;
     for client in clients {
-        frames.extend(client.await.unwrap());
+        match client.await.unwrap() {
+            Some(outcome) if outcome.get("discarded").is_some() => discarded += 1,
+            Some(frame) => frames.push(frame),
+            None => {}
+        }
     }
     let truth = fleet.get("sim-1").unwrap().backend.sim().unwrap().truth();
     let layout = uframe::layouts::builtin_named("iso5-close").unwrap();
@@ -228,9 +241,10 @@ async fn many_clients_on_one_robot_accept_no_wrong_frame() {
         assert_ne!(frame["verdict"]["level"], "red", "{frame}");
     }
     println!(
-        "{CLIENTS} clients on one robot: {} sessions, {} accepted, {} starts refused \
-         (robot in use); worst accepted frame {worst_mm:.3} mm from the simulator's truth",
-        frames.len(),
+        "{CLIENTS} clients on one robot: {} sessions, {} accepted, {discarded} red and \
+         discarded, {} starts refused (robot in use); worst accepted frame {worst_mm:.3} mm \
+         from the simulator's truth",
+        frames.len() + discarded,
         frames.len(),
         refused.load(Ordering::Relaxed),
     );
@@ -242,5 +256,81 @@ async fn many_clients_on_one_robot_accept_no_wrong_frame() {
     // The five-point fit on the simulator is within a few tenths of a millimetre of the
     // truth (bowed table, centering error); a mixed-up frame is tens of millimetres off.
     assert!(worst_mm < 1.0, "an accepted frame is {worst_mm:.3} mm off");
+    server.stop().await.unwrap();
+}
+
+/// A capture takes the limits the fit applies: 1e308 mm is refused when it is typed, with the
+/// limit in the message, on the API and on the wizard's manual entry alike.
+#[tokio::test]
+async fn a_capture_beyond_the_coordinate_limit_is_refused_with_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let api = writer(&base).await;
+    let created = api.post("/api/v1/sessions", start_body("table-A")).await;
+    let id = created.json["id"].as_i64().unwrap();
+    let refused = api
+        .post(
+            &format!("/api/v1/sessions/{id}/captures"),
+            json!({"marker": "P1", "robot": [1e308, 0.0, 0.0]}),
+        )
+        .await;
+    assert_problem(&refused, StatusCode::UNPROCESSABLE_ENTITY, "out_of_range");
+    let detail = refused.json["detail"].as_str().unwrap();
+    assert!(detail.contains("limit 100000 mm"), "{detail}");
+    let session = api.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(session.json["next_marker"], "P1", "nothing was stored");
+    api.post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+
+    // The wizard's manual entry: the same refusal, on the page.
+    let browser = admin(&base).await;
+    let start = browser.get("/wizard/new").await;
+    let csrf = common::field(&start.html, "csrf");
+    let started = browser
+        .post(
+            "/wizard",
+            &[
+                ("csrf", csrf.as_str()),
+                ("robot", "sim-1"),
+                ("station", "station-1"),
+                ("frame_name", "table-B"),
+                ("layout", "iso5-close"),
+            ],
+        )
+        .await;
+    assert_eq!(started.status, StatusCode::OK, "{}", started.html);
+    let csrf = common::field(&started.html, "csrf");
+    let id = started
+        .url
+        .trim_end_matches("/placement")
+        .rsplit('/')
+        .next()
+        .unwrap()
+        .to_owned();
+    browser
+        .post(
+            &format!("/wizard/{id}/placement"),
+            &[("csrf", csrf.as_str())],
+        )
+        .await;
+    let page = browser
+        .post(
+            &format!("/wizard/{id}/capture"),
+            &[
+                ("csrf", csrf.as_str()),
+                ("marker", "P1"),
+                ("x", "1e308"),
+                ("y", "0"),
+                ("z", "0"),
+            ],
+        )
+        .await;
+    assert_eq!(
+        page.status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "{}",
+        page.html
+    );
+    assert!(page.html.contains("limit 100000 mm"), "{}", page.html);
     server.stop().await.unwrap();
 }
