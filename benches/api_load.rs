@@ -8,6 +8,9 @@
 //!
 //! `cargo bench --bench api_load`
 
+// A panic in a test or a bench is its failure, with the place it failed.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};

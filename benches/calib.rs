@@ -1,6 +1,9 @@
 //! Calibration core timings. Targets on the CI machine: best fit N = 5 under 2 µs, the N = 9
 //! quality report (with leave-one-out) under 30 µs.
 
+// A panic in a test or a bench is its failure, with the place it failed.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};

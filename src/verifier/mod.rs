@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::watch;
 
 pub use error::VerificationError;
-pub use report::{Reference, RunReport, RunVerdict, RunView, day};
+pub use report::{Reference, RunReport, RunVerdict, RunView};
 
 use crate::calib::Limits;
 use crate::fleet::{Fleet, FleetRobot};
@@ -27,7 +27,7 @@ use crate::iso9283::{
     RunResult, RunSpec, RunStatus, Sample, SampleSink, SinkError, Target,
 };
 use crate::robot::{BurstSpec, RobotBackend};
-use crate::session::{self, parse_method};
+use crate::session;
 use crate::store::{
     FrameVersion, NewHoldout, NewVerificationRun, RunState, Store, StoreError, VerificationRun,
 };
@@ -186,9 +186,7 @@ impl Verifier {
                 frame: frame_version.frame()?,
             },
             Mode::Reteach => RunKind::ReteachPerCycle {
-                method: parse_method(&frame_version.method).ok_or_else(|| {
-                    StoreError::Corrupt(format!("frame method {:?}", frame_version.method))
-                })?,
+                method: frame_version.method,
                 markers: markers.clone(),
                 limits: Limits::default(),
             },

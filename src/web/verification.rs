@@ -25,7 +25,8 @@ use crate::charts::{BoxPlot, BoxSeries, repeatability_axis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::iso9283::{ISO_CYCLES, VerifyError};
-use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError, day};
+use crate::store::StoredRunKind;
+use crate::verifier::{Live, Mode, RunReport, RunView, VerificationError};
 
 /// Progress needs no more than ten updates a second on a tablet.
 const LIVE_INTERVAL: Duration = Duration::from_millis(100);
@@ -121,11 +122,11 @@ struct FramePage {
     simulated: bool,
 }
 
-fn kind_label(kind: &str) -> &'static str {
+fn kind_label(kind: StoredRunKind) -> &'static str {
     match kind {
-        "reference" => "reference run",
-        "reteach" => "re-teach per cycle",
-        _ => "frame fixed",
+        StoredRunKind::Reference => "reference run",
+        StoredRunKind::Reteach => "re-teach per cycle",
+        StoredRunKind::FrameFixed => "frame fixed",
     }
 }
 
@@ -148,9 +149,9 @@ pub async fn frame_page(
             .iter()
             .map(|r| RunRow {
                 id: r.id,
-                kind: kind_label(&r.kind),
+                kind: kind_label(r.kind),
                 state: r.state.as_str(),
-                date: day(&r.created_at).to_owned(),
+                date: r.created_at.date().to_string(),
             })
             .collect(),
         holdouts: holdouts
@@ -159,7 +160,7 @@ pub async fn frame_page(
                 marker: h.marker.clone(),
                 user: format!("{}, {}, {}", mm(h.user_x), mm(h.user_y), mm(h.user_z)),
                 error: mm(h.error_mm),
-                date: day(&h.checked_at).to_owned(),
+                date: h.checked_at.date().to_string(),
             })
             .collect(),
         simulated: verifier.robot(&frame.robot)?.backend.sim().is_some(),
@@ -283,7 +284,7 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
     let Some(result) = &report.result else {
         return Ok(None);
     };
-    let is_reference = report.run.kind == "reference";
+    let is_reference = report.run.kind == StoredRunKind::Reference;
     let mut series = Vec::new();
     if let Some(reference) = &report.reference_result {
         series.push(BoxSeries::of_run("reference", reference));
@@ -316,10 +317,8 @@ fn figures(state: &AppState, report: &RunReport) -> WebResult<Option<Figures>> {
         cycles: result.cycles,
         date: report
             .computed_at
-            .as_deref()
-            .map(day)
-            .unwrap_or_default()
-            .to_owned(),
+            .map(|at| at.date().to_string())
+            .unwrap_or_default(),
         rows: result
             .poses
             .iter()
@@ -350,7 +349,7 @@ pub async fn run_page(
     let page = RunPage {
         chrome: Chrome::from(&user),
         id,
-        kind: kind_label(&report.run.kind),
+        kind: kind_label(report.run.kind),
         robot: report.run.robot.clone(),
         frame_id: report.run.frame_version_id,
         state: report.run.state.as_str(),
@@ -444,7 +443,7 @@ pub async fn reference_page(
             (
                 run.id,
                 mm(result.rp_all_mm),
-                day(&result.computed_at).to_owned(),
+                result.computed_at.date().to_string(),
             )
         });
     let no_frame = match verifier.newest_frame(&name).await? {

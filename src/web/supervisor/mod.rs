@@ -61,13 +61,6 @@ fn encode<T: serde::Serialize>(value: &T) -> WebResult<String> {
     serde_urlencoded::to_string(value).map_err(|e| WebError::Internal(e.to_string()))
 }
 
-/// A stored timestamp as the pages show it: `2025-01-31 09:15 UTC`.
-fn when(stored: &str) -> String {
-    crate::store::parse_time(stored)
-        .map(|t| t.format("%Y-%m-%d %H:%M UTC").to_string())
-        .unwrap_or_else(|_| stored.to_owned())
-}
-
 /// Optional millimetres with two decimals and the unit, or a dash.
 fn mm_or_dash(value: Option<f64>) -> String {
     value.map_or("—".into(), |v| format!("{} mm", super::pages::mm(v)))

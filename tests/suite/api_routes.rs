@@ -2,14 +2,11 @@
 //! oversized bodies (400, 413), invalid geometry (422), unknown things (404), state conflicts
 //! (409), all as RFC 9457 problem documents; tokens from the admin page and from the CLI.
 
-mod common;
-
 use std::sync::Arc;
 
-use assert_cmd::Command;
+use crate::common::api::{Api, Reply, assert_problem, create_token};
+use crate::common::{self, Browser, FakeRobot, field, signed_in, uframe};
 use async_trait::async_trait;
-use common::api::{Api, Reply, admin, assert_problem, create_token};
-use common::{Browser, FakeRobot, field};
 use nalgebra::Vector3;
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -30,7 +27,7 @@ struct Fixture {
 
 async fn fixture(dir: &tempfile::TempDir) -> Fixture {
     let server = common::start(&common::db_path(dir), Arc::new(FakeRobot::new())).await;
-    let admin = admin(&server.base).await;
+    let admin = signed_in(&server.base).await;
     let read = Api::new(
         &server.base,
         Some(&create_token(&admin, "reader", "read").await),
@@ -733,7 +730,7 @@ async fn sim_guide_is_404_on_a_real_robot() {
     let base = format!("http://{}", server.addr);
     let api = Api::new(
         &base,
-        Some(&create_token(&admin(&base).await, "w", "write").await),
+        Some(&create_token(&signed_in(&base).await, "w", "write").await),
     );
     let id = new_session(&api, "three-point").await;
     let r = api
@@ -751,8 +748,7 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
     let dir = tempfile::tempdir().unwrap();
     let db = common::db_path(&dir);
     let server = common::start(&db, Arc::new(FakeRobot::new())).await;
-    let output = Command::cargo_bin("uframe")
-        .unwrap()
+    let output = uframe()
         .args([
             "admin",
             "create-token",
@@ -779,8 +775,7 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
         StatusCode::FORBIDDEN,
         "forbidden",
     );
-    let refused = Command::cargo_bin("uframe")
-        .unwrap()
+    let refused = uframe()
         .args([
             "admin",
             "create-token",

@@ -6,12 +6,10 @@
 //! wizard stamps "now" and allows only safe frame names); verification results too, as the
 //! verification runner of issue 6 would write them.
 
-mod common;
-
 use std::collections::HashSet;
 use std::sync::Arc;
 
-use common::{ADMIN_PASSWORD, Browser, FakeRobot, TestServer, db_path, start};
+use crate::common::{Browser, FIVE, FakeRobot, TestServer, db_path, signed_in, start};
 use nalgebra::{Rotation3, Vector3};
 use reqwest::StatusCode;
 use sqlx::SqlitePool;
@@ -19,8 +17,6 @@ use uframe::auth::hash_secret;
 use uframe::calib::Frame;
 use uframe::kinds::Role;
 use uframe::store::Store;
-
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
 struct World {
     server: TestServer,
@@ -38,9 +34,7 @@ async fn world() -> World {
     let pool = SqlitePool::connect(&format!("sqlite://{}", path.display()))
         .await
         .unwrap();
-    let admin = Browser::new(&server.base);
-    let home = admin.login("admin", ADMIN_PASSWORD).await;
-    assert_eq!(home.status, StatusCode::OK, "{}", home.html);
+    let admin = signed_in(&server.base).await;
     World {
         server,
         pool,
@@ -75,8 +69,8 @@ async fn seed_session(pool: &SqlitePool, s: &Seed<'_>) -> i64 {
     let markers: Vec<serde_json::Value> = (0..s.points)
         .map(|i| serde_json::json!({"name": format!("P{}", i + 1), "x": i as f64 * 100.0, "y": 0.0, "z": 0.0}))
         .collect();
-    let t0 = uframe::store::parse_time(&s.created_at).unwrap();
-    let at = |secs: i64| uframe::store::format_time(t0 + chrono::Duration::seconds(secs));
+    let t0: uframe::kinds::Timestamp = s.created_at.parse().unwrap();
+    let at = |secs: i64| (t0 + chrono::Duration::seconds(secs)).to_string();
     let id = sqlx::query(
         "INSERT INTO calib_sessions (robot, station, frame_name, layout_name, layout_markers_json,
             method, status, step, operator_id, created_at, updated_at)
@@ -408,8 +402,8 @@ async fn exports_are_quoted_guarded_and_complete() {
 #[tokio::test]
 async fn drift_flags_beyond_the_threshold_and_calibration_falls_due() {
     let w = world().await;
-    let now = chrono::Utc::now();
-    let ago = |days: i64| uframe::store::format_time(now - chrono::Duration::days(days));
+    let now = uframe::kinds::Timestamp::now();
+    let ago = |days: i64| (now - chrono::Duration::days(days)).to_string();
     // Thresholds: 0.5 mm, 0.1°, 90 days (the defaults).
     seed_frame(&w.pool, "bench", 1, 0.0, 0.0, &ago(30)).await;
     seed_frame(&w.pool, "bench", 2, 0.25, 0.0, &ago(20)).await; // 0.25 mm
@@ -466,7 +460,7 @@ async fn drift_flags_beyond_the_threshold_and_calibration_falls_due() {
 #[tokio::test]
 async fn operators_are_refused_with_a_reason() {
     let w = world().await;
-    user(&w, "olga", Role::Operator).await;
+    let olga = user(&w, "olga", Role::Operator).await;
     user(&w, "sam", Role::Supervisor).await;
     let fv = seed_frame(&w.pool, "table-A", 1, 0.0, 0.0, "2025-01-01T00:00:00.000Z").await;
     let operator = Browser::new(&w.server.base);
@@ -476,18 +470,38 @@ async fn operators_are_refused_with_a_reason() {
     let supervisor = Browser::new(&w.server.base);
     supervisor.login("sam", "secret-password").await;
     assert!(supervisor.get("/").await.html.contains("supervisor-menu"));
+    let session = seed_session(
+        &w.pool,
+        &Seed {
+            robot: "sim-1",
+            frame_name: "table-A",
+            operator: olga,
+            method: "best_fit",
+            points: 5,
+            status: "accepted",
+            created_at: "2025-01-01T00:00:00.000Z".into(),
+            capture_s: 100,
+        },
+    )
+    .await;
+    let detail = format!("/history/{session}");
     let frame = format!("/frames/{fv}");
     let download = format!("/frames/{fv}/download/abb.mod");
-    for path in [
-        "/history",
-        "/history.csv",
-        "/history.json",
-        "/history/1",
-        "/times",
-        "/methods",
-        "/drift",
-        frame.as_str(),
-        download.as_str(),
+    // Each page, and a piece of what it shows the supervisor.
+    let session_row = format!("data-session=\"{session}\"");
+    let csv_row = format!("\r\n{session},2025-01-01T00:00:00.000Z,sim-1,");
+    let json_row = format!("\"id\": {session},");
+    let detail_title = format!("<h1>Session #{session} · ");
+    for (path, shown) in [
+        ("/history", session_row.as_str()),
+        ("/history.csv", csv_row.as_str()),
+        ("/history.json", json_row.as_str()),
+        (detail.as_str(), detail_title.as_str()),
+        ("/times", "data-testid=\"step-times\""),
+        ("/methods", "Layout layout-5"),
+        ("/drift", "data-testid=\"drift-sim-1-station-1-table-A\""),
+        (frame.as_str(), "<h1>table-A · version 1</h1>"),
+        (download.as_str(), "PERS wobjdata wobj_table_A"),
     ] {
         let page = operator.get(path).await;
         assert_eq!(page.status, StatusCode::FORBIDDEN, "{path}");
@@ -497,10 +511,12 @@ async fn operators_are_refused_with_a_reason() {
             "{path}: {}",
             page.html
         );
-        assert_ne!(
-            supervisor.get(path).await.status,
-            StatusCode::FORBIDDEN,
-            "{path}"
+        let page = supervisor.get(path).await;
+        assert_eq!(page.status, StatusCode::OK, "{path}: {}", page.html);
+        assert!(
+            page.html.contains(shown),
+            "{path} shows {shown:?}: {}",
+            page.html
         );
     }
     // The same figures through the API, with the browser's session.

@@ -1,22 +1,20 @@
-//! One robot, one job: at most one open calibration session per robot and no verification run
-//! beside it, with the check and the start as one step, so many clients on one robot never
-//! mix their captures into a wrong frame.
-
-mod common;
+//! "No silent mistakes": a wrong frame never becomes active. One robot, one job (at most one
+//! open calibration session per robot and no verification run beside it, the check and the
+//! start as one step, so many clients on one robot never mix their captures), and captures
+//! take the fit's limits.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use common::api::{Api, admin, assert_problem, create_token};
+use crate::common::api::{Api, assert_problem, create_token};
+use crate::common::{self, FIVE, signed_in};
 use nalgebra::Vector3;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
-
 async fn writer(base: &str) -> Api {
-    let browser = admin(base).await;
+    let browser = signed_in(base).await;
     let token = create_token(&browser, "mes", "write").await;
     Api::new(base, Some(&token))
 }
@@ -61,7 +59,7 @@ async fn a_second_session_on_a_robot_is_refused_with_the_open_one_named() {
     assert!(detail.contains("UTC"), "{detail}");
 
     // The same refusal on the wizard's Start page, with the same reason.
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let start = browser.get("/wizard/new").await;
     let csrf = common::field(&start.html, "csrf");
     let page = browser
@@ -283,7 +281,7 @@ async fn a_capture_beyond_the_coordinate_limit_is_refused_with_the_limit() {
         .await;
 
     // The wizard's manual entry: the same refusal, on the page.
-    let browser = admin(&base).await;
+    let browser = signed_in(&base).await;
     let start = browser.get("/wizard/new").await;
     let csrf = common::field(&start.html, "csrf");
     let started = browser
