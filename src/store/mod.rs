@@ -25,6 +25,8 @@ use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
 
+use crate::failure::{Failure, FailureKind};
+
 pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
@@ -54,6 +56,18 @@ pub enum StoreError {
     Corrupt(String),
     #[error("{0}")]
     Conflict(String),
+}
+
+/// A uniqueness conflict is the caller's (409); anything else is a fault of the server.
+impl Failure for StoreError {
+    fn failure(&self) -> (FailureKind, &'static str) {
+        match self {
+            StoreError::Conflict(_) => (FailureKind::Conflict, "conflict"),
+            StoreError::Sql(_) | StoreError::Migrate(_) | StoreError::Corrupt(_) => {
+                (FailureKind::Internal, "internal")
+            }
+        }
+    }
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;

@@ -507,7 +507,7 @@ async fn operators_are_refused_with_a_reason() {
         assert_eq!(page.status, StatusCode::FORBIDDEN, "{path}");
         assert!(
             page.html
-                .contains("for supervisors; olga is signed in as operator"),
+                .contains("needs the supervisor role; olga is signed in as operator"),
             "{path}: {}",
             page.html
         );
@@ -526,7 +526,7 @@ async fn operators_are_refused_with_a_reason() {
         assert!(
             refused
                 .html
-                .contains("needs the supervisor role; olga is operator"),
+                .contains("needs the supervisor role; olga is signed in as operator"),
             "{path}: {}",
             refused.html
         );
