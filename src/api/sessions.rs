@@ -17,7 +17,7 @@ use crate::contract::FrameView;
 use crate::contract::SolveResponse;
 use crate::gateway::AppState;
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
-use crate::session::{StartRequest, StepTimes, Verdict};
+use crate::session::{Acceptor, StartRequest, StepTimes, Verdict};
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -299,24 +299,45 @@ pub async fn solve(
     }))
 }
 
-/// Accepts the fit: a new immutable frame version, active at once.
+/// What an accept may carry: the reason a supervisor accepts a red result.
+#[derive(Debug, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AcceptRequest {
+    /// Required (5 to 500 characters) to accept a red verdict ("do not use"), which only a
+    /// supervisor or admin may do; stored with the frame version. Ignored otherwise.
+    #[schema(min_length = 5, max_length = 500)]
+    pub reason: Option<String>,
+}
+
+/// Accepts the fit: a new immutable frame version, active at once. A red verdict is refused
+/// (409 `red_verdict`) to an operator; a supervisor, an admin or a token (which acts for the
+/// admin who created it) accepts it only with a `reason` (else 422 `reason_needed`).
 #[utoipa::path(post, path = "/sessions/{id}/accept", tag = "sessions",
     params(("id" = i64, Path, description = "Session id"),
            ("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
+    request_body(content = Option<AcceptRequest>, description = "Optional; `reason` to accept a red result"),
     responses(
         (status = 201, description = "The new frame version", body = FrameView),
+        (status = 422, description = "A red result without a reason", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not solved yet, or closed", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not solved yet, closed, or a red result refused to an operator", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn accept(
     State(state): State<AppState>,
     Writer(caller): Writer,
     Path(id): Path<i64>,
+    request: Option<ApiJson<AcceptRequest>>,
 ) -> ApiResult<(StatusCode, Json<FrameView>)> {
-    let frame_id = state.sessions().accept(caller.user_id, id).await?;
+    let request = request.map(|ApiJson(r)| r).unwrap_or_default();
+    let by = Acceptor {
+        user_id: caller.user_id,
+        role: caller.role,
+        reason: request.reason.as_deref(),
+    };
+    let frame_id = state.sessions().accept(by, id).await?;
     Ok((
         StatusCode::CREATED,
         Json(frame_view(&state, frame_id).await?),

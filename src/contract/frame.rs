@@ -35,6 +35,9 @@ pub struct FrameView {
     pub accepted_by: i64,
     #[schema(value_type = String)]
     pub accepted_at: Timestamp,
+    /// Set when a supervisor accepted this version despite a red verdict ("do not use"):
+    /// the reason they wrote. `null` for a version whose verdict was not red.
+    pub red_override_reason: Option<String>,
 }
 
 impl FrameView {
@@ -60,6 +63,7 @@ impl FrameView {
             session_id: stored.session_id,
             accepted_by: stored.accepted_by,
             accepted_at: stored.accepted_at,
+            red_override_reason: stored.red_override_reason,
         })
     }
 }

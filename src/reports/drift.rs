@@ -181,6 +181,7 @@ mod tests {
             session_id: None,
             accepted_by: 1,
             accepted_at: at.parse().unwrap(),
+            red_override_reason: None,
         }
     }
 

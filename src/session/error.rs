@@ -38,6 +38,18 @@ pub enum SessionError {
     CannotMove(String),
     #[error("robot {0} is not the simulator: guide it by hand")]
     NotSimulated(String),
+    /// "Do not use" is not overruled by an operator.
+    #[error(
+        "a red result cannot be accepted by an operator ({headline}): recapture the point the \
+         result names, or discard the session and start again"
+    )]
+    RedVerdict { headline: String },
+    /// A supervisor overrules a red verdict only with a reason that is kept with the frame.
+    #[error(
+        "this result is red ({headline}): a supervisor may accept it only with a written reason \
+         (5 to 500 characters), which is stored with the frame version"
+    )]
+    ReasonNeeded { headline: String },
     /// One robot, one calibration at a time: another session holds the robot.
     #[error(
         "robot {robot} is in use by calibration session {session} ({operator}, since {since}, \
@@ -96,6 +108,8 @@ impl Failure for SessionError {
             E::NeedsPrediction => (FailureKind::Conflict, "needs_prediction"),
             E::CannotMove(_) => (FailureKind::Conflict, "cannot_move"),
             E::RobotInUse { .. } => (FailureKind::Conflict, "robot_in_use"),
+            E::RedVerdict { .. } => (FailureKind::Conflict, "red_verdict"),
+            E::ReasonNeeded { .. } => (FailureKind::Unprocessable, "reason_needed"),
             // The same code as a second verification run on the robot: a run holds it.
             E::RobotVerifying { .. } => (FailureKind::Conflict, "robot_busy"),
         }

@@ -19,8 +19,8 @@ use crate::layouts::{self, Layout, Marker};
 use crate::robot::BurstSpec;
 use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
 
-use crate::kinds::Timestamp;
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
+use crate::kinds::{Role, Timestamp};
 pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
 pub use error::SessionError;
 pub use timing::{StepDuration, StepTimes};
@@ -49,6 +49,15 @@ pub struct StartRequest<'a> {
     pub layout: &'a str,
     /// When the Start screen was opened, for the Start step's time.
     pub start_opened_at: Option<Timestamp>,
+}
+
+/// Who accepts a result, and why, when the verdict is red.
+#[derive(Clone, Copy, Debug)]
+pub struct Acceptor<'a> {
+    pub user_id: i64,
+    pub role: Role,
+    /// Required of a supervisor accepting a red result; ignored otherwise.
+    pub reason: Option<&'a str>,
 }
 
 /// A session with its active captures and what they show so far.
@@ -344,12 +353,29 @@ impl<'a> Context<'a> {
     }
 
     /// Accepts the fit: a new immutable frame version, active for its robot, station and name.
-    pub async fn accept(&self, user_id: i64, id: i64) -> Result<i64, SessionError> {
-        let state = self.state(id).await?;
+    /// A red verdict ("do not use") is refused to an operator; a supervisor may accept it with
+    /// a written reason, stored with the version.
+    pub async fn accept(&self, by: Acceptor<'_>, id: i64) -> Result<i64, SessionError> {
+        let result = self.result(id).await?;
+        let state = &result.state;
         if state.session.step != Step::Result {
             return Err(wrong_step(&state.session, Step::Result));
         }
-        let solution = self.solve(&state)?;
+        let red_override_reason = if result.verdict.level == Level::Red {
+            let headline = result.verdict.headline.clone();
+            if by.role < Role::Supervisor {
+                return Err(SessionError::RedVerdict { headline });
+            }
+            let reason = by.reason.map(str::trim).unwrap_or_default();
+            let chars = reason.chars().count();
+            if !(5..=500).contains(&chars) || reason.chars().any(char::is_control) {
+                return Err(SessionError::ReasonNeeded { headline });
+            }
+            Some(reason)
+        } else {
+            None
+        };
+        let solution = &result.solution;
         let quality_json = serde_json::to_string(&solution.quality)
             .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))?;
         let frame_id = self
@@ -361,10 +387,16 @@ impl<'a> Context<'a> {
                 points: state.captures.len() as i64,
                 rms_mm: Some(solution.quality.rms_mm),
                 quality_json: &quality_json,
-                accepted_by: user_id,
+                accepted_by: by.user_id,
+                red_override_reason,
             })
             .await?;
-        tracing::info!(session = id, frame_version = frame_id, "frame accepted");
+        tracing::info!(
+            session = id,
+            frame_version = frame_id,
+            overruled_red = red_override_reason.is_some(),
+            "frame accepted"
+        );
         Ok(frame_id)
     }
 

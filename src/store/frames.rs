@@ -22,6 +22,8 @@ pub struct FrameVersion {
     pub session_id: Option<i64>,
     pub accepted_by: i64,
     pub accepted_at: Timestamp,
+    /// Why a supervisor accepted this version despite a red verdict; `None` when it was not red.
+    pub red_override_reason: Option<String>,
 }
 
 pub struct NewFrameVersion<'a> {
@@ -32,6 +34,7 @@ pub struct NewFrameVersion<'a> {
     pub rms_mm: Option<f64>,
     pub quality_json: &'a str,
     pub accepted_by: i64,
+    pub red_override_reason: Option<&'a str>,
 }
 
 #[derive(FromRow)]
@@ -49,6 +52,7 @@ pub(super) struct FrameRow {
     session_id: Option<i64>,
     accepted_by: i64,
     accepted_at: Timestamp,
+    red_override_reason: Option<String>,
 }
 
 impl TryFrom<FrameRow> for FrameVersion {
@@ -68,13 +72,14 @@ impl TryFrom<FrameRow> for FrameVersion {
             session_id: r.session_id,
             accepted_by: r.accepted_by,
             accepted_at: r.accepted_at,
+            red_override_reason: r.red_override_reason,
         })
     }
 }
 
 pub(super) const FRAME_SELECT: &str =
     "SELECT id, robot, station, frame_name, version, matrix_json, method,
-        points, rms_mm, quality_json, session_id, accepted_by, accepted_at
+        points, rms_mm, quality_json, session_id, accepted_by, accepted_at, red_override_reason
     FROM frame_versions";
 
 impl Store {
@@ -124,12 +129,13 @@ impl Store {
         let mut tx = self.pool.begin().await?;
         let id = sqlx::query(
             "INSERT INTO frame_versions (robot, station, frame_name, version, matrix_json, method,
-                points, rms_mm, quality_json, session_id, accepted_by, accepted_at)
+                points, rms_mm, quality_json, session_id, accepted_by, accepted_at,
+                red_override_reason)
              SELECT s.robot, s.station, s.frame_name,
                 COALESCE((SELECT MAX(f.version) FROM frame_versions f
                           WHERE f.robot = s.robot AND f.station = s.station
                             AND f.frame_name = s.frame_name), 0) + 1,
-                ?, ?, ?, ?, ?, s.id, ?, ?
+                ?, ?, ?, ?, ?, s.id, ?, ?, ?
              FROM calib_sessions s WHERE s.id = ? AND s.status = 'open'",
         )
         .bind(super::to_json(&new.matrix)?)
@@ -139,6 +145,7 @@ impl Store {
         .bind(new.quality_json)
         .bind(new.accepted_by)
         .bind(at)
+        .bind(new.red_override_reason)
         .bind(new.session_id)
         .execute(&mut *tx)
         .await?

@@ -332,3 +332,123 @@ async fn a_capture_beyond_the_coordinate_limit_is_refused_with_the_limit() {
     assert!(page.html.contains("limit 100000 mm"), "{}", page.html);
     server.stop().await.unwrap();
 }
+
+/// A session whose five manual captures give a red verdict: the table is where the layout
+/// says, but P5 is 2 mm off, as a marker touched on its edge.
+async fn red_session(api: &Api, frame_name: &str) -> i64 {
+    let created = api.post("/api/v1/sessions", start_body(frame_name)).await;
+    assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
+    let id = created.json["id"].as_i64().unwrap();
+    for marker in created.json["markers"].as_array().unwrap() {
+        let name = marker["name"].as_str().unwrap();
+        let u: Vec<f64> = marker["user_mm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let off = if name == "P5" { 2.0 } else { 0.0 };
+        let robot = [u[0] + 300.0, u[1] - 200.0, u[2] + 20.0 + off];
+        let captured = api
+            .post(
+                &format!("/api/v1/sessions/{id}/captures"),
+                json!({"marker": name, "robot": robot}),
+            )
+            .await;
+        assert_eq!(captured.status, StatusCode::CREATED, "{}", captured.json);
+    }
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.json["verdict"]["level"], "red", "{}", solved.json);
+    id
+}
+
+/// Red means "do not use": an operator cannot accept it, on the page or the API; a supervisor
+/// can, only with a written reason, which the frame version keeps and shows.
+#[tokio::test]
+async fn a_red_result_is_never_accepted_without_a_supervisors_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::db_path(&dir);
+    let (server, base) = common::start_on_simulator(&db).await;
+    let store = uframe::store::Store::open(&db).await.unwrap();
+    let hash = uframe::auth::hash_secret("operator-password").unwrap();
+    store
+        .create_user("olga", uframe::kinds::Role::Operator, &hash, None, None)
+        .await
+        .unwrap();
+    let api = writer(&base).await;
+
+    // The operator: no Accept button on the result screen, and a post refused with the reason.
+    let id = red_session(&api, "table-A").await;
+    let olga = common::Browser::new(&base);
+    olga.login("olga", "operator-password").await;
+    let result = olga.get(&format!("/wizard/{id}/result")).await;
+    assert_eq!(result.status, StatusCode::OK, "{}", result.html);
+    assert!(
+        !result.html.contains("data-testid=\"accept\""),
+        "{}",
+        result.html
+    );
+    assert!(
+        result.html.contains("data-testid=\"no-accept\""),
+        "{}",
+        result.html
+    );
+    let csrf = common::field(&result.html, "csrf");
+    let refused = olga
+        .post(&format!("/wizard/{id}/accept"), &[("csrf", csrf.as_str())])
+        .await;
+    assert_eq!(refused.status, StatusCode::CONFLICT, "{}", refused.html);
+    assert!(refused.html.contains("red_verdict"), "{}", refused.html);
+    assert!(refused.html.contains("cannot be accepted by an operator"));
+    // The operator's browser on the API: the same refusal.
+    let on_api = olga
+        .client
+        .post(format!("{base}/api/v1/sessions/{id}/accept"))
+        .header("x-csrf-token", &csrf)
+        .json(&json!({}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(on_api.status(), StatusCode::CONFLICT);
+    let problem: Value = on_api.json().await.unwrap();
+    assert_eq!(problem["code"], "red_verdict", "{problem}");
+
+    // A token acts for its admin: without a reason, 422; with one, the version keeps it.
+    let no_reason = api
+        .post(&format!("/api/v1/sessions/{id}/accept"), json!({}))
+        .await;
+    assert_problem(
+        &no_reason,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "reason_needed",
+    );
+    let reason = "P5 sits on a raised fixture; checked by hand with a gauge";
+    let accepted = api
+        .post(
+            &format!("/api/v1/sessions/{id}/accept"),
+            json!({"reason": reason}),
+        )
+        .await;
+    assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    assert_eq!(accepted.json["red_override_reason"], reason);
+    let frame_id = accepted.json["id"].as_i64().unwrap();
+    let read = api.get(&format!("/api/v1/frames/{frame_id}")).await;
+    assert_eq!(read.json["red_override_reason"], reason);
+    let admin = signed_in(&base).await;
+    let page = admin.get(&format!("/frames/{frame_id}")).await;
+    assert!(
+        page.html.contains("data-testid=\"red-override\""),
+        "{}",
+        page.html
+    );
+    assert!(page.html.contains("P5 sits on a raised fixture"));
+
+    // A green result needs no reason, and keeps none.
+    let green = calibrate(&api, "table-B").await.unwrap();
+    if green.get("discarded").is_none() {
+        assert!(green["red_override_reason"].is_null(), "{green}");
+    }
+    server.stop().await.unwrap();
+}

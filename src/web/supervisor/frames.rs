@@ -38,6 +38,8 @@ struct FramePage {
     versions: Vec<(i64, i64, String, bool)>,
     /// The newest completed verification: run id, RP_all (mm), ratio to the reference, date.
     verified: Option<(i64, String, String, String)>,
+    /// Why a supervisor accepted this version despite a red verdict.
+    red_override_reason: Option<String>,
 }
 
 async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
@@ -68,6 +70,7 @@ pub async fn page(
         frame_name: f.frame_name.clone(),
         version: f.version,
         accepted: f.accepted_at.date_time().to_string(),
+        red_override_reason: f.red_override_reason.clone(),
         verified: state.store.latest_frame_verification(id).await?.map(|v| {
             let ratio = v
                 .ratio_to_reference

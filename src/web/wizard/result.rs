@@ -4,6 +4,7 @@
 use askama::Template;
 use axum::extract::{Path, State};
 use axum::response::{Html, IntoResponse, Redirect, Response};
+use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
@@ -11,8 +12,9 @@ use super::{ActionForm, MarkerForm, at_step};
 use crate::calib::{Formats, Vendor};
 use crate::config::Brand;
 use crate::gateway::{AppState, WebResult};
-use crate::gateway::{CsrfForm, CurrentUser};
-use crate::session::{SessionStatus, Step};
+use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
+use crate::kinds::Role;
+use crate::session::{Acceptor, Level, SessionStatus, Step};
 
 struct PointRow {
     name: String,
@@ -36,6 +38,10 @@ struct ResultPage {
     frame_name: String,
     method: &'static str,
     level: &'static str,
+    /// "Do not use": Accept is not offered to an operator.
+    red: bool,
+    /// A supervisor may accept a red result, with a written reason.
+    may_overrule: bool,
     headline: String,
     explanation: String,
     matrix: Vec<Vec<String>>,
@@ -115,6 +121,8 @@ pub async fn page(
         frame_name: session.frame_name.clone(),
         method: result.solution.method.name(),
         level: result.verdict.level.as_str(),
+        red: result.verdict.level == Level::Red,
+        may_overrule: user.role >= Role::Supervisor,
         headline: result.verdict.headline.clone(),
         explanation: result.verdict.explanation.clone(),
         matrix: rows
@@ -181,12 +189,31 @@ pub async fn recapture(
     )))
 }
 
+/// The accept form: its reason is for a supervisor accepting a red result.
+#[derive(Deserialize)]
+pub struct AcceptForm {
+    csrf: String,
+    #[serde(default)]
+    reason: String,
+}
+
+impl HasCsrf for AcceptForm {
+    fn csrf(&self) -> &str {
+        &self.csrf
+    }
+}
+
 pub async fn accept(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, .. }: CsrfForm<ActionForm>,
+    CsrfForm { user, form, .. }: CsrfForm<AcceptForm>,
 ) -> WebResult<Redirect> {
-    state.sessions().accept(user.id, id).await?;
+    let by = Acceptor {
+        user_id: user.id,
+        role: user.role,
+        reason: Some(form.reason.as_str()).filter(|r| !r.trim().is_empty()),
+    };
+    state.sessions().accept(by, id).await?;
     Ok(Redirect::to(&format!("/wizard/{id}/done")))
 }
 
@@ -212,6 +239,8 @@ struct DonePage {
     frame_version_id: Option<i64>,
     /// The frame's newest completed verification: run id, RP_all and ratio as text.
     verification: Option<(i64, String, Option<String>)>,
+    /// Why a supervisor accepted this version despite a red verdict.
+    red_override_reason: Option<String>,
 }
 
 pub async fn done(
@@ -223,14 +252,12 @@ pub async fn done(
     if session.status == SessionStatus::Open {
         return Ok(Redirect::to(&super::location(&session)).into_response());
     }
-    let version = match session.frame_version_id {
-        Some(frame_id) => state
-            .store
-            .frame_version(frame_id)
-            .await?
-            .map(|f| f.version),
+    let frame = match session.frame_version_id {
+        Some(frame_id) => state.store.frame_version(frame_id).await?,
         None => None,
     };
+    let version = frame.as_ref().map(|f| f.version);
+    let red_override_reason = frame.and_then(|f| f.red_override_reason);
     // verification_results is the one source of "RP_all (if verified)".
     let verification = match session.frame_version_id {
         Some(frame_id) => state
@@ -256,6 +283,7 @@ pub async fn done(
         station: session.station,
         frame_name: session.frame_name,
         version,
+        red_override_reason,
     };
     Ok(Html(page.render()?).into_response())
 }
