@@ -26,8 +26,6 @@ pub enum SessionError {
         "frame name {0:?} is not valid: use 1 to 40 letters, digits, '-', '_' or '.', e.g. table-A"
     )]
     BadFrameName(String),
-    #[error("bad coordinates: {0}")]
-    BadCoordinates(String),
     #[error("session {id} is at step {at}, not {wanted}: reload the page")]
     WrongStep { id: i64, at: Step, wanted: Step },
     #[error("session {0} is finished (accepted or discarded)")]
@@ -40,6 +38,42 @@ pub enum SessionError {
     CannotMove(String),
     #[error("robot {0} is not the simulator: guide it by hand")]
     NotSimulated(String),
+    /// "Do not use" is not overruled by an operator.
+    #[error(
+        "a red result cannot be accepted by an operator ({headline}): recapture the point the \
+         result names, or discard the session and start again"
+    )]
+    RedVerdict { headline: String },
+    /// A supervisor overrules a red verdict only with a reason that is kept with the frame.
+    #[error(
+        "this result is red ({headline}): a supervisor may accept it only with a written reason \
+         (5 to 500 characters), which is stored with the frame version"
+    )]
+    ReasonNeeded { headline: String },
+    /// One robot, one calibration at a time: another session holds the robot.
+    #[error(
+        "robot {robot} is in use by calibration session {session} ({operator}, since {since}, \
+         {captured} of {markers} markers captured): resume that session, or ask a supervisor \
+         to discard it"
+    )]
+    RobotInUse {
+        robot: String,
+        session: i64,
+        operator: String,
+        since: String,
+        captured: i64,
+        markers: usize,
+    },
+    /// A verification run drives the robot.
+    #[error(
+        "robot {robot} is busy with verification run {run} (started {since}): wait until it \
+         ends, or cancel it on its page"
+    )]
+    RobotVerifying {
+        robot: String,
+        run: i64,
+        since: String,
+    },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -68,12 +102,16 @@ impl Failure for SessionError {
             E::UnknownLayout(_) => (FailureKind::Unprocessable, "unknown_layout"),
             E::UnknownMarker { .. } => (FailureKind::Unprocessable, "unknown_marker"),
             E::BadFrameName(_) => (FailureKind::Unprocessable, "bad_frame_name"),
-            E::BadCoordinates(_) => (FailureKind::Unprocessable, "not_finite"),
             E::WrongStep { .. } => (FailureKind::Conflict, "wrong_step"),
             E::Closed(_) => (FailureKind::Conflict, "session_closed"),
             E::Incomplete { .. } => (FailureKind::Conflict, "incomplete"),
             E::NeedsPrediction => (FailureKind::Conflict, "needs_prediction"),
             E::CannotMove(_) => (FailureKind::Conflict, "cannot_move"),
+            E::RobotInUse { .. } => (FailureKind::Conflict, "robot_in_use"),
+            E::RedVerdict { .. } => (FailureKind::Conflict, "red_verdict"),
+            E::ReasonNeeded { .. } => (FailureKind::Unprocessable, "reason_needed"),
+            // The same code as a second verification run on the robot: a run holds it.
+            E::RobotVerifying { .. } => (FailureKind::Conflict, "robot_busy"),
         }
     }
 }

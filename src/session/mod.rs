@@ -19,8 +19,8 @@ use crate::layouts::{self, Layout, Marker};
 use crate::robot::BurstSpec;
 use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
 
-use crate::kinds::Timestamp;
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
+use crate::kinds::{Role, Timestamp};
 pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
 pub use error::SessionError;
 pub use timing::{StepDuration, StepTimes};
@@ -49,6 +49,15 @@ pub struct StartRequest<'a> {
     pub layout: &'a str,
     /// When the Start screen was opened, for the Start step's time.
     pub start_opened_at: Option<Timestamp>,
+}
+
+/// Who accepts a result, and why, when the verdict is red.
+#[derive(Clone, Copy, Debug)]
+pub struct Acceptor<'a> {
+    pub user_id: i64,
+    pub role: Role,
+    /// Required of a supervisor accepting a red result; ignored otherwise.
+    pub reason: Option<&'a str>,
 }
 
 /// A session with its active captures and what they show so far.
@@ -116,7 +125,8 @@ impl<'a> Context<'a> {
             .ok_or_else(|| SessionError::UnknownRobot(name.into()))
     }
 
-    /// Starts a session; it stands at Placement.
+    /// Starts a session; it stands at Placement. Refused while the robot has an open session
+    /// or a verification run: captures from two jobs on one robot would mix.
     pub async fn start(&self, user_id: i64, req: StartRequest<'_>) -> Result<i64, SessionError> {
         self.robot(req.robot)?;
         if self.settings.station(req.station).is_none() {
@@ -133,6 +143,9 @@ impl<'a> Context<'a> {
             .start_opened_at
             .filter(|t| *t <= now && now - *t <= MAX_START_STEP)
             .unwrap_or(now);
+        // The check and the insert are one step: held until the session exists.
+        let _claim = self.fleet.claim(req.robot).await;
+        check_robot_free(self.store, req.robot).await?;
         let id = self
             .store
             .create_calib_session(NewCalibSession {
@@ -190,6 +203,7 @@ impl<'a> Context<'a> {
         find_marker(&session, marker)?;
         let robot = self.robot(&session.robot)?;
         let capture = robot.backend.capture(BurstSpec::default()).await?;
+        check_position(marker, &capture.position_mm)?;
         let burst_json = serde_json::to_string(&capture.readings).ok();
         let p = capture.position_mm;
         self.store
@@ -215,11 +229,7 @@ impl<'a> Context<'a> {
         marker: &str,
         robot_mm: [f64; 3],
     ) -> Result<SessionState, SessionError> {
-        if robot_mm.iter().any(|v| !v.is_finite()) {
-            return Err(SessionError::BadCoordinates(format!(
-                "{marker}: every coordinate must be a finite number of mm, got {robot_mm:?}"
-            )));
-        }
+        check_position(marker, &Vector3::from(robot_mm))?;
         let session = self.open_at(id, Step::Capture).await?;
         find_marker(&session, marker)?;
         self.store
@@ -343,12 +353,29 @@ impl<'a> Context<'a> {
     }
 
     /// Accepts the fit: a new immutable frame version, active for its robot, station and name.
-    pub async fn accept(&self, user_id: i64, id: i64) -> Result<i64, SessionError> {
-        let state = self.state(id).await?;
+    /// A red verdict ("do not use") is refused to an operator; a supervisor may accept it with
+    /// a written reason, stored with the version.
+    pub async fn accept(&self, by: Acceptor<'_>, id: i64) -> Result<i64, SessionError> {
+        let result = self.result(id).await?;
+        let state = &result.state;
         if state.session.step != Step::Result {
             return Err(wrong_step(&state.session, Step::Result));
         }
-        let solution = self.solve(&state)?;
+        let red_override_reason = if result.verdict.level == Level::Red {
+            let headline = result.verdict.headline.clone();
+            if by.role < Role::Supervisor {
+                return Err(SessionError::RedVerdict { headline });
+            }
+            let reason = by.reason.map(str::trim).unwrap_or_default();
+            let chars = reason.chars().count();
+            if !(5..=500).contains(&chars) || reason.chars().any(char::is_control) {
+                return Err(SessionError::ReasonNeeded { headline });
+            }
+            Some(reason)
+        } else {
+            None
+        };
+        let solution = &result.solution;
         let quality_json = serde_json::to_string(&solution.quality)
             .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))?;
         let frame_id = self
@@ -360,10 +387,16 @@ impl<'a> Context<'a> {
                 points: state.captures.len() as i64,
                 rms_mm: Some(solution.quality.rms_mm),
                 quality_json: &quality_json,
-                accepted_by: user_id,
+                accepted_by: by.user_id,
+                red_override_reason,
             })
             .await?;
-        tracing::info!(session = id, frame_version = frame_id, "frame accepted");
+        tracing::info!(
+            session = id,
+            frame_version = frame_id,
+            overruled_red = red_override_reason.is_some(),
+            "frame accepted"
+        );
         Ok(frame_id)
     }
 
@@ -412,6 +445,29 @@ impl<'a> Context<'a> {
     }
 }
 
+/// Refuses when an open session or a live verification run holds the robot; call it while
+/// holding the robot's claim ([`Fleet::claim`]), and start the new work before letting go.
+pub async fn check_robot_free(store: &Store, robot: &str) -> Result<(), SessionError> {
+    if let Some((open, captured)) = store.open_calib_session_of_robot(robot).await? {
+        return Err(SessionError::RobotInUse {
+            robot: robot.into(),
+            session: open.id,
+            operator: open.operator_name,
+            since: open.created_at.date_time().to_string(),
+            captured,
+            markers: open.markers.len(),
+        });
+    }
+    if let Some(run) = store.live_verification_run_of_robot(robot).await? {
+        return Err(SessionError::RobotVerifying {
+            robot: robot.into(),
+            run: run.id,
+            since: run.created_at.date_time().to_string(),
+        });
+    }
+    Ok(())
+}
+
 /// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.
 fn method_for(layout: &Layout) -> Method {
     if layout.markers.len() == 3 {
@@ -419,6 +475,15 @@ fn method_for(layout: &Layout) -> Method {
     } else {
         Method::BestFit
     }
+}
+
+/// The limits every fit applies (finite, within the core's coordinate range), applied when a
+/// position is captured, so a capture the fit would refuse is never stored.
+fn check_position(marker: &str, robot_mm: &Vector3<f64>) -> Result<(), SessionError> {
+    Ok(calib::check_vector(
+        &format!("{marker} robot position"),
+        robot_mm,
+    )?)
 }
 
 fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, SessionError> {

@@ -3,6 +3,7 @@
 use crate::failure::{Failure, FailureKind};
 use crate::iso9283::VerifyError;
 use crate::robot::RobotError;
+use crate::session::SessionError;
 use crate::store::StoreError;
 
 #[derive(Debug, thiserror::Error)]
@@ -40,6 +41,9 @@ pub enum VerificationError {
     /// The robot cannot do the run, the spec is invalid, or the run's samples do not fit.
     #[error(transparent)]
     Verify(#[from] VerifyError),
+    /// A calibration session holds the robot.
+    #[error(transparent)]
+    Session(#[from] SessionError),
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -54,6 +58,7 @@ impl Failure for VerificationError {
         use VerificationError as E;
         match self {
             E::Store(store) => store.failure(),
+            E::Session(session) => session.failure(),
             E::Robot(robot) => robot.failure(),
             E::Verify(verify) => verify.failure(),
             E::NotFound(_) => (FailureKind::NotFound, "verification_not_found"),

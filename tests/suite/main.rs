@@ -19,6 +19,7 @@ mod cli_compute;
 mod cli_simulate;
 mod iso9283;
 mod middleware_stack;
+mod no_silent_mistakes;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;
