@@ -356,11 +356,9 @@ impl<'a> Context<'a> {
     /// A red verdict ("do not use") is refused to an operator; a supervisor may accept it with
     /// a written reason, stored with the version.
     pub async fn accept(&self, by: Acceptor<'_>, id: i64) -> Result<i64, SessionError> {
+        self.open_at(id, Step::Result).await?;
         let result = self.result(id).await?;
         let state = &result.state;
-        if state.session.step != Step::Result {
-            return Err(wrong_step(&state.session, Step::Result));
-        }
         let red_override_reason = if result.verdict.level == Level::Red {
             let headline = result.verdict.headline.clone();
             if by.role < Role::Supervisor {

@@ -505,6 +505,19 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
     assert_eq!(wrong.status, StatusCode::CREATED);
     assert_eq!(wrong.json["wrong_marker"]["failing"][0]["ok"], false);
 
+    // Discard: once, then a conflict (and the robot is free for the next session).
+    let discarded = api
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_eq!(discarded.status, StatusCode::OK);
+    assert_eq!(discarded.json["status"], "discarded");
+    assert_problem(
+        &api.post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+            .await,
+        StatusCode::CONFLICT,
+        "conflict",
+    );
+
     // Collinear captures: solving is refused with the geometry's message.
     let line = new_session(api, "three-point").await;
     for (marker, robot) in [
@@ -522,6 +535,8 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
         .post(&format!("/api/v1/sessions/{line}/solve"), json!({}))
         .await;
     assert_eq!(r.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", r.json);
+    api.post(&format!("/api/v1/sessions/{line}/discard"), json!({}))
+        .await;
 
     // Solve twice is the same fit; accept, then nothing more.
     let good = new_session(api, "three-point").await;
@@ -543,7 +558,7 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
         &api.post(&format!("/api/v1/sessions/{good}/accept"), json!({}))
             .await,
         StatusCode::CONFLICT,
-        "conflict",
+        "session_closed",
     );
     assert_problem(
         &api.post(
@@ -553,18 +568,6 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
         .await,
         StatusCode::CONFLICT,
         "session_closed",
-    );
-    // Discard: once, then a conflict.
-    let discarded = api
-        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
-        .await;
-    assert_eq!(discarded.status, StatusCode::OK);
-    assert_eq!(discarded.json["status"], "discarded");
-    assert_problem(
-        &api.post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
-            .await,
-        StatusCode::CONFLICT,
-        "conflict",
     );
     assert_problem(
         &api.post("/api/v1/sessions/999/discard", json!({})).await,
@@ -614,13 +617,15 @@ async fn the_session_list_filters_and_pages_with_a_cursor() {
     let dir = tempfile::tempdir().unwrap();
     let f = fixture(&dir).await;
     let api = &f.write;
-    let ids = [
-        new_session(api, "three-point").await,
-        new_session(api, "iso5-close").await,
-        new_session(api, "three-point").await,
-    ];
-    api.post(&format!("/api/v1/sessions/{}/discard", ids[0]), json!({}))
-        .await;
+    // One open session per robot: each is discarded before the next starts, but the last.
+    let mut ids = Vec::new();
+    for layout in ["three-point", "iso5-close", "three-point"] {
+        if let Some(open) = ids.last() {
+            api.post(&format!("/api/v1/sessions/{open}/discard"), json!({}))
+                .await;
+        }
+        ids.push(new_session(api, layout).await);
+    }
 
     let first = f.read.get("/api/v1/sessions?limit=2").await;
     assert_eq!(first.status, StatusCode::OK);
@@ -642,7 +647,7 @@ async fn the_session_list_filters_and_pages_with_a_cursor() {
     let count = |reply: Reply| reply.json["items"].as_array().unwrap().len();
     assert_eq!(
         count(f.read.get("/api/v1/sessions?outcome=discarded").await),
-        1
+        2
     );
     assert_eq!(
         count(f.read.get("/api/v1/sessions?method=best_fit").await),

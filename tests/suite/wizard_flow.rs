@@ -251,7 +251,7 @@ async fn bad_input_gets_a_clear_4xx_reason() {
         "{}",
         page.html
     );
-    assert!(page.html.contains("finite number of mm"), "{}", page.html);
+    assert!(page.html.contains("not a finite number"), "{}", page.html);
     let page = capture(vec![
         ("marker", "P1"),
         ("x", "12,5"),
