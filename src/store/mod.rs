@@ -4,16 +4,17 @@
 //! Calibrated data is append-only: frame versions are only ever inserted; a session's
 //! captures are only inserted too (a redo adds a newer row for the marker).
 
-mod api_queries;
 mod api_tokens;
 mod calib_sessions;
 mod captures;
+mod frame_lists;
 mod frames;
 mod history;
 mod idempotency;
 mod layouts;
 mod logins;
 mod method_column;
+mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
 mod users;
@@ -27,10 +28,10 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePo
 
 use crate::failure::{Failure, FailureKind};
 
-pub use api_queries::{FrameFilter, Totals};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
+pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use history::{
     CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, TimeBound,
@@ -38,6 +39,7 @@ pub use history::{
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
+pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
     Holdout, NewHoldout, NewVerificationRun, RunState, StoredResult, StoredRunKind, VerificationRun,

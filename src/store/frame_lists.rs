@@ -1,5 +1,5 @@
-//! The REST API's list queries: active frames, a frame's versions, and the totals that
-//! `/metrics` reports. (Sessions are listed through the history's query, `history.rs`.)
+//! Lists of frame versions: the active ones (filtered), and every version of one frame.
+//! (Sessions are listed through the history's query, `history.rs`.)
 
 use sqlx::{QueryBuilder, Sqlite};
 
@@ -12,19 +12,6 @@ pub struct FrameFilter {
     pub robot: Option<String>,
     pub station: Option<String>,
     pub frame_name: Option<String>,
-}
-
-/// Row counts for the metrics endpoint: they cover the wizard and the API alike and survive
-/// restarts, unlike counters kept in memory.
-#[derive(Clone, Debug, Default)]
-pub struct Totals {
-    /// (status, count) of calibration sessions.
-    pub sessions: Vec<(String, i64)>,
-    /// (source, count) of captures.
-    pub captures: Vec<(String, i64)>,
-    pub frame_versions: i64,
-    /// (status, count) of webhook deliveries.
-    pub webhook_deliveries: Vec<(String, i64)>,
 }
 
 impl Store {
@@ -61,26 +48,5 @@ impl Store {
         .fetch_all(&self.pool)
         .await?;
         rows.into_iter().map(FrameVersion::try_from).collect()
-    }
-
-    pub async fn totals(&self) -> StoreResult<Totals> {
-        let grouped = |sql: &'static str| sqlx::query_as::<_, (String, i64)>(sql);
-        Ok(Totals {
-            sessions: grouped("SELECT status, COUNT(*) FROM calib_sessions GROUP BY status")
-                .fetch_all(&self.pool)
-                .await?,
-            captures: grouped("SELECT source, COUNT(*) FROM captures GROUP BY source")
-                .fetch_all(&self.pool)
-                .await?,
-            frame_versions: sqlx::query_as::<_, (i64,)>("SELECT COUNT(*) FROM frame_versions")
-                .fetch_one(&self.pool)
-                .await?
-                .0,
-            webhook_deliveries: grouped(
-                "SELECT status, COUNT(*) FROM webhook_deliveries GROUP BY status",
-            )
-            .fetch_all(&self.pool)
-            .await?,
-        })
     }
 }
