@@ -444,6 +444,12 @@ async fn a_red_result_is_never_accepted_without_a_supervisors_reason() {
         page.html
     );
     assert!(page.html.contains("P5 sits on a raised fixture"));
+    let history = admin.get(&format!("/history/{id}")).await;
+    assert!(
+        history.html.contains("data-testid=\"red-override\""),
+        "{}",
+        history.html
+    );
 
     // A green result needs no reason, and keeps none.
     let green = calibrate(&api, "table-B").await.unwrap();

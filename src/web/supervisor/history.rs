@@ -255,6 +255,8 @@ struct DetailPage {
     quality: Option<QualityView>,
     runs: Vec<RunLine>,
     frame: Option<(i64, i64)>,
+    /// Why a supervisor accepted the frame despite a red verdict.
+    red_override_reason: Option<String>,
 }
 
 pub async fn detail(
@@ -347,6 +349,7 @@ pub async fn detail(
             })
             .collect(),
         frame: d.frame.as_ref().map(|f| (f.id, f.version)),
+        red_override_reason: d.frame.as_ref().and_then(|f| f.red_override_reason.clone()),
     };
     Ok(Html(page.render()?))
 }
