@@ -60,20 +60,7 @@ async fn a_second_session_on_a_robot_is_refused_with_the_open_one_named() {
 
     // The same refusal on the wizard's Start page, with the same reason.
     let browser = signed_in(&base).await;
-    let start = browser.get("/wizard/new").await;
-    let csrf = common::field(&start.html, "csrf");
-    let page = browser
-        .post(
-            "/wizard",
-            &[
-                ("csrf", csrf.as_str()),
-                ("robot", "sim-1"),
-                ("station", "station-1"),
-                ("frame_name", "table-C"),
-                ("layout", "iso5-close"),
-            ],
-        )
-        .await;
+    let page = browser.submit_start("iso5-close", "table-C").await;
     assert_eq!(page.status, StatusCode::CONFLICT, "{}", page.html);
     assert!(
         page.html.contains("2 of 5 markers captured"),
@@ -282,35 +269,9 @@ async fn a_capture_beyond_the_coordinate_limit_is_refused_with_the_limit() {
 
     // The wizard's manual entry: the same refusal, on the page.
     let browser = signed_in(&base).await;
-    let start = browser.get("/wizard/new").await;
-    let csrf = common::field(&start.html, "csrf");
-    let started = browser
-        .post(
-            "/wizard",
-            &[
-                ("csrf", csrf.as_str()),
-                ("robot", "sim-1"),
-                ("station", "station-1"),
-                ("frame_name", "table-B"),
-                ("layout", "iso5-close"),
-            ],
-        )
-        .await;
-    assert_eq!(started.status, StatusCode::OK, "{}", started.html);
-    let csrf = common::field(&started.html, "csrf");
-    let id = started
-        .url
-        .trim_end_matches("/placement")
-        .rsplit('/')
-        .next()
-        .unwrap()
-        .to_owned();
-    browser
-        .post(
-            &format!("/wizard/{id}/placement"),
-            &[("csrf", csrf.as_str())],
-        )
-        .await;
+    let id = browser.start_session("iso5-close", "table-B").await;
+    browser.action(id, "placement").await;
+    let csrf = browser.csrf().await;
     let page = browser
         .post(
             &format!("/wizard/{id}/capture"),

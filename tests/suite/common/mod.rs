@@ -166,25 +166,29 @@ impl Browser {
         field(&self.get("/").await.html, "csrf")
     }
 
-    /// Starts a session and returns its id (the page lands on Placement).
-    pub async fn start_session(&self, layout: &str, frame_name: &str) -> i64 {
+    /// Submits the Start screen for sim-1 at station-1; the page it lands on.
+    pub async fn submit_start(&self, layout: &str, frame_name: &str) -> Page {
         let start = self.get("/wizard/new").await;
         assert_eq!(start.status, StatusCode::OK, "{}", start.html);
         let csrf = field(&start.html, "csrf");
         let opened = field(&start.html, "opened_at");
-        let placed = self
-            .post(
-                "/wizard",
-                &[
-                    ("csrf", &csrf),
-                    ("opened_at", &opened),
-                    ("robot", "sim-1"),
-                    ("station", "station-1"),
-                    ("frame_name", frame_name),
-                    ("layout", layout),
-                ],
-            )
-            .await;
+        self.post(
+            "/wizard",
+            &[
+                ("csrf", &csrf),
+                ("opened_at", &opened),
+                ("robot", "sim-1"),
+                ("station", "station-1"),
+                ("frame_name", frame_name),
+                ("layout", layout),
+            ],
+        )
+        .await
+    }
+
+    /// Starts a session and returns its id (the page lands on Placement).
+    pub async fn start_session(&self, layout: &str, frame_name: &str) -> i64 {
+        let placed = self.submit_start(layout, frame_name).await;
         assert_eq!(placed.status, StatusCode::OK, "{}", placed.html);
         assert!(placed.url.ends_with("/placement"), "{}", placed.url);
         placed
