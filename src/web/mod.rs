@@ -50,7 +50,10 @@ pub fn routes() -> Router<AppState> {
         .route("/wizard/{id}/result", get(wizard::result::page))
         .route("/wizard/{id}/recapture", post(wizard::result::recapture))
         .route("/wizard/{id}/accept", post(wizard::result::accept))
-        .route("/wizard/{id}/discard", post(wizard::result::discard))
+        .route(
+            "/wizard/{id}/discard",
+            get(wizard::result::confirm_discard).post(wizard::result::discard),
+        )
         .route("/wizard/{id}/done", get(wizard::result::done))
         .merge(verification::pages())
         .route("/layouts", get(layouts::page).post(layouts::create))

@@ -285,7 +285,41 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
     );
     assert!(text_of(&client, "rms").await.ends_with("mm"));
     screenshot(&client, "4-result").await;
-    tap(&client, "accept").await;
+    // The verdict and the one action are in view together, in portrait and in landscape.
+    for (width, height) in [(1280, 800), (800, 1280)] {
+        client.set_window_size(width, height).await.unwrap();
+        let in_view = client
+            .execute(
+                "window.scrollTo(0, 0);
+                 const v = document.querySelector(\"[data-testid='verdict']\").getBoundingClientRect();
+                 const a = document.querySelector(\"[data-testid='actions']\").getBoundingClientRect();
+                 return v.top >= 0 && a.bottom <= window.innerHeight;",
+                vec![],
+            )
+            .await
+            .unwrap();
+        assert_eq!(
+            in_view,
+            json!(true),
+            "verdict and action not both in view at {width} × {height}"
+        );
+        screenshot(&client, &format!("4-result-{width}x{height}")).await;
+    }
+    // Discard asks first; "No" goes back to the result.
+    tap(&client, "discard").await;
+    screenshot(&client, "4-discard-confirm").await;
+    tap(&client, "keep").await;
+    if level == "red" {
+        // The simulator's noise can give a red result now and then: as an admin, with a reason.
+        find(&client, "reason")
+            .await
+            .send_keys("the browser walk accepts whatever the simulator gives")
+            .await
+            .unwrap();
+        tap(&client, "accept-red").await;
+    } else {
+        tap(&client, "accept").await;
+    }
     assert_eq!(text_of(&client, "frame-version").await, "1");
     screenshot(&client, "5-accepted").await;
     let verify = find(&client, "verify-frame")

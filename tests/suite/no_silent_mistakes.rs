@@ -419,3 +419,37 @@ async fn a_red_result_is_never_accepted_without_a_supervisors_reason() {
     }
     server.stop().await.unwrap();
 }
+
+/// Discard sits beside Accept and cannot be taken back: it asks first, and the session stays
+/// open until the operator confirms.
+#[tokio::test]
+async fn discard_asks_for_confirmation_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = signed_in(&base).await;
+    let id = browser.start_session("iso5-close", "table-A").await;
+    let ask = browser.get(&format!("/wizard/{id}/discard")).await;
+    assert_eq!(ask.status, StatusCode::OK, "{}", ask.html);
+    assert!(
+        ask.html.contains("data-testid=\"confirm-discard\""),
+        "{}",
+        ask.html
+    );
+    assert!(ask.html.contains("Discard this calibration?"));
+    let still = browser.get(&format!("/wizard/{id}")).await;
+    assert!(
+        still.url.ends_with("/placement"),
+        "still open: {}",
+        still.url
+    );
+    let done = browser.action(id, "discard").await;
+    assert!(
+        done.html.contains("discarded") || done.url.ends_with("/done"),
+        "{}",
+        done.url
+    );
+    // Asking again after the discard goes to the closing screen, not to a second question.
+    let again = browser.get(&format!("/wizard/{id}/discard")).await;
+    assert!(again.url.ends_with("/done"), "{}", again.url);
+    server.stop().await.unwrap();
+}

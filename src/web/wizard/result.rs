@@ -217,6 +217,36 @@ pub async fn accept(
     Ok(Redirect::to(&format!("/wizard/{id}/done")))
 }
 
+#[derive(Template)]
+#[template(path = "discard.html")]
+struct DiscardPage {
+    chrome: Chrome,
+    session_id: i64,
+    robot: String,
+    station: String,
+    frame_name: String,
+}
+
+/// Discard asks first: it sits beside Accept, and a discarded session cannot be taken back.
+pub async fn confirm_discard(
+    State(state): State<AppState>,
+    user: CurrentUser,
+    Path(id): Path<i64>,
+) -> WebResult<Response> {
+    let session = state.sessions().session(id).await?;
+    if session.status != SessionStatus::Open {
+        return Ok(Redirect::to(&format!("/wizard/{id}/done")).into_response());
+    }
+    let page = DiscardPage {
+        chrome: Chrome::from(&user),
+        session_id: id,
+        robot: session.robot,
+        station: session.station,
+        frame_name: session.frame_name,
+    };
+    Ok(Html(page.render()?).into_response())
+}
+
 pub async fn discard(
     State(state): State<AppState>,
     Path(id): Path<i64>,
