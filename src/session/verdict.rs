@@ -96,11 +96,14 @@ impl Verdict {
                 "Check that the markers are fixed and clean, then recapture the worst points.",
             )
         } else if ratio > thresholds.green_ratio || outlier.is_some() {
-            (
-                Level::Amber,
-                "Usable, with care",
-                "Recapturing the outlier may improve it.",
-            )
+            // Advice names the point (the result screen puts its Recapture button beside it),
+            // or is not given: no outlier, no guess at which point to redo.
+            let advice = if outlier.is_some() {
+                "Recapturing it may improve the frame."
+            } else {
+                ""
+            };
+            (Level::Amber, "Usable, with care", advice)
         } else {
             (Level::Green, "Good frame", "Accept it.")
         };
@@ -110,9 +113,69 @@ impl Verdict {
         Self {
             level,
             headline: headline.into(),
-            explanation: format!("{figures}{outlier_note} {advice}"),
+            explanation: format!("{figures}{outlier_note} {advice}")
+                .trim_end()
+                .to_owned(),
             expected_error_mm: Some(expected),
             ratio: Some(ratio),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::{Limits, Method, Point, solve};
+
+    /// A five-point fit with P5 lifted by `lift_mm`; the others exact.
+    fn verdict_with(lift_mm: f64, noise_mm: f64) -> (Verdict, Option<String>) {
+        let user = [
+            ("P1", [0.0, 0.0, 0.0]),
+            ("P2", [200.0, 0.0, 0.0]),
+            ("P3", [200.0, 150.0, 0.0]),
+            ("P4", [0.0, 150.0, 0.0]),
+            ("P5", [100.0, 75.0, 0.0]),
+        ];
+        let points: Vec<Point> = user
+            .iter()
+            .enumerate()
+            .map(|(i, (name, u))| {
+                let wobble = if i % 2 == 0 { noise_mm } else { -noise_mm };
+                let lift = if *name == "P5" { lift_mm } else { 0.0 };
+                Point::new(
+                    *name,
+                    *u,
+                    [u[0] + 300.0 + wobble, u[1] - 200.0, u[2] + 20.0 + lift],
+                )
+            })
+            .collect();
+        let solution = solve(Method::BestFit, &points, &Limits::default()).unwrap();
+        let analysis = CaptureAnalysis {
+            distance_check: Vec::new(),
+            wrong: None,
+            fit: None,
+            predictions: Vec::new(),
+        };
+        let outlier = solution.quality.outlier.as_ref().map(|o| o.name.clone());
+        (
+            Verdict::new(&solution, &analysis, 0.08, &Thresholds::default()),
+            outlier,
+        )
+    }
+
+    #[test]
+    fn amber_advice_names_the_point_or_is_not_given() {
+        let (spread, outlier) = verdict_with(0.0, 0.12);
+        assert_eq!(spread.level, Level::Amber, "{spread:?}");
+        assert_eq!(outlier, None);
+        assert!(!spread.explanation.contains("ecaptur"), "{spread:?}");
+        for lift_mm in [0.1, 0.2, 0.3, 0.5] {
+            let (verdict, outlier) = verdict_with(lift_mm, 0.01);
+            let advised = verdict.explanation.contains("Recapturing it");
+            assert_eq!(advised, outlier.is_some(), "{lift_mm} mm: {verdict:?}");
+            if let Some(name) = outlier {
+                assert!(verdict.explanation.contains(&name), "{verdict:?}");
+            }
         }
     }
 }

@@ -99,11 +99,17 @@ impl RunReport {
                 ),
             )
         } else if ratio <= thresholds.amber_ratio {
+            // More points help only a frame taught with fewer than five (the study's plateau).
+            let advice = if self.run.spec.poses.len() < 5 {
+                "check the markers and consider re-calibrating with five points"
+            } else {
+                "check that the markers are fixed and clean, and re-calibrate if it matters here"
+            };
             (
                 "amber",
                 format!(
                     "Usable with care: it repeats {ratio:.2} × worse than the robot itself; \
-                     check the markers and consider re-calibrating with five points."
+                     {advice}."
                 ),
             )
         } else {
