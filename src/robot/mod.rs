@@ -227,6 +227,10 @@ pub trait SimControls: Send + Sync {
     async fn guide_to_marker(&self, marker_user_mm: Vector3<f64>) -> Result<(), RobotError>;
     /// Ground truth, for the sim truth view and for tests.
     fn truth(&self) -> SimTruth;
+    /// Puts a marker back at user coordinates `marker_user_mm` (x, y), as it stood before a
+    /// restart: a real table keeps its markers, the simulated one only in memory. A marker's
+    /// height comes from its position and the seed, so it is the same marker as before.
+    fn place_marker(&self, marker_user_mm: Vector3<f64>);
 }
 
 /// The simulator's hidden truth.

@@ -152,6 +152,7 @@ impl Verifier {
             .ok_or_else(|| VerificationError::NoFrame(robot.into()))?;
         let frame = frame_version.frame()?;
         let markers = self.markers_of(&frame_version).await?;
+        restore_sim_markers(backend.as_ref(), &markers);
         let poses = markers
             .iter()
             .map(|m| Pose {
@@ -181,6 +182,7 @@ impl Verifier {
         let frame_version = self.frame_version(frame_version_id).await?;
         let backend = self.robot(&frame_version.robot)?.backend.clone();
         let markers = self.markers_of(&frame_version).await?;
+        restore_sim_markers(backend.as_ref(), &markers);
         let kind = match mode {
             Mode::FrameFixed => RunKind::FrameFixed {
                 frame: frame_version.frame()?,
@@ -472,6 +474,19 @@ impl Verifier {
             return Err(wrong_state(&run, "resumed"));
         }
         let backend = self.robot(&run.robot)?.backend.clone();
+        if backend.sim().is_some() {
+            // A run resumed after a restart: the simulated table lost its markers with it.
+            // Best effort: without them the run still resumes, and says what the probe reads.
+            let frame_version = match run.frame_version_id {
+                Some(id) => self.frame_version(id).await.ok(),
+                None => self.newest_frame(&run.robot).await.ok().flatten(),
+            };
+            if let Some(frame_version) = frame_version
+                && let Ok(markers) = self.markers_of(&frame_version).await
+            {
+                restore_sim_markers(backend.as_ref(), &markers);
+            }
+        }
         let _claim = self.fleet.claim(&run.robot).await;
         self.check_idle(&run.robot)?;
         session::check_robot_free(&self.store, &run.robot).await?;
@@ -661,6 +676,16 @@ fn measurement_for(robot: &dyn RobotBackend) -> Measurement {
         .first()
         .copied()
         .unwrap_or(Measurement::Probe1d)
+}
+
+/// On the simulator, puts the frame's markers back on the table before a run: after a
+/// restart the simulated world has none, and the probe would read the bare table.
+fn restore_sim_markers(backend: &dyn RobotBackend, markers: &[crate::iso9283::Marker]) {
+    if let Some(sim) = backend.sim() {
+        for marker in markers {
+            sim.place_marker(marker.user);
+        }
+    }
 }
 
 impl Verifier {

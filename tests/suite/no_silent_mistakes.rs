@@ -453,3 +453,46 @@ async fn discard_asks_for_confirmation_first() {
     assert!(again.url.ends_with("/done"), "{}", again.url);
     server.stop().await.unwrap();
 }
+
+/// The simulated table keeps its markers across a restart, as a real one does: a frame
+/// calibrated before the restart is verified after it, where the probe used to read the bare
+/// table and the run ended at 0 samples.
+#[tokio::test]
+async fn a_frame_calibrated_before_a_restart_is_verified_after_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::db_path(&dir);
+    let (server, base) = common::start_on_simulator(&db).await;
+    let frame = loop {
+        let api = writer(&base).await;
+        match calibrate(&api, "table-A").await {
+            Some(frame) if frame.get("discarded").is_none() => break frame,
+            _ => continue,
+        }
+    };
+    server.stop().await.unwrap();
+
+    let (server, base) = common::start_on_simulator(&db).await;
+    let api = writer(&base).await;
+    let id = frame["id"].as_i64().unwrap();
+    let started = api
+        .post(
+            &format!("/api/v1/frames/{id}/verifications"),
+            json!({"cycles": 3}),
+        )
+        .await;
+    assert_eq!(started.status, StatusCode::ACCEPTED, "{}", started.json);
+    let run = started.json["id"].as_i64().unwrap();
+    let mut state = Value::Null;
+    for _ in 0..1200 {
+        state = api.get(&format!("/api/v1/verifications/{run}")).await.json;
+        if !matches!(state["state"].as_str(), Some("running" | "paused")) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    assert_eq!(state["state"], "completed", "{state}");
+    assert_eq!(state["result"]["complete"], true, "{state}");
+    let rp_all = state["result"]["rp_all_mm"].as_f64().unwrap();
+    assert!(rp_all > 0.0 && rp_all < 0.5, "{state}");
+    server.stop().await.unwrap();
+}

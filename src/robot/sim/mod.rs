@@ -486,6 +486,12 @@ impl SimControls for SimRobot {
         Ok(())
     }
 
+    fn place_marker(&self, marker_user_mm: Vector3<f64>) {
+        if marker_user_mm.iter().all(|v| v.is_finite()) {
+            self.lock().world.marker_top(&marker_user_mm.xy());
+        }
+    }
+
     fn truth(&self) -> SimTruth {
         let (rotation, translation_mm) = self.lock().world.frame();
         SimTruth {

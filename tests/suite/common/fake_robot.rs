@@ -136,4 +136,6 @@ impl SimControls for FakeRobot {
             translation_mm: self.translation,
         }
     }
+    /// The fake robot has no table: nothing to put back.
+    fn place_marker(&self, _marker_user_mm: Vector3<f64>) {}
 }
