@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use crate::common::api::{Api, Reply, accept_guided, assert_problem, create_token};
+use crate::common::api::{Api, Reply, accept_guided, assert_problem, create_token, until_stopped};
 use crate::common::{self, Browser, FakeRobot, signed_in};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -30,19 +30,6 @@ fn detail(reply: &Reply) -> &str {
 
 fn f64_of(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-/// Polls the run until it has stopped (completed, cancelled, interrupted).
-async fn until_stopped(api: &Api, id: i64) -> Value {
-    for _ in 0..1200 {
-        let r = api.get(&format!("/api/v1/verifications/{id}")).await;
-        assert_eq!(r.status, StatusCode::OK, "{}", r.json);
-        if !matches!(r.json["state"].as_str(), Some("running" | "paused")) {
-            return r.json;
-        }
-        tokio::time::sleep(Duration::from_millis(25)).await;
-    }
-    panic!("run {id} did not stop");
 }
 
 /// A 202 with the run and where to poll it; returns the run id.

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use crate::common::api::{Api, assert_problem, create_token};
+use crate::common::api::{Api, assert_problem, create_token, guide_and_capture, until_stopped};
 use crate::common::{self, FIVE, signed_in};
 use nalgebra::Vector3;
 use reqwest::StatusCode;
@@ -129,22 +129,7 @@ async fn calibrate(api: &Api, frame_name: &str) -> Option<Value> {
     }
     assert_eq!(created.status, StatusCode::CREATED, "{}", created.json);
     let id = created.json["id"].as_i64().unwrap();
-    for marker in FIVE {
-        let guided = api
-            .post(
-                &format!("/api/v1/sessions/{id}/sim/guide"),
-                json!({"marker": marker}),
-            )
-            .await;
-        assert_eq!(guided.status, StatusCode::OK, "{}", guided.json);
-        let captured = api
-            .post(
-                &format!("/api/v1/sessions/{id}/captures"),
-                json!({"marker": marker}),
-            )
-            .await;
-        assert_eq!(captured.status, StatusCode::CREATED, "{}", captured.json);
-    }
+    guide_and_capture(api, id, &FIVE).await;
     let solved = api
         .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
         .await;
@@ -482,14 +467,7 @@ async fn a_frame_calibrated_before_a_restart_is_verified_after_it() {
         .await;
     assert_eq!(started.status, StatusCode::ACCEPTED, "{}", started.json);
     let run = started.json["id"].as_i64().unwrap();
-    let mut state = Value::Null;
-    for _ in 0..1200 {
-        state = api.get(&format!("/api/v1/verifications/{run}")).await.json;
-        if !matches!(state["state"].as_str(), Some("running" | "paused")) {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(25)).await;
-    }
+    let state = until_stopped(&api, run).await;
     assert_eq!(state["state"], "completed", "{state}");
     assert_eq!(state["result"]["complete"], true, "{state}");
     let rp_all = state["result"]["rp_all_mm"].as_f64().unwrap();

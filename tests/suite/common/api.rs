@@ -138,17 +138,11 @@ pub async fn capture_refused_offline(api: &Api, session: i64, marker: &str) -> S
     refused.json["detail"].as_str().unwrap().to_owned()
 }
 
-/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
-/// controls, then captured from the robot), accepts it and returns the frame version's id.
-pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
-    let (id, created) = create_session(api, "sim-1", layout, frame_name).await;
-    let markers: Vec<String> = created["markers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|m| m["name"].as_str().unwrap().to_owned())
-        .collect();
-    for marker in &markers {
+/// Guides the simulated robot onto each marker with the simulator controls and captures it
+/// from the robot, in order.
+pub async fn guide_and_capture(api: &Api, id: i64, markers: &[impl AsRef<str>]) {
+    for marker in markers {
+        let marker = marker.as_ref();
         for step in ["sim/guide", "captures"] {
             let r = api
                 .post(
@@ -159,6 +153,32 @@ pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
             assert!(r.status.is_success(), "{step} {marker}: {}", r.json);
         }
     }
+}
+
+/// Polls a verification run until it has stopped (completed, cancelled, interrupted).
+pub async fn until_stopped(api: &Api, id: i64) -> Value {
+    for _ in 0..1200 {
+        let r = api.get(&format!("/api/v1/verifications/{id}")).await;
+        assert_eq!(r.status, StatusCode::OK, "{}", r.json);
+        if !matches!(r.json["state"].as_str(), Some("running" | "paused")) {
+            return r.json;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(25)).await;
+    }
+    panic!("run {id} did not stop");
+}
+
+/// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
+/// controls, then captured from the robot), accepts it and returns the frame version's id.
+pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
+    let (id, created) = create_session(api, "sim-1", layout, frame_name).await;
+    let markers: Vec<String> = created["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap().to_owned())
+        .collect();
+    guide_and_capture(api, id, &markers).await;
     let solved = api
         .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
         .await;
