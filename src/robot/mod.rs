@@ -119,11 +119,18 @@ impl Capture {
             .iter()
             .map(|r| (r.position_mm - mean).norm())
             .fold(0.0, f64::max);
-        if saw_motion || spread_mm > burst.max_spread_mm {
-            return Err(RobotError::Moving {
-                robot: robot.to_string(),
+        let why = if saw_motion {
+            Some(MotionSign::Reported)
+        } else {
+            (spread_mm > burst.max_spread_mm).then_some(MotionSign::Spread {
                 spread_mm,
                 limit_mm: burst.max_spread_mm,
+            })
+        };
+        if let Some(why) = why {
+            return Err(RobotError::Moving {
+                robot: robot.to_string(),
+                why,
             });
         }
         Ok(Self {
@@ -134,18 +141,25 @@ impl Capture {
     }
 }
 
+/// What showed that the robot moved during a capture burst: each says only what was seen, so
+/// the message never quotes a spread that was within its limit.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MotionSign {
+    #[error("it reported motion during the capture burst")]
+    Reported,
+    #[error(
+        "its readings spread {spread_mm:.3} mm during the capture burst, more than the \
+         {limit_mm:.3} mm of a robot standing still"
+    )]
+    Spread { spread_mm: f64, limit_mm: f64 },
+}
+
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RobotError {
     #[error("robot {robot} is not connected ({reason})")]
     NotConnected { robot: String, reason: String },
-    #[error(
-        "robot {robot} is moving (the capture burst spread {spread_mm:.3} mm; limit {limit_mm:.3} mm): wait until it stands still, then capture again"
-    )]
-    Moving {
-        robot: String,
-        spread_mm: f64,
-        limit_mm: f64,
-    },
+    #[error("robot {robot} is moving ({why}): wait until it stands still, then capture again")]
+    Moving { robot: String, why: MotionSign },
     #[error("robot {robot} cannot {action}: {why}")]
     Unsupported {
         robot: String,
@@ -245,4 +259,38 @@ pub struct SimTruth {
 /// longest duration. Settings are validated when read, so this only guards the arithmetic.
 pub fn saturating_duration(seconds: f64) -> Duration {
     Duration::try_from_secs_f64(seconds.max(0.0)).unwrap_or(Duration::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn readings(offsets_mm: &[f64]) -> Vec<TcpReading> {
+        offsets_mm
+            .iter()
+            .map(|dx| TcpReading {
+                position_mm: Vector3::new(500.0 + dx, 0.0, 0.0),
+                orientation: UnitQuaternion::identity(),
+                at: SystemTime::UNIX_EPOCH,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_moving_robot_is_told_by_what_showed_it_and_never_by_a_spread_within_its_limit() {
+        let burst = BurstSpec::default();
+        let reported = Capture::from_burst("sim-1", readings(&[0.0, 0.005]), true, &burst)
+            .unwrap_err()
+            .to_string();
+        assert!(reported.contains("reported motion"), "{reported}");
+        assert!(!reported.contains("spread"), "{reported}");
+        let spread = Capture::from_burst("sim-1", readings(&[0.0, 0.2]), false, &burst)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            spread.contains("spread 0.100 mm") && spread.contains("more than the 0.050 mm"),
+            "{spread}"
+        );
+        assert!(Capture::from_burst("sim-1", readings(&[0.0, 0.005]), false, &burst).is_ok());
+    }
 }

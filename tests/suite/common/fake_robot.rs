@@ -8,8 +8,8 @@ use async_trait::async_trait;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use tokio::sync::watch;
 use uframe::robot::{
-    BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
-    SimControls, SimTruth, TcpReading,
+    BurstSpec, Capabilities, Capture, ConnectionState, MotionSign, RobotBackend, RobotError,
+    RobotState, SimControls, SimTruth, TcpReading,
 };
 
 pub struct FakeRobot {
@@ -87,8 +87,10 @@ impl RobotBackend for FakeRobot {
         if self.moving.load(Ordering::SeqCst) {
             return Err(RobotError::Moving {
                 robot: "sim-1".into(),
-                spread_mm: 3.0,
-                limit_mm: burst.max_spread_mm,
+                why: MotionSign::Spread {
+                    spread_mm: 3.0,
+                    limit_mm: burst.max_spread_mm,
+                },
             });
         }
         let reading = self.reading();
