@@ -34,6 +34,13 @@
     window.addEventListener("pagehide", function () { progress.close(); });
   }
 
+  // A page shown again from the back/forward cache is a copy of the past: its live stream was
+  // closed on pagehide and its buttons may still be disabled. Load it as it is now, which
+  // reopens the stream (wizard pages are no-store, yet browsers may still restore a page).
+  window.addEventListener("pageshow", function (event) {
+    if (event.persisted) { window.location.reload(); }
+  });
+
   var live = document.getElementById("live");
   if (!live || !window.EventSource) { return; }
   var motion = document.getElementById("motion");

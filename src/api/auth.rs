@@ -27,6 +27,17 @@ pub struct Caller {
     pub role: Role,
 }
 
+impl Caller {
+    /// A change made by this caller. A machine holds no screen that could be stale, so its
+    /// changes are not checked against a session revision; the pages' forms are.
+    pub fn edit(&self) -> crate::session::Edit {
+        crate::session::Edit {
+            by: self.user_id,
+            seen: None,
+        }
+    }
+}
+
 /// The credential of a request, hashed: what an `Idempotency-Key` is bound to.
 pub fn credential_hash(parts: &axum::http::HeaderMap) -> Option<String> {
     bearer(parts)

@@ -17,7 +17,7 @@ use crate::contract::FrameView;
 use crate::contract::SolveResponse;
 use crate::gateway::AppState;
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
-use crate::session::{Acceptor, StartRequest, StepTimes, Verdict};
+use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict};
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -127,7 +127,7 @@ pub async fn create(
             },
         )
         .await?;
-    ctx.confirm_placement(id).await?;
+    ctx.confirm_placement(caller.edit(), id).await?;
     let view = SessionView::from(&ctx.state(id).await?);
     Ok((StatusCode::CREATED, Json(view)))
 }
@@ -208,7 +208,7 @@ pub async fn get(
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The session is closed or not capturing; the robot is moving", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The session is closed or not capturing; the robot is moving; `not_moved`: the position is where another marker was captured", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Unknown marker; coordinates not finite", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The robot is not connected", body = Problem, content_type = "application/problem+json"),
     ),
@@ -220,13 +220,16 @@ pub async fn capture(
     ApiJson(request): ApiJson<CaptureRequest>,
 ) -> ApiResult<(StatusCode, Json<SessionView>)> {
     let ctx = state.sessions();
+    // A machine is not asked about a capture far from its prediction (it has no one to ask);
+    // the distance check and the verdict still judge it, and the session shows the prediction.
+    let far = FarCapture::Confirmed;
     let after = match request.robot {
         Some(robot_mm) => {
-            ctx.capture_manual(caller.user_id, id, &request.marker, robot_mm)
+            ctx.capture_manual(caller.edit(), id, &request.marker, robot_mm, far)
                 .await?
         }
         None => {
-            ctx.capture_from_robot(caller.user_id, id, &request.marker)
+            ctx.capture_from_robot(caller.edit(), id, &request.marker, far)
                 .await?
         }
     };
@@ -276,12 +279,12 @@ pub async fn sim_guide(
     security(("bearer" = [])))]
 pub async fn solve(
     State(state): State<AppState>,
-    _caller: Writer,
+    Writer(caller): Writer,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<SessionSolution>> {
     let ctx = state.sessions();
     if ctx.session(id).await?.step == crate::session::Step::Capture {
-        ctx.finish_capture(id).await?;
+        ctx.finish_capture(caller.edit(), id).await?;
     }
     let result = ctx.result(id).await?;
     Ok(Json(SessionSolution {
@@ -336,6 +339,7 @@ pub async fn accept(
         user_id: caller.user_id,
         role: caller.role,
         reason: request.reason.as_deref(),
+        seen: None,
     };
     let frame_id = state.sessions().accept(by, id).await?;
     Ok((
@@ -357,11 +361,11 @@ pub async fn accept(
     security(("bearer" = [])))]
 pub async fn discard(
     State(state): State<AppState>,
-    _caller: Writer,
+    Writer(caller): Writer,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<SessionView>> {
     let ctx = state.sessions();
     ctx.session(id).await?;
-    ctx.discard(id).await?;
+    ctx.discard(caller.edit(), id).await?;
     Ok(Json(SessionView::from(&ctx.state(id).await?)))
 }

@@ -14,6 +14,9 @@ pub struct Thresholds {
     pub amber_ratio: f64,
     /// Pair-distance mismatch (mm) above which a wrong marker is suspected at capture time.
     pub distance_tolerance_mm: f64,
+    /// A capture farther than this (mm) from its marker's predicted position is asked about
+    /// before it is stored: markers of a layout lie far more apart, a bumped cart far less.
+    pub far_from_prediction_mm: f64,
     /// A new frame version that moved more than this (mm) flags a moved or bumped cobot.
     pub drift_translation_mm: f64,
     /// Likewise for rotation, degrees.
@@ -28,6 +31,7 @@ impl Default for Thresholds {
             green_ratio: 2.0,
             amber_ratio: 4.0,
             distance_tolerance_mm: 1.0,
+            far_from_prediction_mm: 25.0,
             drift_translation_mm: 0.5,
             drift_rotation_deg: 0.1,
             max_frame_age_days: 90,
@@ -43,6 +47,10 @@ impl Thresholds {
             (
                 "thresholds.distance_tolerance_mm",
                 self.distance_tolerance_mm,
+            ),
+            (
+                "thresholds.far_from_prediction_mm",
+                self.far_from_prediction_mm,
             ),
             ("thresholds.drift_translation_mm", self.drift_translation_mm),
             ("thresholds.drift_rotation_deg", self.drift_rotation_deg),

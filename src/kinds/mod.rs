@@ -8,6 +8,6 @@ mod timestamp;
 mod token_scope;
 
 pub use role::Role;
-pub use session::{CaptureSource, SessionStatus, Step};
+pub use session::{CaptureSource, ChangeKind, SessionStatus, Step};
 pub use timestamp::{Timestamp, TimestampError};
 pub use token_scope::TokenScope;

@@ -85,3 +85,14 @@ impl CaptureSource {
         }
     }
 }
+
+/// What a change of a session's revision was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, sqlx::Type)]
+#[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
+pub enum ChangeKind {
+    Captured,
+    Step,
+    Accepted,
+    Discarded,
+}

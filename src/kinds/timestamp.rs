@@ -39,6 +39,11 @@ impl Timestamp {
         self.0.format("%Y-%m-%d")
     }
 
+    /// The minute of the day, for what happened moments ago: `14:00 UTC`.
+    pub fn time(self) -> impl fmt::Display {
+        self.0.format("%H:%M UTC")
+    }
+
     /// Day and minute, as the supervisor pages show it: `2026-12-15 14:00 UTC`.
     pub fn date_time(self) -> impl fmt::Display {
         self.0.format("%Y-%m-%d %H:%M UTC")

@@ -3,7 +3,7 @@ use crate::failure::{Failure, FailureKind};
 use crate::robot::RobotError;
 use crate::store::StoreError;
 
-use super::Step;
+use super::{SessionStatus, Step};
 
 /// Why a session action was refused, in words an operator can act on.
 #[derive(Debug, thiserror::Error)]
@@ -28,8 +28,18 @@ pub enum SessionError {
     BadFrameName(String),
     #[error("session {id} is at step {at}, not {wanted}: reload the page")]
     WrongStep { id: i64, at: Step, wanted: Step },
-    #[error("session {0} is finished (accepted or discarded)")]
-    Closed(i64),
+    #[error("session {id} was already {} ({at}): nothing was changed", status.as_str())]
+    Closed {
+        id: i64,
+        status: SessionStatus,
+        at: String,
+    },
+    /// The form came from a screen that showed an older revision of the session.
+    #[error(
+        "your screen was out of date, so nothing was changed: {}. This is the screen as it is now",
+        changes.join("; ")
+    )]
+    StaleScreen { id: i64, changes: Vec<String> },
     #[error("capture every marker first; still missing: {}", missing.join(", "))]
     Incomplete { missing: Vec<String> },
     #[error("capture three markers first: the prediction needs a fit")]
@@ -74,6 +84,29 @@ pub enum SessionError {
         run: i64,
         since: String,
     },
+    /// The tip still rests where another marker was captured.
+    #[error(
+        "you have not moved to {marker} yet: the robot is where {other} was captured \
+         ({distance_mm:.1} mm from it). Move the tip onto {marker}, then capture; if {other} was \
+         touched at the wrong place, redo {other}"
+    )]
+    NotMoved {
+        marker: String,
+        other: String,
+        distance_mm: f64,
+    },
+    /// Far from where the marker should be: asked before it is stored.
+    #[error(
+        "{marker} was not stored: the robot is {distance_mm:.1} mm from where {predicted_by} \
+         puts it (more than {limit_mm:.1} mm). Check that the tip is on {marker}; if it is \
+         (the cart was moved), capture it anyway"
+    )]
+    FarFromPrediction {
+        marker: String,
+        distance_mm: f64,
+        limit_mm: f64,
+        predicted_by: String,
+    },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -103,12 +136,15 @@ impl Failure for SessionError {
             E::UnknownMarker { .. } => (FailureKind::Unprocessable, "unknown_marker"),
             E::BadFrameName(_) => (FailureKind::Unprocessable, "bad_frame_name"),
             E::WrongStep { .. } => (FailureKind::Conflict, "wrong_step"),
-            E::Closed(_) => (FailureKind::Conflict, "session_closed"),
+            E::Closed { .. } => (FailureKind::Conflict, "session_closed"),
+            E::StaleScreen { .. } => (FailureKind::Conflict, "stale_screen"),
             E::Incomplete { .. } => (FailureKind::Conflict, "incomplete"),
             E::NeedsPrediction => (FailureKind::Conflict, "needs_prediction"),
             E::CannotMove(_) => (FailureKind::Conflict, "cannot_move"),
             E::RobotInUse { .. } => (FailureKind::Conflict, "robot_in_use"),
             E::RedVerdict { .. } => (FailureKind::Conflict, "red_verdict"),
+            E::NotMoved { .. } => (FailureKind::Conflict, "not_moved"),
+            E::FarFromPrediction { .. } => (FailureKind::Conflict, "far_from_prediction"),
             E::ReasonNeeded { .. } => (FailureKind::Unprocessable, "reason_needed"),
             // The same code as a second verification run on the robot: a run holds it.
             E::RobotVerifying { .. } => (FailureKind::Conflict, "robot_busy"),

@@ -5,6 +5,7 @@
 //! tablet and a server restart. The web layer only parses input and renders what this returns.
 
 mod analysis;
+mod capture_check;
 mod error;
 
 mod timing;
@@ -17,11 +18,15 @@ use crate::config::Settings;
 use crate::fleet::{Fleet, FleetRobot};
 use crate::layouts::{self, Layout, Marker};
 use crate::robot::BurstSpec;
-use crate::store::{CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, Store};
+use crate::store::{
+    CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, SessionChange, Store,
+};
 
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
-use crate::kinds::{Role, Timestamp};
-pub use analysis::{CaptureAnalysis, Prediction, WrongMarker};
+use crate::kinds::{ChangeKind, Role, Timestamp};
+pub use crate::store::Edit;
+pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
+pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use error::SessionError;
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
@@ -58,6 +63,8 @@ pub struct Acceptor<'a> {
     pub role: Role,
     /// Required of a supervisor accepting a red result; ignored otherwise.
     pub reason: Option<&'a str>,
+    /// The revision the accepting screen showed (`None`: not checked).
+    pub seen: Option<i64>,
 }
 
 /// A session with its active captures and what they show so far.
@@ -174,11 +181,16 @@ impl<'a> Context<'a> {
     pub async fn state(&self, id: i64) -> Result<SessionState, SessionError> {
         let session = self.session(id).await?;
         let captures = self.store.active_captures(id).await?;
+        let previous = self.previous_frame(&session).await?;
         let analysis = CaptureAnalysis::new(
             &session.markers,
             &captures,
             &self.limits(),
             self.settings.thresholds.distance_tolerance_mm,
+            previous.as_ref().map(|(version, frame)| PreviousFrame {
+                frame,
+                version: version.version,
+            }),
         );
         Ok(SessionState {
             session,
@@ -187,23 +199,45 @@ impl<'a> Context<'a> {
         })
     }
 
-    /// The operator confirmed that the markers are placed as drawn.
-    pub async fn confirm_placement(&self, id: i64) -> Result<(), SessionError> {
-        self.step_change(id, Step::Placement, Step::Capture).await
+    /// The active frame of the session's robot, station and frame name, other than the one
+    /// the session made: what the new fit replaces, and what predicts its markers.
+    async fn previous_frame(
+        &self,
+        session: &CalibSession,
+    ) -> Result<Option<(FrameVersion, calib::Frame)>, SessionError> {
+        let active = self
+            .store
+            .active_frame(&session.robot, &session.station, &session.frame_name)
+            .await?
+            .filter(|frame| Some(frame.id) != session.frame_version_id);
+        Ok(active.and_then(|version| {
+            let stored = nalgebra::Matrix4::from_fn(|r, c| version.matrix[r][c]);
+            let frame = calib::Frame::from_matrix(&stored).ok()?;
+            Some((version, frame))
+        }))
     }
 
-    /// Captures `marker` from the robot: a burst, refused while the robot moves.
+    /// The operator confirmed that the markers are placed as drawn.
+    pub async fn confirm_placement(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
+        self.step_change(edit, id, Step::Placement, Step::Capture)
+            .await
+    }
+
+    /// Captures `marker` from the robot: a burst, refused while the robot moves, at another
+    /// marker's place, or (unless confirmed) far from where the marker is predicted.
     pub async fn capture_from_robot(
         &self,
-        user_id: i64,
+        edit: Edit,
         id: i64,
         marker: &str,
+        far: FarCapture,
     ) -> Result<SessionState, SessionError> {
-        let session = self.open_at(id, Step::Capture).await?;
+        let session = self.open_at(id, Step::Capture, edit.seen).await?;
         find_marker(&session, marker)?;
         let robot = self.robot(&session.robot)?;
         let capture = robot.backend.capture(BurstSpec::default()).await?;
-        check_position(marker, &capture.position_mm)?;
+        self.vet_capture(id, marker, &capture.position_mm, far)
+            .await?;
         let burst_json = serde_json::to_string(&capture.readings).ok();
         let p = capture.position_mm;
         self.store
@@ -214,24 +248,27 @@ impl<'a> Context<'a> {
                 spread_mm: Some(capture.spread_mm),
                 burst_json,
                 source: CaptureSource::Backend,
-                captured_by: user_id,
+                edit,
             })
             .await?;
         tracing::info!(session = id, marker, "captured from the robot");
         self.state(id).await
     }
 
-    /// Records a robot position measured elsewhere (typed in, or sent by the API), mm.
+    /// Records a robot position measured elsewhere (typed in, or sent by the API), mm, under
+    /// the same rules as a capture from the robot.
     pub async fn capture_manual(
         &self,
-        user_id: i64,
+        edit: Edit,
         id: i64,
         marker: &str,
         robot_mm: [f64; 3],
+        far: FarCapture,
     ) -> Result<SessionState, SessionError> {
-        check_position(marker, &Vector3::from(robot_mm))?;
-        let session = self.open_at(id, Step::Capture).await?;
+        let session = self.open_at(id, Step::Capture, edit.seen).await?;
         find_marker(&session, marker)?;
+        self.vet_capture(id, marker, &Vector3::from(robot_mm), far)
+            .await?;
         self.store
             .insert_capture(NewCapture {
                 session_id: id,
@@ -240,15 +277,30 @@ impl<'a> Context<'a> {
                 spread_mm: None,
                 burst_json: None,
                 source: CaptureSource::Manual,
-                captured_by: user_id,
+                edit,
             })
             .await?;
         self.state(id).await
     }
 
+    /// The checks a capture passes before it is stored: the core's limits, then
+    /// [`capture_check::vet`] against the session's captures and predictions.
+    async fn vet_capture(
+        &self,
+        id: i64,
+        marker: &str,
+        robot_mm: &Vector3<f64>,
+        far: FarCapture,
+    ) -> Result<(), SessionError> {
+        check_position(marker, robot_mm)?;
+        let state = self.state(id).await?;
+        let limit_mm = self.settings.thresholds.far_from_prediction_mm;
+        capture_check::vet(&state, marker, robot_mm, limit_mm, far)
+    }
+
     /// Simulator only: stands in for hand guiding the tip onto the marker.
     pub async fn guide_to_marker(&self, id: i64, marker: &str) -> Result<(), SessionError> {
-        let session = self.open_at(id, Step::Capture).await?;
+        let session = self.open_at(id, Step::Capture, None).await?;
         let user = find_marker(&session, marker)?.user_mm();
         let robot = self.robot(&session.robot)?;
         let sim = robot
@@ -284,7 +336,8 @@ impl<'a> Context<'a> {
     }
 
     /// Every marker captured: fit, store the fit, go to the Result step.
-    pub async fn finish_capture(&self, id: i64) -> Result<(), SessionError> {
+    pub async fn finish_capture(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
+        self.open_at(id, Step::Capture, edit.seen).await?;
         let state = self.state(id).await?;
         let solution = self.solve(&state)?;
         let json = serde_json::json!({
@@ -295,12 +348,14 @@ impl<'a> Context<'a> {
         self.store
             .insert_solution(id, solution.method, &json.to_string())
             .await?;
-        self.step_change(id, Step::Capture, Step::Result).await
+        self.step_change(edit, id, Step::Capture, Step::Result)
+            .await
     }
 
     /// From the result back to capturing (to recapture an outlier).
-    pub async fn back_to_capture(&self, id: i64) -> Result<(), SessionError> {
-        self.step_change(id, Step::Result, Step::Capture).await
+    pub async fn back_to_capture(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
+        self.step_change(edit, id, Step::Result, Step::Capture)
+            .await
     }
 
     pub async fn result(&self, id: i64) -> Result<SessionResult, SessionError> {
@@ -330,16 +385,9 @@ impl<'a> Context<'a> {
             &self.settings.thresholds,
         );
         let previous = self
-            .store
-            .active_frame(&session.robot, &session.station, &session.frame_name)
+            .previous_frame(session)
             .await?
-            .filter(|frame| Some(frame.id) != session.frame_version_id)
-            .and_then(|frame| {
-                let stored = nalgebra::Matrix4::from_fn(|r, c| frame.matrix[r][c]);
-                let old = calib::Frame::from_matrix(&stored).ok()?;
-                let delta = old.difference(&solution.frame);
-                Some((frame, delta))
-            });
+            .map(|(version, old)| (version, old.difference(&solution.frame)));
         let times = StepTimes::new(&self.store.step_times(id).await?, Timestamp::now());
         Ok(SessionResult {
             state,
@@ -356,7 +404,7 @@ impl<'a> Context<'a> {
     /// A red verdict ("do not use") is refused to an operator; a supervisor may accept it with
     /// a written reason, stored with the version.
     pub async fn accept(&self, by: Acceptor<'_>, id: i64) -> Result<i64, SessionError> {
-        self.open_at(id, Step::Result).await?;
+        self.open_at(id, Step::Result, by.seen).await?;
         let result = self.result(id).await?;
         let state = &result.state;
         let red_override_reason = if result.verdict.level == Level::Red {
@@ -385,7 +433,10 @@ impl<'a> Context<'a> {
                 points: state.captures.len() as i64,
                 rms_mm: Some(solution.quality.rms_mm),
                 quality_json: &quality_json,
-                accepted_by: by.user_id,
+                edit: Edit {
+                    by: by.user_id,
+                    seen: by.seen,
+                },
                 red_override_reason,
             })
             .await?;
@@ -398,8 +449,13 @@ impl<'a> Context<'a> {
         Ok(frame_id)
     }
 
-    pub async fn discard(&self, id: i64) -> Result<(), SessionError> {
-        self.store.discard_calib_session(id).await?;
+    pub async fn discard(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
+        let session = self.session(id).await?;
+        check_seen(self.store, &session, edit.seen).await?;
+        if session.status != SessionStatus::Open {
+            return Err(closed(&session));
+        }
+        self.store.discard_calib_session(id, edit).await?;
         tracing::info!(session = id, "session discarded");
         Ok(())
     }
@@ -428,18 +484,42 @@ impl<'a> Context<'a> {
         Ok(calib::solve(state.session.method, &points, &self.limits())?)
     }
 
-    async fn open_at(&self, id: i64, step: Step) -> Result<CalibSession, SessionError> {
+    /// The session, when it is open at `step` and (if `seen` is given) still at that revision.
+    async fn open_at(
+        &self,
+        id: i64,
+        step: Step,
+        seen: Option<i64>,
+    ) -> Result<CalibSession, SessionError> {
         let session = self.session(id).await?;
+        check_seen(self.store, &session, seen).await?;
         if session.status != SessionStatus::Open || session.step != step {
             return Err(wrong_step(&session, step));
         }
         Ok(session)
     }
 
-    async fn step_change(&self, id: i64, from: Step, to: Step) -> Result<(), SessionError> {
-        let session = self.open_at(id, from).await?;
-        self.store.change_step(session.id, from, to).await?;
+    async fn step_change(
+        &self,
+        edit: Edit,
+        id: i64,
+        from: Step,
+        to: Step,
+    ) -> Result<(), SessionError> {
+        let session = self.open_at(id, from, edit.seen).await?;
+        self.store.change_step(session.id, from, to, edit).await?;
         Ok(())
+    }
+
+    /// What a screen that showed revision `seen` of session `id` missed, as the refusal of
+    /// its change says it; `None` when the session has not changed since.
+    pub async fn stale_screen(
+        &self,
+        id: i64,
+        seen: i64,
+    ) -> Result<Option<SessionError>, SessionError> {
+        let session = self.session(id).await?;
+        Ok(check_seen(self.store, &session, Some(seen)).await.err())
     }
 }
 
@@ -498,7 +578,7 @@ fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, 
 
 fn wrong_step(session: &CalibSession, wanted: Step) -> SessionError {
     if session.status != SessionStatus::Open {
-        SessionError::Closed(session.id)
+        closed(session)
     } else {
         SessionError::WrongStep {
             id: session.id,
@@ -506,6 +586,56 @@ fn wrong_step(session: &CalibSession, wanted: Step) -> SessionError {
             wanted,
         }
     }
+}
+
+fn closed(session: &CalibSession) -> SessionError {
+    SessionError::Closed {
+        id: session.id,
+        status: session.status,
+        at: session.updated_at.date_time().to_string(),
+    }
+}
+
+/// Refuses a change from a screen that showed an older revision, saying what changed since.
+async fn check_seen(
+    store: &Store,
+    session: &CalibSession,
+    seen: Option<i64>,
+) -> Result<(), SessionError> {
+    match seen {
+        Some(seen) if seen != session.revision => {
+            let changes = store.session_changes_since(session.id, seen).await?;
+            Err(SessionError::StaleScreen {
+                id: session.id,
+                changes: if changes.is_empty() {
+                    vec![format!(
+                        "the session is at revision {}, this screen showed {seen}",
+                        session.revision
+                    )]
+                } else {
+                    changes.iter().map(describe_change).collect()
+                },
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
+/// One change in the words of the stale-screen message: "P3 was captured by anna at 10:02".
+fn describe_change(change: &SessionChange) -> String {
+    let what = match (change.change, &change.marker, change.step) {
+        (ChangeKind::Captured, Some(marker), _) => format!("{marker} was captured"),
+        (ChangeKind::Step, _, Some(Step::Result)) => "the frame was computed".to_string(),
+        (ChangeKind::Step, _, Some(step)) => format!("the session went to {}", step.title()),
+        (ChangeKind::Accepted, ..) => "the frame was accepted".to_string(),
+        (ChangeKind::Discarded, ..) => "the session was discarded".to_string(),
+        _ => "the session changed".to_string(),
+    };
+    format!(
+        "{what} on another screen by {} at {}",
+        change.changed_by_name,
+        change.changed_at.time()
+    )
 }
 
 /// Frame names appear in exports and vendor programs: 1–40 letters, digits, `-`, `_`, `.`.

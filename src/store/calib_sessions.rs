@@ -1,8 +1,9 @@
 use sqlx::{FromRow, Sqlite, Transaction};
 
+use super::revisions::{Change, Edit, revise};
 use super::{Store, StoreError, StoreResult, from_json, to_json};
 use crate::calib::Method;
-use crate::kinds::{SessionStatus, Step, Timestamp};
+use crate::kinds::{ChangeKind, SessionStatus, Step, Timestamp};
 use crate::layouts::Marker;
 
 /// A calibration session as stored (the layout's markers snapshotted at start).
@@ -22,6 +23,8 @@ pub struct CalibSession {
     pub created_at: Timestamp,
     pub updated_at: Timestamp,
     pub frame_version_id: Option<i64>,
+    /// Raised by every change; a form carries the one its screen showed.
+    pub revision: i64,
 }
 
 pub struct NewCalibSession<'a> {
@@ -60,6 +63,7 @@ pub(super) struct CalibSessionRow {
     created_at: Timestamp,
     updated_at: Timestamp,
     frame_version_id: Option<i64>,
+    revision: i64,
 }
 
 impl TryFrom<CalibSessionRow> for CalibSession {
@@ -80,6 +84,7 @@ impl TryFrom<CalibSessionRow> for CalibSession {
             created_at: r.created_at,
             updated_at: r.updated_at,
             frame_version_id: r.frame_version_id,
+            revision: r.revision,
         })
     }
 }
@@ -87,7 +92,7 @@ impl TryFrom<CalibSessionRow> for CalibSession {
 pub(super) const SESSION_SELECT: &str =
     "SELECT s.id, s.robot, s.station, s.frame_name, s.layout_name,
         s.layout_markers_json, s.method, s.status, s.step, s.operator_id,
-        u.name AS operator_name, s.created_at, s.updated_at, s.frame_version_id
+        u.name AS operator_name, s.created_at, s.updated_at, s.frame_version_id, s.revision
     FROM calib_sessions s JOIN users u ON u.id = s.operator_id";
 
 impl Store {
@@ -172,9 +177,10 @@ impl Store {
 
     /// Moves an open session from step `from` to `to`, closing the one and opening the other
     /// visit. Refused when the session is no longer open or stands elsewhere (a second tab).
-    pub async fn change_step(&self, id: i64, from: Step, to: Step) -> StoreResult<()> {
+    pub async fn change_step(&self, id: i64, from: Step, to: Step, edit: Edit) -> StoreResult<()> {
         let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
+        revise(&mut tx, id, edit, Change::Step(to), at).await?;
         let changed = sqlx::query(
             "UPDATE calib_sessions SET step = ?, updated_at = ?
              WHERE id = ? AND status = 'open' AND step = ?",
@@ -198,9 +204,10 @@ impl Store {
     }
 
     /// Ends an open session without a frame.
-    pub async fn discard_calib_session(&self, id: i64) -> StoreResult<()> {
+    pub async fn discard_calib_session(&self, id: i64, edit: Edit) -> StoreResult<()> {
         let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
+        revise(&mut tx, id, edit, Change::Closed(ChangeKind::Discarded), at).await?;
         close_session(&mut tx, id, SessionStatus::Discarded, None, at).await?;
         tx.commit().await?;
         Ok(())

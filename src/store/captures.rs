@@ -1,6 +1,7 @@
 use sqlx::FromRow;
 
-use super::{Store, StoreError, StoreResult};
+use super::revisions::{Change, Edit, revise};
+use super::{Store, StoreResult};
 use crate::kinds::{CaptureSource, Timestamp};
 
 /// A stored capture: the robot position (mm, robot frame) taken for a marker.
@@ -23,7 +24,8 @@ pub struct NewCapture<'a> {
     /// Every reading of the burst, for the session's detail page.
     pub burst_json: Option<String>,
     pub source: CaptureSource,
-    pub captured_by: i64,
+    /// Who captures, from which revision of the session.
+    pub edit: Edit,
 }
 
 #[derive(FromRow)]
@@ -41,24 +43,18 @@ struct CaptureDbRow {
 
 impl Store {
     /// Commits a capture at once, so a lost tablet or a restart keeps it. Only for an open
-    /// session.
+    /// session, and only from the revision the capturing screen showed.
     pub async fn insert_capture(&self, new: NewCapture<'_>) -> StoreResult<i64> {
         let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
-        let open = sqlx::query(
-            "UPDATE calib_sessions SET updated_at = ? WHERE id = ? AND status = 'open'",
+        revise(
+            &mut tx,
+            new.session_id,
+            new.edit,
+            Change::Captured(new.marker),
+            at,
         )
-        .bind(at)
-        .bind(new.session_id)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected();
-        if open == 0 {
-            return Err(StoreError::Conflict(format!(
-                "session {} is closed: no more captures",
-                new.session_id
-            )));
-        }
+        .await?;
         let [x, y, z] = new.robot_mm;
         let id = sqlx::query(
             "INSERT INTO captures (session_id, marker, x, y, z, spread_mm, burst_json, source,
@@ -73,7 +69,7 @@ impl Store {
         .bind(new.spread_mm)
         .bind(new.burst_json)
         .bind(new.source)
-        .bind(new.captured_by)
+        .bind(new.edit.by)
         .bind(at)
         .execute(&mut *tx)
         .await?

@@ -1,9 +1,10 @@
 use sqlx::FromRow;
 
 use super::calib_sessions::close_session;
+use super::revisions::{Change, Edit, revise};
 use super::{Store, StoreResult, from_json};
 use crate::calib::Method;
-use crate::kinds::{SessionStatus, Timestamp};
+use crate::kinds::{ChangeKind, SessionStatus, Timestamp};
 
 /// An immutable frame version; the newest one of (robot, station, frame_name) is active.
 #[derive(Clone, Debug)]
@@ -33,7 +34,8 @@ pub struct NewFrameVersion<'a> {
     pub points: i64,
     pub rms_mm: Option<f64>,
     pub quality_json: &'a str,
-    pub accepted_by: i64,
+    /// Who accepts, from which revision of the session.
+    pub edit: Edit,
     pub red_override_reason: Option<&'a str>,
 }
 
@@ -127,6 +129,14 @@ impl Store {
     pub async fn accept_calib_session(&self, new: NewFrameVersion<'_>) -> StoreResult<i64> {
         let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
+        revise(
+            &mut tx,
+            new.session_id,
+            new.edit,
+            Change::Closed(ChangeKind::Accepted),
+            at,
+        )
+        .await?;
         let id = sqlx::query(
             "INSERT INTO frame_versions (robot, station, frame_name, version, matrix_json, method,
                 points, rms_mm, quality_json, session_id, accepted_by, accepted_at,
@@ -143,7 +153,7 @@ impl Store {
         .bind(new.points)
         .bind(new.rms_mm)
         .bind(new.quality_json)
-        .bind(new.accepted_by)
+        .bind(new.edit.by)
         .bind(at)
         .bind(new.red_override_reason)
         .bind(new.session_id)

@@ -14,6 +14,7 @@ mod idempotency;
 mod layouts;
 mod logins;
 mod method_column;
+mod revisions;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -39,6 +40,7 @@ pub use history::{
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
+pub use revisions::{Edit, SessionChange};
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
@@ -58,6 +60,12 @@ pub enum StoreError {
     Corrupt(String),
     #[error("{0}")]
     Conflict(String),
+    /// A change stated the revision its screen showed, and the session has changed since.
+    #[error(
+        "session {session} changed on another screen (revision {now}, this screen showed \
+         {seen}): nothing was changed; reload to see it as it is now"
+    )]
+    Stale { session: i64, seen: i64, now: i64 },
 }
 
 /// A uniqueness conflict is the caller's (409); anything else is a fault of the server.
@@ -65,6 +73,7 @@ impl Failure for StoreError {
     fn failure(&self) -> (FailureKind, &'static str) {
         match self {
             StoreError::Conflict(_) => (FailureKind::Conflict, "conflict"),
+            StoreError::Stale { .. } => (FailureKind::Conflict, "stale_screen"),
             StoreError::Sql(_) | StoreError::Migrate(_) | StoreError::Corrupt(_) => {
                 (FailureKind::Internal, "internal")
             }

@@ -18,8 +18,10 @@ mod verification;
 mod wizard;
 
 use axum::Router;
+use axum::http::{HeaderValue, header};
 use axum::routing::{get, post};
 use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::set_header::SetResponseHeaderLayer;
 
 use crate::gateway::{AppState, WebError};
 
@@ -33,6 +35,28 @@ pub fn routes() -> Router<AppState> {
         .route("/", get(home::page))
         .route("/login", get(login::page).post(login::submit))
         .route("/logout", post(login::logout))
+        .merge(wizard_routes())
+        .merge(verification::pages())
+        .route("/layouts", get(layouts::page).post(layouts::create))
+        .route(
+            "/admin/tokens",
+            get(admin_tokens::page).post(admin_tokens::create),
+        )
+        .route("/admin/tokens/{id}/revoke", post(admin_tokens::revoke))
+        .route("/api/docs", get(api_docs::page))
+        .route("/healthz", get(health::healthz))
+        .route("/static/{*file}", get(static_files::serve))
+        .route("/robots/{name}/live", get(live::tcp_events))
+        .merge(verification::live())
+        .merge(supervisor::routes())
+        .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
+        .fallback(|| async { WebError::not_found("there is no such page") })
+}
+
+/// The wizard's screens are never kept by the browser: Back or a second visit always fetches
+/// the session as it is now, not a copy that would let an old screen post again.
+fn wizard_routes() -> Router<AppState> {
+    Router::new()
         .route("/wizard/new", get(wizard::start::page))
         .route("/wizard", post(wizard::start::submit))
         .route("/wizard/{id}", get(wizard::resume))
@@ -55,19 +79,8 @@ pub fn routes() -> Router<AppState> {
             get(wizard::result::confirm_discard).post(wizard::result::discard),
         )
         .route("/wizard/{id}/done", get(wizard::result::done))
-        .merge(verification::pages())
-        .route("/layouts", get(layouts::page).post(layouts::create))
-        .route(
-            "/admin/tokens",
-            get(admin_tokens::page).post(admin_tokens::create),
-        )
-        .route("/admin/tokens/{id}/revoke", post(admin_tokens::revoke))
-        .route("/api/docs", get(api_docs::page))
-        .route("/healthz", get(health::healthz))
-        .route("/static/{*file}", get(static_files::serve))
-        .route("/robots/{name}/live", get(live::tcp_events))
-        .merge(verification::live())
-        .merge(supervisor::routes())
-        .layer(RequestBodyLimitLayer::new(BODY_LIMIT_BYTES))
-        .fallback(|| async { WebError::not_found("there is no such page") })
+        .layer(SetResponseHeaderLayer::overriding(
+            header::CACHE_CONTROL,
+            HeaderValue::from_static("no-store"),
+        ))
 }

@@ -8,6 +8,8 @@ pub struct Chrome {
     pub user_name: String,
     pub role: String,
     pub csrf: String,
+    /// Why the last action was not applied, shown above a wizard screen it was sent back to.
+    pub notice: Option<String>,
 }
 
 impl From<&CurrentUser> for Chrome {
@@ -16,6 +18,7 @@ impl From<&CurrentUser> for Chrome {
             user_name: user.name.clone(),
             role: user.role.to_string(),
             csrf: user.csrf_token.clone(),
+            notice: None,
         }
     }
 }

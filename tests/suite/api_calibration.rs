@@ -21,8 +21,9 @@ fn vec3(v: &Value) -> [f64; 3] {
     ]
 }
 
-/// Runs a session to its accepted frame; returns the frame document.
-async fn calibrate(api: &Api, frame_name: &str) -> Value {
+/// Runs a session to its accepted frame; returns the frame document. `previous`: the frame
+/// has an accepted version already, which predicts every marker from the start.
+async fn calibrate(api: &Api, frame_name: &str, previous: bool) -> Value {
     let created = api
         .post(
             "/api/v1/sessions",
@@ -61,8 +62,9 @@ async fn calibrate(api: &Api, frame_name: &str) -> Value {
             .iter()
             .filter(|m| !m["predicted_robot_mm"].is_null())
             .collect();
-        // From three captures on, every remaining marker has a predicted robot position.
-        let expected = if i >= 2 { 4 - i } else { 0 };
+        // From three captures on (from the first with a previous version), every remaining
+        // marker has a predicted robot position.
+        let expected = if i >= 2 || previous { 4 - i } else { 0 };
         assert_eq!(predicted.len(), expected, "{s}");
         if i == 2 {
             // The prediction of P4 lies within a millimetre of where the robot then finds it.
@@ -107,7 +109,7 @@ async fn five_point_calibration_through_the_api_on_the_simulator() {
     let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
     let api = writer(&base).await;
 
-    let frame = calibrate(&api, "table-A").await;
+    let frame = calibrate(&api, "table-A", false).await;
     assert_eq!(frame["version"], 1);
     assert_eq!(frame["active"], true);
     assert!(
@@ -168,7 +170,7 @@ async fn five_point_calibration_through_the_api_on_the_simulator() {
     assert!((p[0] - 100.0).abs() < 1e-9 && (p[1] - 50.0).abs() < 1e-9 && p[2].abs() < 1e-9);
 
     // A second calibration makes version 2 active; version 1 stays readable.
-    let second = calibrate(&api, "table-A").await;
+    let second = calibrate(&api, "table-A", true).await;
     assert_eq!(second["version"], 2);
     let active = api
         .get("/api/v1/frames?robot=sim-1&station=station-1&name=table-A")
@@ -194,7 +196,7 @@ async fn frame_reads_answer_304_to_a_matching_etag() {
     let dir = tempfile::tempdir().unwrap();
     let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
     let api = writer(&base).await;
-    let frame = calibrate(&api, "table-A").await;
+    let frame = calibrate(&api, "table-A", false).await;
     let id = frame["id"].as_i64().unwrap();
     for path in [
         format!("/api/v1/frames/{id}"),
@@ -224,7 +226,7 @@ async fn frame_reads_answer_304_to_a_matching_etag() {
     // A new version changes the active list's ETag and the old version's (it is no longer active).
     let list = api.get("/api/v1/frames?robot=sim-1").await;
     let old = api.get(&format!("/api/v1/frames/{id}")).await;
-    calibrate(&api, "table-A").await;
+    calibrate(&api, "table-A", true).await;
     for (path, before) in [
         ("/api/v1/frames?robot=sim-1".to_owned(), list),
         (format!("/api/v1/frames/{id}"), old),

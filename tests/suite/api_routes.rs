@@ -511,12 +511,12 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
         .await;
     assert_eq!(discarded.status, StatusCode::OK);
     assert_eq!(discarded.json["status"], "discarded");
-    assert_problem(
-        &api.post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
-            .await,
-        StatusCode::CONFLICT,
-        "conflict",
-    );
+    let again = api
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_problem(&again, StatusCode::CONFLICT, "session_closed");
+    let detail = again.json["detail"].as_str().unwrap();
+    assert!(detail.contains("was already discarded"), "says which: {detail}");
 
     // Collinear captures: solving is refused with the geometry's message.
     let line = new_session(api, "three-point").await;

@@ -252,15 +252,31 @@ async fn bad_input_gets_a_clear_4xx_reason() {
         page.html
     );
     assert!(page.html.contains("not a finite number"), "{}", page.html);
+    // A refused entry keeps what was typed, and says how to type it.
     let page = capture(vec![
         ("marker", "P1"),
-        ("x", "12,5"),
-        ("y", "0"),
-        ("z", "0"),
+        ("x", "1,2.5"),
+        ("y", "17"),
+        ("z", "-3,25"),
     ])
     .await;
     assert_eq!(page.status, StatusCode::BAD_REQUEST, "{}", page.html);
     assert!(page.html.contains("not a number of mm"), "{}", page.html);
+    assert!(page.html.contains("type it like 499.4"), "{}", page.html);
+    for kept in [r#"value="1,2.5""#, r#"value="17""#, r#"value="-3,25""#] {
+        assert!(page.html.contains(kept), "{kept} not kept: {}", page.html);
+    }
+    assert!(page.html.contains(r#"<details class="manual" open>"#));
+    // A decimal comma is a decimal point (a tablet in a European locale types "499,4").
+    let page = capture(vec![
+        ("marker", "P1"),
+        ("x", "499,4"),
+        ("y", "0"),
+        ("z", "0"),
+    ])
+    .await;
+    assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+    assert!(page.html.contains("499.40, 0.00, 0.00"), "{}", page.html);
     let page = capture(vec![("marker", "P9")]).await;
     assert_eq!(
         page.status,

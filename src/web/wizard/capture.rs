@@ -9,16 +9,18 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, mm, step_marks};
-use super::{ActionForm, MarkerForm, at_step};
+use super::{ActionForm, MarkerForm, at_step, chrome, refused_change};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{APPROACH_HEIGHT_MM, SessionState, Step};
+use crate::session::{APPROACH_HEIGHT_MM, Edit, FarCapture, SessionError, SessionState, Step};
 
 /// One row of the marker list.
 struct MarkerRow {
     name: String,
     user: String,
     robot: Option<String>,
+    /// Where the robot should find the marker, while it has no capture.
+    predicted: Option<String>,
     current: bool,
 }
 
@@ -26,6 +28,8 @@ struct MarkerRow {
 struct WrongMarkerNote {
     pairs: Vec<String>,
     redo: Vec<String>,
+    /// The one capture that does not fit the others, when the captures tell which.
+    suspect: Option<String>,
 }
 
 #[derive(Template)]
@@ -46,28 +50,46 @@ struct CapturePage {
     can_move: bool,
     simulated: bool,
     error: Option<String>,
+    /// Offer "Capture anyway" with the refusal (a capture far from its prediction).
+    confirm_far: bool,
     approach_mm: String,
+    revision: i64,
+    /// What was typed into the manual entry, kept when it was refused (the entry stays open).
+    typed: [String; 3],
+    manual_open: bool,
 }
 
 struct CurrentMarker {
     name: String,
     user: String,
     recapture: bool,
-    /// Predicted robot position, mm, as text and as numbers for the live distance in JS.
-    predicted: Option<(String, [f64; 3])>,
+    /// Predicted robot position, mm, as text and as numbers for the live distance in JS, and
+    /// what predicts it.
+    predicted: Option<(String, [f64; 3], String)>,
 }
 
 #[derive(Deserialize)]
 pub struct MarkerQuery {
     marker: Option<String>,
+    /// The revision of a refused stale screen (see [`super::ChangedQuery`]).
+    changed: Option<i64>,
+}
+
+/// Why the screen is shown again after an action, and what the operator had typed.
+#[derive(Default)]
+struct Refusal {
+    reason: Option<String>,
+    typed: [String; 3],
+    /// The capture was far from its prediction: offer to store it anyway.
+    far: bool,
 }
 
 fn build(
-    user: &CurrentUser,
+    chrome: Chrome,
     state: &AppState,
     s: &SessionState,
     chosen: Option<&str>,
-    error: Option<String>,
+    refusal: Refusal,
 ) -> WebResult<CapturePage> {
     let session = &s.session;
     let current_name = match chosen {
@@ -112,6 +134,10 @@ fn build(
                 let [x, y, z] = c.robot_mm;
                 format!("{}, {}, {}", mm(x), mm(y), mm(z))
             }),
+            predicted: s.analysis.prediction(&m.name).map(|p| {
+                let r = p.robot_mm;
+                format!("{}, {}, {}", mm(r.x), mm(r.y), mm(r.z))
+            }),
             current: Some(&m.name) == current_name.as_ref(),
         })
         .collect();
@@ -124,6 +150,7 @@ fn build(
                 (
                     format!("X {} · Y {} · Z {} mm", mm(r.x), mm(r.y), mm(r.z)),
                     [r.x, r.y, r.z],
+                    p.by.to_string(),
                 )
             });
             Ok(CurrentMarker {
@@ -150,11 +177,12 @@ fn build(
             })
             .collect(),
         redo: suspects.clone(),
+        suspect: w.suspect.clone(),
     });
     let robot = state.sessions().robot(&session.robot)?;
     let capabilities = robot.backend.capabilities();
     Ok(CapturePage {
-        chrome: Chrome::from(user),
+        chrome,
         steps: step_marks(Step::Capture),
         session_id: session.id,
         robot: session.robot.clone(),
@@ -167,8 +195,12 @@ fn build(
         wrong,
         can_move: capabilities.can_move,
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
-        error,
+        error: refusal.reason,
+        confirm_far: refusal.far,
         approach_mm: mm(APPROACH_HEIGHT_MM),
+        revision: session.revision,
+        manual_open: refusal.typed.iter().any(|t| !t.trim().is_empty()),
+        typed: refusal.typed,
     })
 }
 
@@ -182,7 +214,14 @@ pub async fn page(
         return Ok(redirect.into_response());
     }
     let s = state.sessions().state(id).await?;
-    let page = build(&user, &state, &s, query.marker.as_deref(), None)?;
+    let chrome = chrome(&state, &user, id, query.changed).await?;
+    let page = build(
+        chrome,
+        &state,
+        &s,
+        query.marker.as_deref(),
+        Refusal::default(),
+    )?;
     Ok(Html(page.render()?).into_response())
 }
 
@@ -194,11 +233,38 @@ async fn refused(
     id: i64,
     marker: Option<&str>,
     error: WebError,
+    typed: [String; 3],
+    far: bool,
 ) -> WebResult<Response> {
     let s = state.sessions().state(id).await?;
+    if s.session.status != crate::session::SessionStatus::Open || s.session.step != Step::Capture {
+        // The session moved on: this screen is not the one to show the reason on.
+        return Err(error);
+    }
     let known = marker.filter(|m| s.marker(m).is_ok());
-    let page = build(user, state, &s, known, Some(error.reason()))?;
+    let refusal = Refusal {
+        reason: Some(error.reason()),
+        typed,
+        far,
+    };
+    let page = build(Chrome::from(user), state, &s, known, refusal)?;
     Ok((error.status(), Html(page.render()?)).into_response())
+}
+
+/// Refuses a stale screen's change (to the current screen), or shows the reason on this one.
+async fn refused_session(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    (seen, marker): (Option<i64>, Option<&str>),
+    error: SessionError,
+    typed: [String; 3],
+) -> WebResult<Response> {
+    let far = matches!(error, SessionError::FarFromPrediction { .. });
+    match refused_change(state, id, seen, error).await {
+        Err(error) => refused(state, user, id, marker, error, typed, far).await,
+        redirect => redirect,
+    }
 }
 
 /// Done: back to the screen, on the next marker (or the one given).
@@ -223,6 +289,10 @@ pub(super) fn urlencode(text: &str) -> String {
 pub struct CaptureForm {
     csrf: String,
     marker: String,
+    revision: Option<i64>,
+    /// Present when the operator confirmed a capture far from the marker's prediction.
+    #[serde(default)]
+    confirm_far: Option<String>,
     /// A position measured elsewhere, mm (all three, or none for a capture from the robot).
     #[serde(default)]
     x: String,
@@ -246,15 +316,48 @@ impl CaptureForm {
         }
         let mut values = [0.0; 3];
         for ((value, text), axis) in values.iter_mut().zip(fields).zip(["X", "Y", "Z"]) {
-            *value = text.trim().parse().map_err(|_| {
-                WebError::bad_request(format!(
-                    "{axis} = {:?} is not a number of mm: enter all three coordinates",
-                    text.trim()
-                ))
-            })?;
+            *value = parse_mm(axis, text)?;
         }
         Ok(Some(values))
     }
+
+    fn edit(&self, user: &CurrentUser) -> Edit {
+        Edit {
+            by: user.id,
+            seen: self.revision,
+        }
+    }
+
+    fn far(&self) -> FarCapture {
+        match self.confirm_far {
+            Some(_) => FarCapture::Confirmed,
+            None => FarCapture::Ask,
+        }
+    }
+
+    fn typed(&self) -> [String; 3] {
+        [self.x.clone(), self.y.clone(), self.z.clone()]
+    }
+}
+
+/// A typed coordinate, mm. A decimal comma is read as a decimal point (tablets set to a
+/// European locale type "499,4"); a text with both is refused rather than guessed.
+fn parse_mm(axis: &str, text: &str) -> Result<f64, WebError> {
+    let text = text.trim();
+    let refuse = |why: &str| {
+        WebError::bad_request(format!(
+            "{axis} = {text:?} is not a number of mm{why}: type it like 499.4 (or 499,4)"
+        ))
+    };
+    if text.is_empty() {
+        return Err(refuse(
+            ": it is empty, and all three coordinates are needed",
+        ));
+    }
+    if text.contains(',') && text.contains('.') {
+        return Err(refuse(" (it has both a comma and a point)"));
+    }
+    text.replacen(',', ".", 1).parse().map_err(|_| refuse(""))
 }
 
 pub async fn capture(
@@ -263,22 +366,39 @@ pub async fn capture(
     CsrfForm { user, form, .. }: CsrfForm<CaptureForm>,
 ) -> WebResult<Response> {
     let sessions = state.sessions();
+    let edit = form.edit(&user);
     let outcome = match form.manual() {
-        Err(e) => Err(e),
-        Ok(Some(robot_mm)) => sessions
-            .capture_manual(user.id, id, &form.marker, robot_mm)
-            .await
-            .map_err(WebError::from),
-        Ok(None) => sessions
-            .capture_from_robot(user.id, id, &form.marker)
-            .await
-            .map_err(WebError::from),
+        Err(e) => {
+            return refused(
+                &state,
+                &user,
+                id,
+                Some(&form.marker),
+                e,
+                form.typed(),
+                false,
+            )
+            .await;
+        }
+        Ok(Some(robot_mm)) => {
+            sessions
+                .capture_manual(edit, id, &form.marker, robot_mm, form.far())
+                .await
+        }
+        Ok(None) => {
+            sessions
+                .capture_from_robot(edit, id, &form.marker, form.far())
+                .await
+        }
     };
     match outcome {
         // A failed distance check keeps the screen on the capture just taken, with the pair named.
         Ok(s) if s.analysis.wrong.is_some() => Ok(back_to(id, Some(&form.marker)).into_response()),
         Ok(_) => Ok(back_to(id, None).into_response()),
-        Err(e) => refused(&state, &user, id, Some(&form.marker), e).await,
+        Err(e) => {
+            let marker = Some(form.marker.as_str());
+            refused_session(&state, &user, id, (form.revision, marker), e, form.typed()).await
+        }
     }
 }
 
@@ -289,7 +409,10 @@ pub async fn guide(
 ) -> WebResult<Response> {
     match state.sessions().guide_to_marker(id, &form.marker).await {
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
-        Err(e) => refused(&state, &user, id, Some(&form.marker), e.into()).await,
+        Err(e) => {
+            let at = (form.revision, Some(form.marker.as_str()));
+            refused_session(&state, &user, id, at, e, Default::default()).await
+        }
     }
 }
 
@@ -300,17 +423,23 @@ pub async fn move_near(
 ) -> WebResult<Response> {
     match state.sessions().move_near_marker(id, &form.marker).await {
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
-        Err(e) => refused(&state, &user, id, Some(&form.marker), e.into()).await,
+        Err(e) => {
+            let at = (form.revision, Some(form.marker.as_str()));
+            refused_session(&state, &user, id, at, e, Default::default()).await
+        }
     }
 }
 
 pub async fn finish(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { user, .. }: CsrfForm<ActionForm>,
+    CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
 ) -> WebResult<Response> {
-    match state.sessions().finish_capture(id).await {
+    match state.sessions().finish_capture(form.edit(&user), id).await {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response()),
-        Err(e) => refused(&state, &user, id, None, e.into()).await,
+        Err(e) => {
+            let at = (form.revision, None);
+            refused_session(&state, &user, id, at, e, Default::default()).await
+        }
     }
 }

@@ -8,13 +8,14 @@ pub mod result;
 pub mod start;
 
 use axum::extract::{Path, State};
-use axum::response::Redirect;
+use axum::response::{IntoResponse, Redirect, Response};
 use serde::Deserialize;
 
-use crate::gateway::{AppState, WebResult};
+use super::pages::Chrome;
+use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CurrentUser, HasCsrf};
-use crate::session::{SessionStatus, Step};
-use crate::store::CalibSession;
+use crate::session::{Edit, SessionError, SessionStatus, Step};
+use crate::store::{CalibSession, StoreError};
 
 /// Where a session's current screen is.
 pub fn location(session: &CalibSession) -> String {
@@ -53,10 +54,76 @@ async fn at_step(
     }
 }
 
-/// A form whose only content is the CSRF token.
+/// `?changed=N` on a wizard screen: a change from a screen that showed revision N was refused,
+/// and this screen says what changed since.
+#[derive(Deserialize)]
+pub struct ChangedQuery {
+    changed: Option<i64>,
+}
+
+/// The page chrome, with the stale-screen notice when the screen was reached after a refusal.
+async fn chrome(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    changed: Option<i64>,
+) -> WebResult<Chrome> {
+    let mut chrome = Chrome::from(user);
+    if let Some(seen) = changed {
+        chrome.notice = state
+            .sessions()
+            .stale_screen(id, seen)
+            .await?
+            .map(|refusal| capitalised(&refusal.to_string()));
+    }
+    Ok(chrome)
+}
+
+fn capitalised(text: &str) -> String {
+    let mut chars = text.chars();
+    chars
+        .next()
+        .map(|first| first.to_uppercase().chain(chars).collect())
+        .unwrap_or_default()
+}
+
+/// The answer to a refused change. One from a stale screen (a second tablet, browser Back)
+/// goes to the session's screen as it is now, which says what changed; any other refusal is
+/// the error page.
+async fn refused_change(
+    state: &AppState,
+    id: i64,
+    seen: Option<i64>,
+    error: SessionError,
+) -> WebResult<Response> {
+    let stale = matches!(
+        error,
+        SessionError::StaleScreen { .. } | SessionError::Store(StoreError::Stale { .. })
+    );
+    match seen {
+        Some(seen) if stale => {
+            let session = state.sessions().session(id).await?;
+            let at = location(&session);
+            Ok(Redirect::to(&format!("{at}?changed={seen}")).into_response())
+        }
+        _ => Err(WebError::from(error)),
+    }
+}
+
+/// A form whose only content is the CSRF token and the revision its screen showed.
 #[derive(Deserialize)]
 pub struct ActionForm {
     pub csrf: String,
+    pub revision: Option<i64>,
+}
+
+impl ActionForm {
+    fn edit(&self, user: &CurrentUser) -> Edit {
+        Edit {
+            by: user.id,
+            seen: self.revision,
+        }
+    }
 }
 
 impl HasCsrf for ActionForm {
@@ -70,6 +137,16 @@ impl HasCsrf for ActionForm {
 pub struct MarkerForm {
     pub csrf: String,
     pub marker: String,
+    pub revision: Option<i64>,
+}
+
+impl MarkerForm {
+    fn edit(&self, user: &CurrentUser) -> Edit {
+        Edit {
+            by: user.id,
+            seen: self.revision,
+        }
+    }
 }
 
 impl HasCsrf for MarkerForm {

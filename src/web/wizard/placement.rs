@@ -1,10 +1,10 @@
 use askama::Template;
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, step_marks};
-use super::{ActionForm, at_step};
+use super::{ActionForm, ChangedQuery, at_step, chrome, refused_change};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser};
 use crate::session::Step;
@@ -17,21 +17,24 @@ struct PlacementPage {
     steps: Vec<StepMark>,
     session: CalibSession,
     drawing: Drawing,
+    revision: i64,
 }
 
 pub async fn page(
     State(state): State<AppState>,
     user: CurrentUser,
     Path(id): Path<i64>,
+    Query(query): Query<ChangedQuery>,
 ) -> WebResult<Response> {
     let session = match at_step(&state, id, Step::Placement).await? {
         Ok(session) => session,
         Err(redirect) => return Ok(redirect.into_response()),
     };
     let page = PlacementPage {
-        chrome: Chrome::from(&user),
+        chrome: chrome(&state, &user, id, query.changed).await?,
         steps: step_marks(Step::Placement),
         drawing: Drawing::new(&session.markers, |_| MarkerLook::Todo, |_| None),
+        revision: session.revision,
         session,
     };
     Ok(Html(page.render()?).into_response())
@@ -40,8 +43,14 @@ pub async fn page(
 pub async fn confirm(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { .. }: CsrfForm<ActionForm>,
-) -> WebResult<Redirect> {
-    state.sessions().confirm_placement(id).await?;
-    Ok(Redirect::to(&format!("/wizard/{id}/capture")))
+    CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
+) -> WebResult<Response> {
+    match state
+        .sessions()
+        .confirm_placement(form.edit(&user), id)
+        .await
+    {
+        Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/capture")).into_response()),
+        Err(e) => refused_change(&state, id, form.revision, e).await,
+    }
 }

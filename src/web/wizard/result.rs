@@ -2,13 +2,13 @@
 //! the time per step), accept or discard, and the closing screen.
 
 use askama::Template;
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
-use super::{ActionForm, MarkerForm, at_step};
+use super::{ActionForm, ChangedQuery, MarkerForm, at_step, chrome, refused_change};
 use crate::calib::{Formats, Vendor};
 use crate::config::Brand;
 use crate::gateway::{AppState, WebResult};
@@ -58,6 +58,7 @@ struct ResultPage {
     moved: Option<(i64, String, String)>,
     times: Vec<(&'static str, String)>,
     total_time: String,
+    revision: i64,
 }
 
 /// The vendor format of the robot's brand; generic robots get the ROS transform.
@@ -75,6 +76,7 @@ pub async fn page(
     State(state): State<AppState>,
     user: CurrentUser,
     Path(id): Path<i64>,
+    Query(query): Query<ChangedQuery>,
 ) -> WebResult<Response> {
     if let Err(redirect) = at_step(&state, id, Step::Result).await? {
         return Ok(redirect.into_response());
@@ -113,7 +115,8 @@ pub async fn page(
     let vendor = vendor_for(brand);
     let values = Formats::from_frame(&result.solution.frame).values(vendor);
     let page = ResultPage {
-        chrome: Chrome::from(&user),
+        chrome: chrome(&state, &user, id, query.changed).await?,
+        revision: session.revision,
         steps: step_marks(Step::Result),
         session_id: id,
         robot: session.robot.clone(),
@@ -178,21 +181,25 @@ pub async fn page(
 pub async fn recapture(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { form, .. }: CsrfForm<MarkerForm>,
-) -> WebResult<Redirect> {
+    CsrfForm { user, form, .. }: CsrfForm<MarkerForm>,
+) -> WebResult<Response> {
     let sessions = state.sessions();
     let marker = sessions.state(id).await?.marker(&form.marker)?.name.clone();
-    sessions.back_to_capture(id).await?;
-    Ok(Redirect::to(&format!(
-        "/wizard/{id}/capture?marker={}",
-        super::capture::urlencode(&marker)
-    )))
+    match sessions.back_to_capture(form.edit(&user), id).await {
+        Ok(()) => Ok(Redirect::to(&format!(
+            "/wizard/{id}/capture?marker={}",
+            super::capture::urlencode(&marker)
+        ))
+        .into_response()),
+        Err(e) => refused_change(&state, id, form.revision, e).await,
+    }
 }
 
 /// The accept form: its reason is for a supervisor accepting a red result.
 #[derive(Deserialize)]
 pub struct AcceptForm {
     csrf: String,
+    revision: Option<i64>,
     #[serde(default)]
     reason: String,
 }
@@ -207,14 +214,17 @@ pub async fn accept(
     State(state): State<AppState>,
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<AcceptForm>,
-) -> WebResult<Redirect> {
+) -> WebResult<Response> {
     let by = Acceptor {
         user_id: user.id,
         role: user.role,
         reason: Some(form.reason.as_str()).filter(|r| !r.trim().is_empty()),
+        seen: form.revision,
     };
-    state.sessions().accept(by, id).await?;
-    Ok(Redirect::to(&format!("/wizard/{id}/done")))
+    match state.sessions().accept(by, id).await {
+        Ok(_) => Ok(Redirect::to(&format!("/wizard/{id}/done")).into_response()),
+        Err(e) => refused_change(&state, id, form.revision, e).await,
+    }
 }
 
 #[derive(Template)]
@@ -225,6 +235,15 @@ struct DiscardPage {
     robot: String,
     station: String,
     frame_name: String,
+    /// The revision of the screen Discard was tapped on: the discard is refused if the
+    /// session changed since.
+    revision: i64,
+}
+
+/// The screen a Discard link came from.
+#[derive(Deserialize)]
+pub struct DiscardQuery {
+    revision: Option<i64>,
 }
 
 /// Discard asks first: it sits beside Accept, and a discarded session cannot be taken back.
@@ -232,6 +251,7 @@ pub async fn confirm_discard(
     State(state): State<AppState>,
     user: CurrentUser,
     Path(id): Path<i64>,
+    Query(query): Query<DiscardQuery>,
 ) -> WebResult<Response> {
     let session = state.sessions().session(id).await?;
     if session.status != SessionStatus::Open {
@@ -239,6 +259,7 @@ pub async fn confirm_discard(
     }
     let page = DiscardPage {
         chrome: Chrome::from(&user),
+        revision: query.revision.unwrap_or(session.revision),
         session_id: id,
         robot: session.robot,
         station: session.station,
@@ -250,10 +271,12 @@ pub async fn confirm_discard(
 pub async fn discard(
     State(state): State<AppState>,
     Path(id): Path<i64>,
-    CsrfForm { .. }: CsrfForm<ActionForm>,
-) -> WebResult<Redirect> {
-    state.sessions().discard(id).await?;
-    Ok(Redirect::to(&format!("/wizard/{id}/done")))
+    CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
+) -> WebResult<Response> {
+    match state.sessions().discard(form.edit(&user), id).await {
+        Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/done")).into_response()),
+        Err(e) => refused_change(&state, id, form.revision, e).await,
+    }
 }
 
 #[derive(Template)]
@@ -277,6 +300,7 @@ pub async fn done(
     State(state): State<AppState>,
     user: CurrentUser,
     Path(id): Path<i64>,
+    Query(query): Query<ChangedQuery>,
 ) -> WebResult<Response> {
     let session = state.sessions().session(id).await?;
     if session.status == SessionStatus::Open {
@@ -304,7 +328,7 @@ pub async fn done(
         None => None,
     };
     let page = DonePage {
-        chrome: Chrome::from(&user),
+        chrome: chrome(&state, &user, id, query.changed).await?,
         session_id: id,
         frame_version_id: session.frame_version_id,
         verification,
