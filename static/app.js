@@ -57,7 +57,7 @@
     if (!s.connected) {
       motion.textContent = "Robot not connected" + (s.reason ? ": " + s.reason : ""); motion.className = "motion lost";
     } else if (s.moving) {
-      motion.textContent = "Moving: wait"; motion.className = "motion moving";
+      motion.textContent = live.dataset.busy || "Moving: wait"; motion.className = "motion moving";
     } else {
       motion.textContent = "Still: ready to capture"; motion.className = "motion still";
     }

@@ -76,12 +76,13 @@ pub enum SessionError {
     },
     /// A verification run drives the robot.
     #[error(
-        "robot {robot} is busy with verification run {run} (started {since}): wait until it \
-         ends, or cancel it on its page"
+        "robot {robot} is busy with verification run {run} (started by {by}, {since}): wait \
+         until it ends, or cancel it on its page"
     )]
     RobotVerifying {
         robot: String,
         run: i64,
+        by: String,
         since: String,
     },
     /// The tip still rests where another marker was captured.

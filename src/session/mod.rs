@@ -235,6 +235,8 @@ impl<'a> Context<'a> {
         let session = self.open_at(id, Step::Capture, edit.seen).await?;
         find_marker(&session, marker)?;
         let robot = self.robot(&session.robot)?;
+        // A run's poses are not a marker (sessions opened before one robot, one job).
+        check_no_run(self.store, &session.robot).await?;
         let capture = robot.backend.capture(BurstSpec::default()).await?;
         self.vet_capture(id, marker, &capture.position_mm, far)
             .await?;
@@ -536,14 +538,24 @@ pub async fn check_robot_free(store: &Store, robot: &str) -> Result<(), SessionE
             markers: open.markers.len(),
         });
     }
-    if let Some(run) = store.live_verification_run_of_robot(robot).await? {
-        return Err(SessionError::RobotVerifying {
-            robot: robot.into(),
-            run: run.id,
-            since: run.created_at.date_time().to_string(),
-        });
-    }
-    Ok(())
+    check_no_run(store, robot).await
+}
+
+/// Refuses while a verification run drives the robot, naming it, who started it and when.
+async fn check_no_run(store: &Store, robot: &str) -> Result<(), SessionError> {
+    let Some(run) = store.live_verification_run_of_robot(robot).await? else {
+        return Ok(());
+    };
+    let by = store
+        .user_by_id(run.created_by)
+        .await?
+        .map_or_else(|| format!("user {}", run.created_by), |u| u.name);
+    Err(SessionError::RobotVerifying {
+        robot: robot.into(),
+        run: run.id,
+        by,
+        since: run.created_at.date_time().to_string(),
+    })
 }
 
 /// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.

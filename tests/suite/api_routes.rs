@@ -516,7 +516,10 @@ async fn session_routes_refuse_what_does_not_fit_the_state() {
         .await;
     assert_problem(&again, StatusCode::CONFLICT, "session_closed");
     let detail = again.json["detail"].as_str().unwrap();
-    assert!(detail.contains("was already discarded"), "says which: {detail}");
+    assert!(
+        detail.contains("was already discarded"),
+        "says which: {detail}"
+    );
 
     // Collinear captures: solving is refused with the geometry's message.
     let line = new_session(api, "three-point").await;

@@ -168,3 +168,65 @@ async fn a_failed_distance_check_names_the_capture_that_does_not_fit() {
     assert!(page.html.contains("data-testid=\"redo-P1\""));
     server.stop().await.unwrap();
 }
+
+/// A run started beside an open session (possible only for sessions from before one robot,
+/// one job) drives the robot: the capture screen says whose run it is instead of "Moving",
+/// and a capture is refused with the run named.
+#[tokio::test]
+async fn the_capture_screen_says_which_run_keeps_the_robot_busy() {
+    use uframe::iso9283::{Measurement, Pose, RunKind, RunSpec, Target};
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::db_path(&dir);
+    let (server, base) = common::start_on_simulator(&db).await;
+    let browser = signed_in(&base).await;
+    let id = browser.start_session("iso5-close", "table-A").await;
+    browser.action(id, "placement").await;
+    let store = uframe::store::Store::open(&db).await.unwrap();
+    let spec = RunSpec {
+        kind: RunKind::Reference,
+        poses: vec![Pose {
+            name: "C1".into(),
+            target: Target::RobotMm(nalgebra::Vector3::new(500.0, 0.0, 100.0)),
+        }],
+        cycles: 30,
+        measurement: Measurement::Probe1d,
+    };
+    let run = store
+        .create_verification_run(uframe::store::NewVerificationRun {
+            robot: "sim-1",
+            frame_version_id: None,
+            session_id: None,
+            spec: &spec,
+            created_by: 1,
+        })
+        .await
+        .unwrap();
+
+    let page = browser.get(&format!("/wizard/{id}/capture")).await;
+    let note = page
+        .html
+        .split("data-testid=\"robot-busy\">")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no busy note: {}", page.html));
+    assert!(
+        note.contains(&format!("busy with verification run #{run}, started by admin at")),
+        "{note}"
+    );
+    assert!(page.html.contains("data-busy=\"Busy: verification run"));
+    let csrf = field(&page.html, "csrf");
+    let refused = browser
+        .post(
+            &format!("/wizard/{id}/capture"),
+            &[("csrf", &csrf), ("marker", "P1")],
+        )
+        .await;
+    assert_eq!(refused.status, StatusCode::CONFLICT, "{}", refused.html);
+    assert!(
+        refused
+            .html
+            .contains(&format!("is busy with verification run {run} (started by admin")),
+        "{}",
+        refused.html
+    );
+    server.stop().await.unwrap();
+}

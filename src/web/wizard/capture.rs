@@ -8,7 +8,7 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
-use super::super::pages::{Chrome, StepMark, mm, step_marks};
+use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
 use super::{ActionForm, MarkerForm, at_step, chrome, refused_change};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
@@ -50,6 +50,8 @@ struct CapturePage {
     can_move: bool,
     simulated: bool,
     error: Option<String>,
+    /// The verification run that drives the robot, in words, while there is one.
+    busy: Option<(i64, String)>,
     /// Offer "Capture anyway" with the refusal (a capture far from its prediction).
     confirm_far: bool,
     approach_mm: String,
@@ -84,7 +86,7 @@ struct Refusal {
     far: bool,
 }
 
-fn build(
+async fn build(
     chrome: Chrome,
     state: &AppState,
     s: &SessionState,
@@ -181,7 +183,9 @@ fn build(
     });
     let robot = state.sessions().robot(&session.robot)?;
     let capabilities = robot.backend.capabilities();
+    let busy = busy_note(state, &session.robot).await?;
     Ok(CapturePage {
+        busy,
         chrome,
         steps: step_marks(Step::Capture),
         session_id: session.id,
@@ -204,6 +208,34 @@ fn build(
     })
 }
 
+/// "Robot sim-1 is busy with verification run #4, started by anna at 10:02 UTC, about 3:20
+/// left": what the operator reads instead of a bare "Moving".
+async fn busy_note(state: &AppState, robot: &str) -> WebResult<Option<(i64, String)>> {
+    let Some(run) = state.store.live_verification_run_of_robot(robot).await? else {
+        return Ok(None);
+    };
+    let by = state
+        .store
+        .user_by_id(run.created_by)
+        .await?
+        .map_or_else(|| format!("user {}", run.created_by), |u| u.name);
+    let left = state
+        .verifier
+        .live(run.id)
+        .and_then(|live| live.borrow().progress.as_ref()?.time_left_s)
+        .map(|s| format!(", about {} left", duration(s)))
+        .unwrap_or_default();
+    Ok(Some((
+        run.id,
+        format!(
+            "Robot {robot} is busy with verification run #{}, started by {by} at {}{left}: \
+             wait until it ends before you capture.",
+            run.id,
+            run.created_at.time()
+        ),
+    )))
+}
+
 pub async fn page(
     State(state): State<AppState>,
     user: CurrentUser,
@@ -221,7 +253,8 @@ pub async fn page(
         &s,
         query.marker.as_deref(),
         Refusal::default(),
-    )?;
+    )
+    .await?;
     Ok(Html(page.render()?).into_response())
 }
 
@@ -247,7 +280,7 @@ async fn refused(
         typed,
         far,
     };
-    let page = build(Chrome::from(user), state, &s, known, refusal)?;
+    let page = build(Chrome::from(user), state, &s, known, refusal).await?;
     Ok((error.status(), Html(page.render()?)).into_response())
 }
 
