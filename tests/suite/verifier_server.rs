@@ -345,6 +345,32 @@ async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
     server.stop().await.unwrap();
 }
 
+/// A frame-fixed run goes to M · u without guiding: after a restart it resumes on the markers
+/// the simulated table kept (before, the resumed run read the bare table and stopped).
+#[tokio::test]
+async fn a_frame_fixed_run_interrupted_by_a_restart_resumes_on_the_kept_markers() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::db_path(&dir);
+    let (server, base) = start_on_simulator_at(&db, 0.02).await;
+    let browser = signed_in(&base).await;
+    let (_, frame) = accept_five_point_frame(&browser).await;
+    let id = start_frame_fixed(&browser, frame, "5").await;
+    server.stop().await.unwrap();
+
+    let (server, base) = start_on_simulator_at(&db, 0.0).await;
+    let browser = signed_in(&base).await;
+    let page = browser.get(&format!("/verifications/{id}")).await;
+    assert_eq!(state_of(&page.html), "interrupted", "{}", page.html);
+    let csrf = browser.csrf().await;
+    browser
+        .post(&format!("/verifications/{id}/resume"), &[("csrf", &csrf)])
+        .await;
+    let done = until_stopped(&browser, id).await;
+    assert_eq!(state_of(&done.html), "completed", "{}", done.html);
+    assert_eq!(testid(&done.html, "samples"), "25 of 25");
+    server.stop().await.unwrap();
+}
+
 #[tokio::test]
 async fn a_robot_without_a_probe_gets_a_clear_message_instead_of_a_run() {
     let dir = tempfile::tempdir().unwrap();
