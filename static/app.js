@@ -56,8 +56,11 @@
     document.getElementById("tcp-z").textContent = fmt(s.z);
     if (!s.connected) {
       motion.textContent = "Robot not connected" + (s.reason ? ": " + s.reason : ""); motion.className = "motion lost";
+    } else if (live.dataset.busy) {
+      // A verification run owns the robot: never "ready to capture", moving or not.
+      motion.textContent = live.dataset.busy; motion.className = "motion moving";
     } else if (s.moving) {
-      motion.textContent = live.dataset.busy || "Moving: wait"; motion.className = "motion moving";
+      motion.textContent = "Moving: wait"; motion.className = "motion moving";
     } else {
       motion.textContent = "Still: ready to capture"; motion.className = "motion still";
     }

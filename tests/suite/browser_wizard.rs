@@ -28,7 +28,7 @@ fn browser_required() -> bool {
 }
 
 /// chromedriver, stopped when dropped.
-struct Driver {
+pub(crate) struct Driver {
     child: Child,
     url: String,
 }
@@ -40,7 +40,7 @@ impl Drop for Driver {
     }
 }
 
-async fn start_driver() -> Option<Driver> {
+pub(crate) async fn start_driver() -> Option<Driver> {
     for path in [CHROMIUM, CHROMEDRIVER] {
         if !std::path::Path::new(path).exists() {
             let why = format!("{path} is missing (apt-get install chromium chromium-driver)");
@@ -75,7 +75,7 @@ async fn start_driver() -> Option<Driver> {
     panic!("chromedriver did not listen on port {port}");
 }
 
-async fn open_browser(driver: &Driver, width: u32, height: u32) -> Client {
+pub(crate) async fn open_browser(driver: &Driver, width: u32, height: u32) -> Client {
     let caps = json!({
         "goog:chromeOptions": {
             "binary": CHROMIUM,
@@ -108,7 +108,7 @@ fn screenshot_dir() -> PathBuf {
 
 /// Saves a screenshot of the page, after checking that nothing on it (or on the pages since
 /// the last check) was blocked by the Content-Security-Policy.
-async fn screenshot(client: &Client, name: &str) {
+pub(crate) async fn screenshot(client: &Client, name: &str) {
     assert_no_csp_violation(client, name).await;
     let png = client.screenshot().await.expect("screenshot");
     std::fs::write(screenshot_dir().join(format!("{name}.png")), png).expect("write screenshot");
@@ -135,7 +135,7 @@ impl WebDriverCompatibleCommand for BrowserLog {
     }
 }
 
-async fn assert_no_csp_violation(client: &Client, page: &str) {
+pub(crate) async fn assert_no_csp_violation(client: &Client, page: &str) {
     let log = client.issue_cmd(BrowserLog).await.expect("the browser log");
     let violations: Vec<&str> = log
         .as_array()
@@ -162,7 +162,7 @@ async fn visit(client: &Client, base: &str, path: &str, content: &str) {
 
 /// Taps a button or link that loads a new page, and waits until the new page has replaced
 /// the old one (the old document's elements go stale).
-async fn tap(client: &Client, testid: &str) {
+pub(crate) async fn tap(client: &Client, testid: &str) {
     let old_page = client.find(Locator::Css("html")).await.expect("a page");
     find(client, testid).await.click().await.expect("tap");
     for _ in 0..200 {
@@ -179,7 +179,7 @@ async fn choose(client: &Client, testid: &str) {
     find(client, testid).await.click().await.expect("tap");
 }
 
-async fn find(client: &Client, testid: &str) -> fantoccini::elements::Element {
+pub(crate) async fn find(client: &Client, testid: &str) -> fantoccini::elements::Element {
     let selector = format!("[data-testid='{testid}']");
     client
         .wait()
@@ -189,12 +189,12 @@ async fn find(client: &Client, testid: &str) -> fantoccini::elements::Element {
         .unwrap_or_else(|e| panic!("no {selector}: {e}"))
 }
 
-async fn text_of(client: &Client, testid: &str) -> String {
+pub(crate) async fn text_of(client: &Client, testid: &str) -> String {
     find(client, testid).await.text().await.expect("text")
 }
 
 /// Waits until the live state on the capture screen says the robot stands still.
-async fn wait_until_still(client: &Client) {
+pub(crate) async fn wait_until_still(client: &Client) {
     for _ in 0..100 {
         let state = text_of(client, "motion").await;
         if state.to_lowercase().contains("still") {

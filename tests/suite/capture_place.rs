@@ -51,7 +51,7 @@ async fn a_capture_where_another_marker_was_captured_is_refused() {
         .await;
     assert_eq!(refused.status, StatusCode::CONFLICT, "{}", refused.html);
     assert!(
-        refused.html.contains("you have not moved to P2 yet"),
+        refused.html.contains("You have not moved to P2 yet"),
         "{}",
         refused.html
     );
@@ -209,7 +209,9 @@ async fn the_capture_screen_says_which_run_keeps_the_robot_busy() {
         .nth(1)
         .unwrap_or_else(|| panic!("no busy note: {}", page.html));
     assert!(
-        note.contains(&format!("busy with verification run #{run}, started by admin at")),
+        note.contains(&format!(
+            "busy with verification run #{run}, started by admin at"
+        )),
         "{note}"
     );
     assert!(page.html.contains("data-busy=\"Busy: verification run"));
@@ -222,9 +224,9 @@ async fn the_capture_screen_says_which_run_keeps_the_robot_busy() {
         .await;
     assert_eq!(refused.status, StatusCode::CONFLICT, "{}", refused.html);
     assert!(
-        refused
-            .html
-            .contains(&format!("is busy with verification run {run} (started by admin")),
+        refused.html.contains(&format!(
+            "is busy with verification run {run} (started by admin"
+        )),
         "{}",
         refused.html
     );

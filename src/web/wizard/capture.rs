@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
-use super::{ActionForm, MarkerForm, at_step, chrome, refused_change};
+use super::{ActionForm, MarkerForm, at_step, chrome, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::session::{APPROACH_HEIGHT_MM, Edit, FarCapture, SessionError, SessionState, Step};
@@ -276,7 +276,7 @@ async fn refused(
     }
     let known = marker.filter(|m| s.marker(m).is_ok());
     let refusal = Refusal {
-        reason: Some(error.reason()),
+        reason: Some(sentence(&error.reason())),
         typed,
         far,
     };

@@ -74,17 +74,22 @@ async fn chrome(
             .sessions()
             .stale_screen(id, seen)
             .await?
-            .map(|refusal| capitalised(&refusal.to_string()));
+            .map(|refusal| sentence(&refusal.to_string()));
     }
     Ok(chrome)
 }
 
-fn capitalised(text: &str) -> String {
+/// A domain message (lower case, no final stop, as errors are written) as a sentence on screen.
+fn sentence(text: &str) -> String {
     let mut chars = text.chars();
-    chars
+    let mut sentence: String = chars
         .next()
         .map(|first| first.to_uppercase().chain(chars).collect())
-        .unwrap_or_default()
+        .unwrap_or_default();
+    if !sentence.ends_with(['.', '!', '?']) {
+        sentence.push('.');
+    }
+    sentence
 }
 
 /// The answer to a refused change. One from a stale screen (a second tablet, browser Back)
