@@ -13,6 +13,7 @@ use super::frames::frame_view;
 use super::json::ApiJson;
 use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
+use crate::calib::Evidence;
 use crate::contract::FrameView;
 use crate::contract::SolveResponse;
 use crate::gateway::AppState;
@@ -60,6 +61,12 @@ pub struct SessionSolution {
     /// The same document as `POST /solve` answers.
     pub solution: SolveResponse,
     pub verdict: Verdict,
+    /// What the fit's figures can judge: `exact` (three points; the residuals only show how
+    /// far the touches disagree with the layout's distances, no RMS judges the frame) or
+    /// `fitted` (RMS and leave-one-out judge it).
+    pub evidence: Evidence,
+    /// The frame's summary figure in the words every screen uses.
+    pub summary: String,
     /// How far the fit is from the active frame of the same robot, station and name.
     pub previous: Option<PreviousFrame>,
     pub times: StepTimes,
@@ -74,6 +81,9 @@ pub struct PreviousFrame {
     /// Distance between the two origins, mm.
     pub translation_mm: f64,
     pub rotation_deg: f64,
+    /// Beyond a drift threshold: the cobot or the table was moved or bumped (as `/drift`
+    /// flags it).
+    pub moved_or_bumped: bool,
 }
 
 /// The paging half of the session list's query; the filter half is the history's
@@ -284,15 +294,21 @@ pub async fn solve(
         ctx.finish_capture(id).await?;
     }
     let result = ctx.result(id).await?;
+    let quality = &result.solution.quality;
+    let points = quality.residuals_mm.len();
+    let evidence = Evidence::of(result.solution.method, points);
     Ok(Json(SessionSolution {
         session: SessionView::from(&result.state),
         solution: SolveResponse::from(&result.solution),
         verdict: result.verdict,
-        previous: result.previous.map(|(frame, delta)| PreviousFrame {
-            frame_version_id: frame.id,
-            version: frame.version,
-            translation_mm: delta.translation_mm,
-            rotation_deg: delta.rotation_deg,
+        evidence,
+        summary: evidence.summary(points as i64, Some(quality.rms_mm)),
+        previous: result.previous.map(|p| PreviousFrame {
+            frame_version_id: p.frame.id,
+            version: p.frame.version,
+            translation_mm: p.change.translation_mm,
+            rotation_deg: p.change.rotation_deg,
+            moved_or_bumped: p.moved_or_bumped,
         }),
         times: result.times,
         reference_rp_mm: result.reference_rp_mm,

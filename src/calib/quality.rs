@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use super::{Limits, Method, Point, geometry};
+use super::{Evidence, Limits, Method, Point, geometry};
 
 /// One pair of the distance check: a rigid frame keeps distances, so a pair whose user and
 /// robot distances differ by more than the tolerance was touched on the wrong marker or typed
@@ -75,7 +75,7 @@ pub struct Quality {
     /// nearly collinear markers).
     pub singular_values: [f64; 3],
     pub outlier: Option<Outlier>,
-    /// Plain-language remarks, e.g. that three points leave nothing to check the frame.
+    /// Plain-language remarks, e.g. that three points define the frame exactly ([`Evidence`]).
     pub notes: Vec<String>,
 }
 
@@ -125,13 +125,7 @@ pub(crate) fn assess<F: Fitted>(
     }
 
     let mut notes = Vec::new();
-    if method == Method::ThreePoint {
-        notes.push(
-            "Three points define the frame exactly, so nothing checks it: touch a verification \
-             point, or use five markers with a best fit."
-                .to_string(),
-        );
-    }
+    notes.extend(Evidence::of(method, points.len()).note(points.len()));
     if method == Method::Affine {
         notes.push(
             "The affine fit absorbs noise into scale and shear; it is offered for comparison \

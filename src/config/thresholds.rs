@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use super::{ConfigError, invalid};
+use crate::calib::FrameDelta;
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -36,6 +37,15 @@ impl Default for Thresholds {
 }
 
 impl Thresholds {
+    /// Whether the change between two versions of a frame means the cobot (or the table) was
+    /// moved or bumped: strictly more than a drift threshold, so a change of exactly the
+    /// threshold is still normal repeatability. The result screen's comparison with the active
+    /// frame and `/drift` both ask this.
+    pub fn moved_or_bumped(&self, change: &FrameDelta) -> bool {
+        change.translation_mm > self.drift_translation_mm
+            || change.rotation_deg > self.drift_rotation_deg
+    }
+
     pub(super) fn validate(&self) -> Result<(), ConfigError> {
         let positive = [
             ("thresholds.green_ratio", self.green_ratio),

@@ -1,12 +1,15 @@
 //! One session as a supervisor reviews it: each step visit with its time, every capture with
-//! its raw burst, the fit and its quality, its verification runs and the frame it produced.
+//! its raw burst and what became of it, the fit with its quality and verdict, its
+//! verification runs and the frame it produced.
 
 use serde::Serialize;
 
+use super::capture_replay::{CaptureFate, replay};
+use super::history::stored_verdict;
 use super::{ReviewError, ReviewResult};
 use crate::calib::Quality;
 use crate::kinds::Timestamp;
-use crate::session::{Step, StepTimes};
+use crate::session::{Step, StepTimes, Verdict};
 use crate::store::{
     CalibSession, CaptureRecord, FrameVersion, SolutionRecord, StepTime, Store, StoreError,
     VerificationSummary,
@@ -26,7 +29,12 @@ pub struct SessionDetail {
     pub visits: Vec<StepVisit>,
     pub times: StepTimes,
     pub captures: Vec<CaptureRecord>,
+    /// One per capture, in the same order: used or superseded, and the distance check after it.
+    pub fates: Vec<CaptureFate>,
     pub solution: Option<SolutionRecord>,
+    /// The verdict of the accepted frame, else of the latest fit; none without a fit or on a
+    /// session from before verdicts were stored.
+    pub verdict: Option<Verdict>,
     /// The quality report of the latest fit, read from the stored solution.
     pub quality: Option<Quality>,
     pub verifications: Vec<VerificationSummary>,
@@ -38,7 +46,12 @@ struct StoredSolution {
     quality: Quality,
 }
 
-pub async fn session_detail(store: &Store, id: i64) -> ReviewResult<SessionDetail> {
+/// `tolerance_mm` is the distance check's, as configured.
+pub async fn session_detail(
+    store: &Store,
+    id: i64,
+    tolerance_mm: f64,
+) -> ReviewResult<SessionDetail> {
     let session = store
         .calib_session(id)
         .await?
@@ -67,10 +80,18 @@ pub async fn session_detail(store: &Store, id: i64) -> ReviewResult<SessionDetai
         Some(frame_id) => store.frame_version(frame_id).await?,
         None => None,
     };
+    let verdict_json = match &frame {
+        Some(f) => f.verdict_json.as_deref(),
+        None => solution.as_ref().and_then(|s| s.verdict_json.as_deref()),
+    };
+    let verdict = stored_verdict(verdict_json, &format!("session {id}"))?;
+    let captures = store.capture_records(id).await?;
     Ok(SessionDetail {
         verifications: store.verifications_of(id, session.frame_version_id).await?,
         times: StepTimes::new(&stored_visits, now),
-        captures: store.capture_records(id).await?,
+        fates: replay(&session.markers, &captures, tolerance_mm),
+        captures,
+        verdict,
         session,
         visits,
         solution,

@@ -7,7 +7,7 @@
 use serde::Serialize;
 
 use super::ReviewResult;
-use crate::calib::{FrameDelta, Method};
+use crate::calib::{Evidence, FrameDelta, Method};
 use crate::config::Thresholds;
 use crate::kinds::Timestamp;
 use crate::store::{FrameVersion, Store, StoreResult};
@@ -23,8 +23,13 @@ pub struct DriftVersion {
     pub points: i64,
     /// From the previous version; none for the first.
     pub change: Option<FrameDelta>,
-    /// The change exceeds a threshold: moved or bumped.
+    /// The change exceeds a threshold: moved or bumped
+    /// ([`crate::config::Thresholds::moved_or_bumped`]).
     pub jump: bool,
+    /// Why a supervisor accepted this version despite a red verdict.
+    pub red_override_reason: Option<String>,
+    /// The version's summary figure in the words every screen uses ([`Evidence`]).
+    pub summary: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -63,13 +68,6 @@ pub struct FrameDrift {
     pub active_age_days: f64,
     /// Empty when the frame is not due.
     pub due: Vec<DueReason>,
-}
-
-/// Whether a change between versions means the cobot was moved or bumped: strictly more than
-/// a threshold, so a change of exactly the threshold is still normal repeatability.
-pub fn is_jump(change: &FrameDelta, thresholds: &Thresholds) -> bool {
-    change.translation_mm > thresholds.drift_translation_mm
-        || change.rotation_deg > thresholds.drift_rotation_deg
 }
 
 /// The drift of every frame in the store, as of `now`.
@@ -122,7 +120,11 @@ fn frame_drift(
                 accepted_at: v.accepted_at,
                 method: v.method,
                 points: v.points,
-                jump: change.as_ref().is_some_and(|c| is_jump(c, thresholds)),
+                red_override_reason: v.red_override_reason.clone(),
+                summary: Evidence::of(v.method, v.points as usize).summary(v.points, v.rms_mm),
+                jump: change
+                    .as_ref()
+                    .is_some_and(|c| thresholds.moved_or_bumped(c)),
                 change,
             }
         })
@@ -182,6 +184,7 @@ mod tests {
             accepted_by: 1,
             accepted_at: at.parse().unwrap(),
             red_override_reason: None,
+            verdict_json: None,
         }
     }
 

@@ -4,8 +4,10 @@ use serde::Serialize;
 
 use super::ReviewResult;
 use crate::kinds::Timestamp;
-use crate::session::StepTimes;
-use crate::store::{Cursor, HistoryFilter, HistoryRow, Store};
+use crate::session::{StepTimes, Verdict};
+use crate::store::{
+    Cursor, FrameVersion, HistoryFilter, HistoryRow, Store, StoreError, StoreResult,
+};
 
 /// Rows per page unless asked otherwise: a screenful on a tablet.
 pub const DEFAULT_PAGE_SIZE: i64 = 50;
@@ -19,6 +21,9 @@ pub struct HistoryEntry {
     pub row: HistoryRow,
     /// Seconds per step and in total; an open session counts up to now.
     pub times: StepTimes,
+    /// The verdict of the accepted frame, else of the latest fit; none without a fit or on a
+    /// session from before verdicts were stored.
+    pub verdict: Option<Verdict>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -78,7 +83,30 @@ async fn with_times(store: &Store, rows: Vec<HistoryRow>) -> ReviewResult<Vec<Hi
         .into_iter()
         .map(|row| {
             let times = StepTimes::new(&visits.remove(&row.id).unwrap_or_default(), now);
-            HistoryEntry { row, times }
+            let verdict =
+                stored_verdict(row.verdict_json.as_deref(), &format!("session {}", row.id))?;
+            Ok(HistoryEntry {
+                row,
+                times,
+                verdict,
+            })
         })
-        .collect())
+        .collect::<StoreResult<_>>()?)
+}
+
+/// The verdict a frame version was accepted on; none on a version from before verdicts were
+/// stored.
+pub fn frame_verdict(frame: &FrameVersion) -> StoreResult<Option<Verdict>> {
+    stored_verdict(
+        frame.verdict_json.as_deref(),
+        &format!("frame version {}", frame.id),
+    )
+}
+
+/// A verdict as stored (JSON of [`Verdict`]); `of` names the row when the text does not parse.
+pub(super) fn stored_verdict(json: Option<&str>, of: &str) -> StoreResult<Option<Verdict>> {
+    json.map(|text| {
+        serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("verdict of {of}: {e}")))
+    })
+    .transpose()
 }

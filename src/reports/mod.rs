@@ -12,6 +12,7 @@
 //! The figures themselves are pure functions of the rows ([`times_report`],
 //! [`compare_methods`], [`drift_report`]), tested without a database.
 
+mod capture_replay;
 mod detail;
 mod drift;
 mod export;
@@ -21,12 +22,14 @@ mod methods;
 mod summary;
 mod times;
 
+pub use capture_replay::CaptureFate;
 pub use detail::{SessionDetail, StepVisit, session_detail};
-pub use drift::{DriftVersion, DueReason, FrameDrift, drift, drift_report, is_jump};
+pub use drift::{DriftVersion, DueReason, FrameDrift, drift, drift_report};
 pub use export::{CSV_HEADER, history_csv, history_json};
 pub use files::{FrameFile, FrameFileKind, frame_file};
 pub use history::{
-    DEFAULT_PAGE_SIZE, HistoryEntry, HistoryPage, MAX_PAGE_SIZE, all_history, history_page,
+    DEFAULT_PAGE_SIZE, HistoryEntry, HistoryPage, MAX_PAGE_SIZE, all_history, frame_verdict,
+    history_page,
 };
 pub use methods::{LayoutComparison, MethodRow, compare_methods, methods};
 pub use summary::Summary;

@@ -197,11 +197,14 @@ mod tests {
                 rp_all_mm: None,
                 verification_run_id: None,
                 frame_version_id: None,
+                verdict_json: None,
+                red_override_reason: None,
             },
             times: StepTimes {
                 steps,
                 total_seconds: 30.0 + capture_s,
             },
+            verdict: None,
         }
     }
 

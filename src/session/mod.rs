@@ -92,13 +92,22 @@ pub struct SessionResult {
     pub verdict: Verdict,
     /// The active frame for the same robot, station and frame name, and how far the new fit
     /// moved from it.
-    pub previous: Option<(FrameVersion, calib::FrameDelta)>,
+    pub previous: Option<ChangeFromActive>,
     pub times: StepTimes,
     /// The repeatability the verdict compares with, mm: the robot's newest reference run, or
     /// its configured value while it has none.
     pub reference_rp_mm: f64,
     /// Where `reference_rp_mm` comes from, in words for the result screen.
     pub reference_source: String,
+}
+
+/// How far a new fit is from the active frame of its robot, station and name.
+pub struct ChangeFromActive {
+    pub frame: FrameVersion,
+    pub change: calib::FrameDelta,
+    /// Beyond a drift threshold ([`crate::config::Thresholds::moved_or_bumped`], the rule
+    /// `/drift` applies too): the cobot or the table was moved or bumped.
+    pub moved_or_bumped: bool,
 }
 
 impl<'a> Context<'a> {
@@ -292,8 +301,10 @@ impl<'a> Context<'a> {
             "frame": solution.frame,
             "quality": solution.quality,
         });
+        let (reference_rp_mm, _) = self.reference(&state.session.robot).await?;
+        let verdict = self.verdict(&state, &solution, reference_rp_mm);
         self.store
-            .insert_solution(id, solution.method, &json.to_string())
+            .insert_solution(id, solution.method, &json.to_string(), &to_json(&verdict)?)
             .await?;
         self.step_change(id, Step::Capture, Step::Result).await
     }
@@ -307,28 +318,9 @@ impl<'a> Context<'a> {
         let state = self.state(id).await?;
         let solution = self.solve(&state)?;
         let session = &state.session;
-        let robot = self.robot(&session.robot)?;
-        let (reference_rp_mm, reference_source) =
-            match self.store.latest_reference_run(&session.robot).await? {
-                Some((run, result)) => (
-                    result.rp_all_mm,
-                    format!(
-                        "measured by reference run #{} on {}",
-                        run.id,
-                        result.computed_at.date()
-                    ),
-                ),
-                None => (
-                    robot.settings.reference_rp_mm,
-                    "configured value: no reference run yet".to_string(),
-                ),
-            };
-        let verdict = Verdict::new(
-            &solution,
-            &state.analysis,
-            reference_rp_mm,
-            &self.settings.thresholds,
-        );
+        let (reference_rp_mm, reference_source) = self.reference(&session.robot).await?;
+        let verdict = self.verdict(&state, &solution, reference_rp_mm);
+        let thresholds = &self.settings.thresholds;
         let previous = self
             .store
             .active_frame(&session.robot, &session.station, &session.frame_name)
@@ -337,8 +329,12 @@ impl<'a> Context<'a> {
             .and_then(|frame| {
                 let stored = nalgebra::Matrix4::from_fn(|r, c| frame.matrix[r][c]);
                 let old = calib::Frame::from_matrix(&stored).ok()?;
-                let delta = old.difference(&solution.frame);
-                Some((frame, delta))
+                let change = old.difference(&solution.frame);
+                Some(ChangeFromActive {
+                    moved_or_bumped: thresholds.moved_or_bumped(&change),
+                    frame,
+                    change,
+                })
             });
         let times = StepTimes::new(&self.store.step_times(id).await?, Timestamp::now());
         Ok(SessionResult {
@@ -350,6 +346,34 @@ impl<'a> Context<'a> {
             reference_rp_mm,
             reference_source,
         })
+    }
+
+    /// The repeatability a verdict of `robot` compares with, mm, and where it comes from: the
+    /// robot's newest reference run, or its configured value while it has none.
+    async fn reference(&self, robot: &str) -> Result<(f64, String), SessionError> {
+        Ok(match self.store.latest_reference_run(robot).await? {
+            Some((run, result)) => (
+                result.rp_all_mm,
+                format!(
+                    "measured by reference run #{} on {}",
+                    run.id,
+                    result.computed_at.date()
+                ),
+            ),
+            None => (
+                self.robot(robot)?.settings.reference_rp_mm,
+                "configured value: no reference run yet".to_string(),
+            ),
+        })
+    }
+
+    fn verdict(&self, state: &SessionState, solution: &Solution, reference_rp_mm: f64) -> Verdict {
+        Verdict::new(
+            solution,
+            &state.analysis,
+            reference_rp_mm,
+            &self.settings.thresholds,
+        )
     }
 
     /// Accepts the fit: a new immutable frame version, active for its robot, station and name.
@@ -374,8 +398,7 @@ impl<'a> Context<'a> {
             None
         };
         let solution = &result.solution;
-        let quality_json = serde_json::to_string(&solution.quality)
-            .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))?;
+        let quality_json = to_json(&solution.quality)?;
         let frame_id = self
             .store
             .accept_calib_session(crate::store::NewFrameVersion {
@@ -387,6 +410,7 @@ impl<'a> Context<'a> {
                 quality_json: &quality_json,
                 accepted_by: by.user_id,
                 red_override_reason,
+                verdict_json: &to_json(&result.verdict)?,
             })
             .await?;
         tracing::info!(
@@ -482,6 +506,12 @@ fn check_position(marker: &str, robot_mm: &Vector3<f64>) -> Result<(), SessionEr
         &format!("{marker} robot position"),
         robot_mm,
     )?)
+}
+
+/// A stored document (a quality report, a verdict) as JSON.
+fn to_json(value: &impl serde::Serialize) -> Result<String, SessionError> {
+    serde_json::to_string(value)
+        .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))
 }
 
 fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, SessionError> {

@@ -1,14 +1,15 @@
-//! The verdict in plain words. The figure is the expected positioning error (leave-one-out RMS
-//! where there are four points or more, the residual RMS otherwise) relative to the robot's
-//! reference repeatability: the frame cannot do better than the robot repeats.
+//! The verdict in plain words. The figure is the expected positioning error (leave-one-out RMS,
+//! else the residual RMS) relative to the robot's reference repeatability: the frame cannot do
+//! better than the robot repeats. A frame exact by construction ([`Evidence::Exact`]: three
+//! points) has no such figure; only the distance check speaks for it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::CaptureAnalysis;
-use crate::calib::{self, Solution};
+use crate::calib::{self, Evidence, Solution};
 use crate::config::Thresholds;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Level {
     Green,
@@ -26,7 +27,8 @@ impl Level {
     }
 }
 
-#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
+/// Stored with each fit and with the accepted frame version (JSON), as the operator saw it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Verdict {
     pub level: Level,
     pub headline: String,
@@ -63,26 +65,33 @@ impl Verdict {
                 ratio: None,
             };
         }
+        let points = quality.residuals_mm.len();
+        let evidence = Evidence::of(solution.method, points);
+        if let Some(note) = evidence.note(points) {
+            let mismatch_mm = analysis
+                .distance_check
+                .iter()
+                .map(|p| p.error_mm)
+                .fold(0.0, f64::max);
+            return Self {
+                level: Level::Amber,
+                headline: "Usable, but nothing checks this frame".into(),
+                explanation: format!(
+                    "The touches agree with the layout's distances within {mismatch_mm:.2} mm \
+                     (tolerance {:.2} mm). {note} The study measured 0.33 mm with three \
+                     points against 0.12 mm with five.",
+                    thresholds.distance_tolerance_mm
+                ),
+                expected_error_mm: None,
+                ratio: None,
+            };
+        }
         let expected = quality
             .loo_mm
             .as_ref()
             .map(|loo| loo.iter().flatten().copied().collect::<Vec<f64>>())
             .filter(|loo| !loo.is_empty())
-            .map(|loo| calib::rms(&loo))
-            .or((quality.residuals_mm.len() > 3).then_some(quality.rms_mm));
-        let Some(expected) = expected else {
-            return Self {
-                level: Level::Amber,
-                headline: "Usable, but nothing checks this frame".into(),
-                explanation: "Three points define a frame exactly, so there is no residual to \
-                    judge it by (the study measured 0.33 mm with three points against 0.12 mm \
-                    with five). Use a five-point layout, or verify the frame with an extra \
-                    marker."
-                    .into(),
-                expected_error_mm: None,
-                ratio: None,
-            };
-        };
+            .map_or(quality.rms_mm, |loo| calib::rms(&loo));
         let ratio = expected / reference_rp_mm;
         let figures = format!(
             "Expected positioning error {expected:.2} mm, {ratio:.1} × the robot's own \

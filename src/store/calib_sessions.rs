@@ -222,14 +222,16 @@ impl Store {
         session_id: i64,
         method: Method,
         result_json: &str,
+        verdict_json: &str,
     ) -> StoreResult<i64> {
         let id = sqlx::query(
-            "INSERT INTO solutions (session_id, method, result_json, created_at)
-             VALUES (?, ?, ?, ?)",
+            "INSERT INTO solutions (session_id, method, result_json, verdict_json, created_at)
+             VALUES (?, ?, ?, ?, ?)",
         )
         .bind(session_id)
         .bind(method)
         .bind(result_json)
+        .bind(verdict_json)
         .bind(Timestamp::now())
         .execute(&self.pool)
         .await?

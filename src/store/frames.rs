@@ -24,6 +24,8 @@ pub struct FrameVersion {
     pub accepted_at: Timestamp,
     /// Why a supervisor accepted this version despite a red verdict; `None` when it was not red.
     pub red_override_reason: Option<String>,
+    /// The verdict it was accepted on (JSON of `session::Verdict`); `None` before 0013.
+    pub verdict_json: Option<String>,
 }
 
 pub struct NewFrameVersion<'a> {
@@ -35,6 +37,8 @@ pub struct NewFrameVersion<'a> {
     pub quality_json: &'a str,
     pub accepted_by: i64,
     pub red_override_reason: Option<&'a str>,
+    /// The verdict it is accepted on, JSON of `session::Verdict`.
+    pub verdict_json: &'a str,
 }
 
 #[derive(FromRow)]
@@ -53,6 +57,7 @@ pub(super) struct FrameRow {
     accepted_by: i64,
     accepted_at: Timestamp,
     red_override_reason: Option<String>,
+    verdict_json: Option<String>,
 }
 
 impl TryFrom<FrameRow> for FrameVersion {
@@ -73,13 +78,15 @@ impl TryFrom<FrameRow> for FrameVersion {
             accepted_by: r.accepted_by,
             accepted_at: r.accepted_at,
             red_override_reason: r.red_override_reason,
+            verdict_json: r.verdict_json,
         })
     }
 }
 
 pub(super) const FRAME_SELECT: &str =
     "SELECT id, robot, station, frame_name, version, matrix_json, method,
-        points, rms_mm, quality_json, session_id, accepted_by, accepted_at, red_override_reason
+        points, rms_mm, quality_json, session_id, accepted_by, accepted_at, red_override_reason,
+        verdict_json
     FROM frame_versions";
 
 impl Store {
@@ -130,12 +137,12 @@ impl Store {
         let id = sqlx::query(
             "INSERT INTO frame_versions (robot, station, frame_name, version, matrix_json, method,
                 points, rms_mm, quality_json, session_id, accepted_by, accepted_at,
-                red_override_reason)
+                red_override_reason, verdict_json)
              SELECT s.robot, s.station, s.frame_name,
                 COALESCE((SELECT MAX(f.version) FROM frame_versions f
                           WHERE f.robot = s.robot AND f.station = s.station
                             AND f.frame_name = s.frame_name), 0) + 1,
-                ?, ?, ?, ?, ?, s.id, ?, ?, ?
+                ?, ?, ?, ?, ?, s.id, ?, ?, ?, ?
              FROM calib_sessions s WHERE s.id = ? AND s.status = 'open'",
         )
         .bind(super::to_json(&new.matrix)?)
@@ -146,6 +153,7 @@ impl Store {
         .bind(new.accepted_by)
         .bind(at)
         .bind(new.red_override_reason)
+        .bind(new.verdict_json)
         .bind(new.session_id)
         .execute(&mut *tx)
         .await?

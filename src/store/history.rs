@@ -207,6 +207,12 @@ pub struct HistoryRow {
     pub rp_all_mm: Option<f64>,
     pub verification_run_id: Option<i64>,
     pub frame_version_id: Option<i64>,
+    /// The verdict of the accepted frame, else of the latest fit (JSON of `session::Verdict`);
+    /// `None` without a fit or on rows from before 0013. The history parses it.
+    #[serde(skip)]
+    pub verdict_json: Option<String>,
+    /// Why a supervisor accepted the frame despite a red verdict.
+    pub red_override_reason: Option<String>,
 }
 
 #[derive(FromRow)]
@@ -227,6 +233,8 @@ struct HistoryDbRow {
     rp_all_mm: Option<f64>,
     verification_run_id: Option<i64>,
     frame_version_id: Option<i64>,
+    verdict_json: Option<String>,
+    red_override_reason: Option<String>,
 }
 
 /// The latest completed (it has a result) verification run of the session's frame version.
@@ -250,7 +258,11 @@ fn history_query<'a>(
                 FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1)) AS rms_mm,
             (SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN})) AS rp_all_mm,
             ({LATEST_RUN}) AS verification_run_id,
-            s.frame_version_id
+            s.frame_version_id,
+            CASE WHEN f.id IS NOT NULL THEN f.verdict_json
+                ELSE (SELECT so.verdict_json FROM solutions so WHERE so.session_id = s.id
+                      ORDER BY so.id DESC LIMIT 1) END AS verdict_json,
+            f.red_override_reason
          FROM calib_sessions s
          JOIN users u ON u.id = s.operator_id
          LEFT JOIN frame_versions f ON f.id = s.frame_version_id
@@ -332,6 +344,8 @@ pub struct SolutionRecord {
     pub method: Method,
     /// `{"method", "frame", "quality"}` as the session stored it.
     pub result_json: String,
+    /// The verdict computed with the fit (JSON of `session::Verdict`); `None` before 0013.
+    pub verdict_json: Option<String>,
     pub created_at: Timestamp,
 }
 
@@ -388,6 +402,8 @@ impl Store {
                 rp_all_mm: r.rp_all_mm,
                 verification_run_id: r.verification_run_id,
                 frame_version_id: r.frame_version_id,
+                verdict_json: r.verdict_json,
+                red_override_reason: r.red_override_reason,
             })
             .collect())
     }
@@ -447,7 +463,7 @@ impl Store {
     /// The session's newest fit (the one its result screen showed).
     pub async fn latest_solution(&self, session_id: i64) -> StoreResult<Option<SolutionRecord>> {
         Ok(sqlx::query_as(
-            "SELECT id, method, result_json, created_at FROM solutions
+            "SELECT id, method, result_json, verdict_json, created_at FROM solutions
              WHERE session_id = ? ORDER BY id DESC LIMIT 1",
         )
         .bind(session_id)

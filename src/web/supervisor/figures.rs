@@ -184,16 +184,20 @@ struct VersionLine {
     version: i64,
     accepted: String,
     method: String,
+    /// The version's summary figure, by `Evidence` (no RMS for an exact three-point frame).
+    summary: String,
     moved: String,
     turned: String,
     jump: bool,
+    red_override_reason: Option<String>,
 }
 
 struct FrameBlock {
     robot: String,
     station: String,
     frame_name: String,
-    active_id: i64,
+    /// The active version: its row id (for the link) and its version number (what is shown).
+    active: Option<(i64, i64)>,
     age: String,
     due: Vec<String>,
     versions: Vec<VersionLine>,
@@ -265,7 +269,7 @@ pub async fn drift(
             );
         }
         frames.push(FrameBlock {
-            active_id: f.versions.last().map_or(0, |v| v.frame_version_id),
+            active: f.versions.last().map(|v| (v.frame_version_id, v.version)),
             age: format!("{:.0} days", f.active_age_days.floor()),
             due: f.due.iter().map(|d| d.text()).collect(),
             versions: f
@@ -276,6 +280,8 @@ pub async fn drift(
                     version: v.version,
                     accepted: v.accepted_at.date_time().to_string(),
                     method: format!("{} · {} points", v.method.name(), v.points),
+                    summary: v.summary.clone(),
+                    red_override_reason: v.red_override_reason.clone(),
                     moved: v
                         .change
                         .map_or("—".into(), |c| format!("{} mm", mm(c.translation_mm))),

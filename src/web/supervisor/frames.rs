@@ -7,7 +7,8 @@ use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::pages::Chrome;
-use crate::calib::{Formats, Vendor};
+use super::verdict::VerdictView;
+use crate::calib::{Evidence, Formats, Vendor};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, FrameFileKind, ReviewError};
@@ -30,7 +31,10 @@ struct FramePage {
     version: i64,
     accepted: String,
     method: String,
-    rms: String,
+    /// The fit's summary figure, by [`Evidence`] (no RMS for an exact three-point frame).
+    summary: String,
+    /// The verdict the version was accepted on.
+    verdict: VerdictView,
     session_id: Option<i64>,
     matrix: Vec<Vec<String>>,
     vendors: Vec<VendorBlock>,
@@ -83,7 +87,8 @@ pub async fn page(
             )
         }),
         method: format!("{} · {} points", f.method.name(), f.points),
-        rms: super::mm_or_dash(f.rms_mm),
+        summary: Evidence::of(f.method, f.points as usize).summary(f.points, f.rms_mm),
+        verdict: VerdictView::of(reports::frame_verdict(&f)?.as_ref(), true),
         session_id: f.session_id,
         matrix: frame
             .rows()

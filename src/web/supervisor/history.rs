@@ -7,7 +7,9 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
+use super::verdict::VerdictView;
 use super::{encode, mm_or_dash, query};
+use crate::calib::Evidence;
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
@@ -77,7 +79,10 @@ struct HistoryLine {
     frame_name: String,
     method: String,
     points: i64,
-    rms: String,
+    /// The fit's summary figure, by [`Evidence`] (no RMS for a frame exact by construction).
+    summary: String,
+    verdict: VerdictView,
+    red_override_reason: Option<String>,
     rp_all: String,
     run_id: Option<i64>,
     total: String,
@@ -96,7 +101,9 @@ impl From<&HistoryEntry> for HistoryLine {
             frame_name: r.frame_name.clone(),
             method: r.method.name().to_owned(),
             points: r.points,
-            rms: mm_or_dash(r.rms_mm),
+            summary: Evidence::of(r.method, r.points as usize).summary(r.points, r.rms_mm),
+            verdict: VerdictView::of(e.verdict.as_ref(), r.rms_mm.is_some()),
+            red_override_reason: r.red_override_reason.clone(),
             rp_all: mm_or_dash(r.rp_all_mm),
             run_id: r.verification_run_id,
             total: duration(e.times.total_seconds),
@@ -216,6 +223,11 @@ struct CaptureLine {
     at: String,
     burst: Option<String>,
     readings: usize,
+    /// "used", or which later capture superseded it.
+    fate: String,
+    superseded: bool,
+    /// The distance check failed right after this capture: the failing pairs, in words.
+    check_failed: Option<String>,
 }
 
 struct RunLine {
@@ -228,7 +240,11 @@ struct RunLine {
 }
 
 struct QualityView {
-    rms: String,
+    /// The fit's summary figure, by [`Evidence`].
+    summary: String,
+    residual_heading: &'static str,
+    /// More points than the method needs: max and leave-one-out judge the fit.
+    fitted: bool,
     max: String,
     flatness: String,
     points: Vec<(String, String, String)>,
@@ -253,6 +269,7 @@ struct DetailPage {
     total: String,
     captures: Vec<CaptureLine>,
     quality: Option<QualityView>,
+    verdict: VerdictView,
     runs: Vec<RunLine>,
     frame: Option<(i64, i64)>,
     /// Why a supervisor accepted the frame despite a red verdict.
@@ -264,9 +281,13 @@ pub async fn detail(
     SignedIn { user, .. }: SignedIn<Supervisor>,
     Path(id): Path<i64>,
 ) -> WebResult<Html<String>> {
-    let d = reports::session_detail(&state.store, id).await?;
+    let tolerance_mm = state.settings.thresholds.distance_tolerance_mm;
+    let d = reports::session_detail(&state.store, id, tolerance_mm).await?;
+    let evidence = Evidence::of(d.session.method, d.session.markers.len());
     let quality = d.quality.as_ref().map(|q| QualityView {
-        rms: mm(q.rms_mm),
+        summary: evidence.summary(d.session.markers.len() as i64, Some(q.rms_mm)),
+        residual_heading: evidence.residual_heading(),
+        fitted: evidence == Evidence::Fitted,
         max: mm(q.max_mm),
         flatness: mm(q.flatness_mm),
         points: d
@@ -314,10 +335,36 @@ pub async fn detail(
             })
             .collect(),
         total: duration(d.times.total_seconds),
+        verdict: VerdictView::of(d.verdict.as_ref(), d.solution.is_some()),
         captures: d
             .captures
             .iter()
-            .map(|c| CaptureLine {
+            .zip(&d.fates)
+            .map(|(c, fate)| CaptureLine {
+                fate: fate.superseded_by.map_or("used".into(), |(_, at)| {
+                    format!(
+                        "superseded by a later capture of {} at {}",
+                        c.marker,
+                        at.as_utc().format("%H:%M")
+                    )
+                }),
+                superseded: fate.superseded_by.is_some(),
+                check_failed: (!fate.failing.is_empty()).then(|| {
+                    fate.failing
+                        .iter()
+                        .map(|p| {
+                            format!(
+                                "{}–{} is {} mm on the table but {} mm at the robot ({} mm off)",
+                                p.a,
+                                p.b,
+                                mm(p.user_mm),
+                                mm(p.robot_mm),
+                                mm(p.error_mm)
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                }),
                 id: c.id,
                 marker: c.marker.clone(),
                 robot_mm: c.robot_mm.map(mm),

@@ -6,6 +6,7 @@
 mod figures;
 mod frames;
 mod history;
+mod verdict;
 
 use axum::Router;
 use axum::routing::get;

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
 use super::{ActionForm, MarkerForm, at_step};
-use crate::calib::{Formats, Vendor};
+use crate::calib::{Evidence, Formats, Vendor};
 use crate::config::Brand;
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
@@ -48,14 +48,20 @@ struct ResultPage {
     vendor: VendorView,
     drawing: Drawing,
     points: Vec<PointRow>,
-    rms: String,
+    /// The per-point column's heading, by [`Evidence`]: residuals judge only a fitted frame.
+    residual_heading: &'static str,
+    /// More points than the method needs: RMS, max and leave-one-out judge the fit.
+    fitted: bool,
+    /// The frame's summary figure in the words every screen uses.
+    summary: String,
     max: String,
     flatness: String,
     reference_rp: String,
     reference_source: String,
     outlier: Option<String>,
     notes: Vec<String>,
-    moved: Option<(i64, String, String)>,
+    /// Against the active frame: its version, moved (mm), turned (°), moved or bumped.
+    moved: Option<(i64, String, String, bool)>,
     times: Vec<(&'static str, String)>,
     total_time: String,
 }
@@ -112,6 +118,8 @@ pub async fn page(
     let brand = sessions.robot(&session.robot)?.settings.brand;
     let vendor = vendor_for(brand);
     let values = Formats::from_frame(&result.solution.frame).values(vendor);
+    let points = quality.residuals_mm.len();
+    let evidence = Evidence::of(result.solution.method, points);
     let page = ResultPage {
         chrome: Chrome::from(&user),
         steps: step_marks(Step::Result),
@@ -149,18 +157,21 @@ pub async fn page(
                 loo: loo_of(i).map_or("—".into(), mm),
             })
             .collect(),
-        rms: mm(quality.rms_mm),
+        residual_heading: evidence.residual_heading(),
+        fitted: evidence == Evidence::Fitted,
+        summary: evidence.summary(points as i64, Some(quality.rms_mm)),
         max: mm(quality.max_mm),
         flatness: mm(quality.flatness_mm),
         reference_rp: mm(result.reference_rp_mm),
         reference_source: result.reference_source.clone(),
         outlier,
         notes: quality.notes.clone(),
-        moved: result.previous.as_ref().map(|(frame, delta)| {
+        moved: result.previous.as_ref().map(|p| {
             (
-                frame.version,
-                mm(delta.translation_mm),
-                format!("{:.3}", delta.rotation_deg),
+                p.frame.version,
+                mm(p.change.translation_mm),
+                format!("{:.3}", p.change.rotation_deg),
+                p.moved_or_bumped,
             )
         }),
         times: result
