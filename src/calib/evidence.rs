@@ -33,6 +33,14 @@ impl Evidence {
         }
     }
 
+    /// As stored and exported: `exact` or `fitted`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Evidence::Exact => "exact",
+            Evidence::Fitted => "fitted",
+        }
+    }
+
     /// The frame's one summary figure, as every screen shows it: the RMS residual of a
     /// fitted frame, mm; for an exact one, that nothing but the distances checks it.
     pub fn summary(self, points: i64, rms_mm: Option<f64>) -> String {

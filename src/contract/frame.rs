@@ -4,7 +4,7 @@
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::calib::{Formats, Method, Quality};
+use crate::calib::{Evidence, Formats, Method, Quality};
 use crate::kinds::Timestamp;
 use crate::store::{FrameVersion, Store, StoreError, StoreResult};
 
@@ -30,6 +30,11 @@ pub struct FrameView {
     pub method: Method,
     pub points: i64,
     pub rms_mm: Option<f64>,
+    /// What the figures can judge: `exact` (three points; `rms_mm` only shows how far the
+    /// touches disagree with the layout's distances and judges nothing) or `fitted`.
+    pub evidence: Evidence,
+    /// The summary figure in the words every screen uses.
+    pub summary: String,
     pub quality: Quality,
     pub session_id: Option<i64>,
     pub accepted_by: i64,
@@ -44,6 +49,7 @@ impl FrameView {
     /// The document of a stored version; `active` says whether it is still the newest.
     pub fn of(stored: FrameVersion, active: bool) -> StoreResult<FrameView> {
         let frame = stored.frame()?;
+        let evidence = Evidence::of(stored.method, stored.points as usize);
         let quality: Quality = serde_json::from_str(&stored.quality_json)
             .map_err(|e| StoreError::Corrupt(format!("frame {} quality: {e}", stored.id)))?;
         Ok(FrameView {
@@ -58,6 +64,8 @@ impl FrameView {
             frame_name: stored.frame_name,
             version: stored.version,
             method: stored.method,
+            evidence,
+            summary: evidence.summary(stored.points, stored.rms_mm),
             points: stored.points,
             rms_mm: stored.rms_mm,
             session_id: stored.session_id,

@@ -12,7 +12,7 @@ use super::HistoryEntry;
 use crate::session::Step;
 use crate::store::HistoryFilter;
 
-pub const CSV_HEADER: [&str; 19] = [
+pub const CSV_HEADER: [&str; 21] = [
     "session_id",
     "created_at_utc",
     "robot",
@@ -32,6 +32,9 @@ pub const CSV_HEADER: [&str; 19] = [
     "result_s",
     "frame_version_id",
     "verification_run_id",
+    // `exact` (three points: rms_mm judges nothing) or `fitted`.
+    "evidence",
+    "verdict_level",
 ];
 
 enum Cell<'a> {
@@ -79,6 +82,8 @@ pub fn history_csv(entries: &[HistoryEntry]) -> String {
                 Cell::Number(format!("{:.1}", step(Step::Result))),
                 id(r.frame_version_id),
                 id(r.verification_run_id),
+                Cell::Text(e.evidence.as_str()),
+                Cell::Text(e.verdict.as_ref().map_or("", |v| v.level.as_str())),
             ]
             .into_iter(),
         );

@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use super::ReviewResult;
+use crate::calib::Evidence;
 use crate::kinds::Timestamp;
 use crate::session::{StepTimes, Verdict};
 use crate::store::{
@@ -21,6 +22,8 @@ pub struct HistoryEntry {
     pub row: HistoryRow,
     /// Seconds per step and in total; an open session counts up to now.
     pub times: StepTimes,
+    /// What the fit's figures can judge: a three-point frame's RMS judges nothing.
+    pub evidence: Evidence,
     /// The verdict of the accepted frame, else of the latest fit; none without a fit or on a
     /// session from before verdicts were stored.
     pub verdict: Option<Verdict>,
@@ -86,6 +89,7 @@ async fn with_times(store: &Store, rows: Vec<HistoryRow>) -> ReviewResult<Vec<Hi
             let verdict =
                 stored_verdict(row.verdict_json.as_deref(), &format!("session {}", row.id))?;
             Ok(HistoryEntry {
+                evidence: Evidence::of(row.method, row.points as usize),
                 row,
                 times,
                 verdict,

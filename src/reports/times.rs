@@ -204,6 +204,7 @@ mod tests {
                 steps,
                 total_seconds: 30.0 + capture_s,
             },
+            evidence: crate::calib::Evidence::of(method, points as usize),
             verdict: None,
         }
     }

@@ -200,6 +200,15 @@ async fn a_three_point_frame_is_judged_by_the_same_rule_on_every_screen() {
     let frame = w.browser.get(&format!("/frames/{frame_id}")).await;
     assert!(cell(&frame.html, "data-testid=\"summary\"", "</span>").contains(&summary));
     assert!(!frame.html.contains("RMS"), "{}", frame.html);
+    let document = w.api.get(&format!("/api/v1/frames/{frame_id}")).await;
+    assert_eq!(document.json["evidence"], "exact", "{}", document.json);
+    assert_eq!(document.json["summary"], summary.as_str());
+    let csv = w.browser.get("/history.csv").await.html;
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with(&format!("{id},")))
+        .unwrap();
+    assert!(row.ends_with(",exact,amber"), "{row}");
 
     // A five-point frame is judged by its fit: RMS under the same label everywhere.
     let five: Vec<Touch> = common::FIVE.iter().map(|m| touch(m)).collect();

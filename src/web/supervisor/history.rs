@@ -101,7 +101,7 @@ impl From<&HistoryEntry> for HistoryLine {
             frame_name: r.frame_name.clone(),
             method: r.method.name().to_owned(),
             points: r.points,
-            summary: Evidence::of(r.method, r.points as usize).summary(r.points, r.rms_mm),
+            summary: e.evidence.summary(r.points, r.rms_mm),
             verdict: VerdictView::of(e.verdict.as_ref(), r.rms_mm.is_some()),
             red_override_reason: r.red_override_reason.clone(),
             rp_all: mm_or_dash(r.rp_all_mm),
