@@ -65,7 +65,7 @@ impl Evidence {
     pub fn note(self, points: usize) -> Option<String> {
         (self == Evidence::Exact).then(|| {
             format!(
-                "{points} points define the frame exactly: the touch mismatches only show how \
+                "These {points} points define the frame exactly: the touch mismatches only show how \
                  far the touches disagree with the layout's distances (the distance check), not \
                  how well a fit holds, so no RMS or expected error judges this frame. Touch a \
                  verification point, or use five markers with a best fit."

@@ -349,7 +349,8 @@ async fn the_history_keeps_the_verdict_the_captures_fate_and_the_override_reason
         })
         .collect();
     assert_eq!(captures.len(), 6, "{}", detail.html);
-    let fate = |i: usize| {
+    // The status cell of each capture: used or superseded, then the distance check after it.
+    let status = |i: usize| {
         cell(
             &detail.html,
             &format!("data-testid=\"fate-{}\"", captures[i]),
@@ -357,29 +358,40 @@ async fn the_history_keeps_the_verdict_the_captures_fate_and_the_override_reason
         )
         .to_owned()
     };
-    let check = |i: usize| {
-        cell(
-            &detail.html,
-            &format!("data-testid=\"check-{}\"", captures[i]),
-            "</td>",
-        )
-        .to_owned()
-    };
     assert!(
-        fate(2).contains("superseded by a later capture of P3 at "),
+        status(2).contains("superseded by a later capture of P3 at "),
         "{}",
-        fate(2)
+        status(2)
     );
     for i in [0, 1, 3, 4, 5] {
-        assert!(fate(i).contains("used"), "{i}: {}", fate(i));
+        assert!(status(i).contains("used"), "{i}: {}", status(i));
     }
     for i in [0, 1, 5] {
-        assert!(check(i).ends_with("passed"), "{i}: {}", check(i));
+        assert!(
+            status(i).ends_with("distance check passed</span>"),
+            "{i}: {}",
+            status(i)
+        );
+        assert!(
+            !detail
+                .html
+                .contains(&format!("data-testid=\"check-{}\"", captures[i]))
+        );
     }
     for i in [2, 3, 4] {
-        assert!(check(i).contains("failed"), "{i}: {}", check(i));
+        assert!(
+            status(i).contains("distance check failed"),
+            "{i}: {}",
+            status(i)
+        );
     }
-    assert!(check(2).contains("P1–P3"), "{}", check(2));
+    let failed = cell(
+        &detail.html,
+        &format!("data-testid=\"check-{}\"", captures[2]),
+        "</span>",
+    );
+    assert!(failed.contains("P1–P3 off by 19.07 mm"), "{failed}");
+    assert!(failed.contains("(tolerance 1.00 mm)"), "{failed}");
 
     // Drift and the frame page: version numbers and the reason.
     let drift = w.browser.get("/drift").await;

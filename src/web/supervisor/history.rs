@@ -352,18 +352,10 @@ pub async fn detail(
                 check_failed: (!fate.failing.is_empty()).then(|| {
                     fate.failing
                         .iter()
-                        .map(|p| {
-                            format!(
-                                "{}–{} is {} mm on the table but {} mm at the robot ({} mm off)",
-                                p.a,
-                                p.b,
-                                mm(p.user_mm),
-                                mm(p.robot_mm),
-                                mm(p.error_mm)
-                            )
-                        })
+                        .map(|p| format!("{}–{} off by {} mm", p.a, p.b, mm(p.error_mm)))
                         .collect::<Vec<_>>()
-                        .join("; ")
+                        .join(", ")
+                        + &format!(" (tolerance {} mm)", mm(tolerance_mm))
                 }),
                 id: c.id,
                 marker: c.marker.clone(),

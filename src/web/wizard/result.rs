@@ -62,6 +62,8 @@ struct ResultPage {
     notes: Vec<String>,
     /// Against the active frame: its version, moved (mm), turned (°), moved or bumped.
     moved: Option<(i64, String, String, bool)>,
+    /// The drift thresholds "moved or bumped" is judged by, e.g. "0.50 mm or 0.100°".
+    drift_limits: String,
     times: Vec<(&'static str, String)>,
     total_time: String,
 }
@@ -174,6 +176,11 @@ pub async fn page(
                 p.moved_or_bumped,
             )
         }),
+        drift_limits: format!(
+            "{} mm or {:.3}°",
+            mm(state.settings.thresholds.drift_translation_mm),
+            state.settings.thresholds.drift_rotation_deg
+        ),
         times: result
             .times
             .steps
