@@ -6,7 +6,7 @@
 
 mod analysis;
 mod error;
-
+mod judgement;
 mod timing;
 mod verdict;
 
@@ -346,34 +346,6 @@ impl<'a> Context<'a> {
             reference_rp_mm,
             reference_source,
         })
-    }
-
-    /// The repeatability a verdict of `robot` compares with, mm, and where it comes from: the
-    /// robot's newest reference run, or its configured value while it has none.
-    async fn reference(&self, robot: &str) -> Result<(f64, String), SessionError> {
-        Ok(match self.store.latest_reference_run(robot).await? {
-            Some((run, result)) => (
-                result.rp_all_mm,
-                format!(
-                    "measured by reference run #{} on {}",
-                    run.id,
-                    result.computed_at.date()
-                ),
-            ),
-            None => (
-                self.robot(robot)?.settings.reference_rp_mm,
-                "configured value: no reference run yet".to_string(),
-            ),
-        })
-    }
-
-    fn verdict(&self, state: &SessionState, solution: &Solution, reference_rp_mm: f64) -> Verdict {
-        Verdict::new(
-            solution,
-            &state.analysis,
-            reference_rp_mm,
-            &self.settings.thresholds,
-        )
     }
 
     /// Accepts the fit: a new immutable frame version, active for its robot, station and name.
