@@ -204,7 +204,9 @@ fn three_point_quality_says_nothing_checks_the_frame() {
     )
     .unwrap();
     assert!(s.quality.loo_mm.is_none());
-    assert!(s.quality.notes[0].contains("nothing checks it"));
+    let note = &s.quality.notes[0];
+    assert!(note.contains("define the frame exactly"), "{note}");
+    assert!(note.contains("no RMS or expected error judges"), "{note}");
 }
 
 #[test]
