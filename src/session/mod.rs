@@ -7,7 +7,7 @@
 mod analysis;
 mod capture_check;
 mod error;
-
+mod judgement;
 mod timing;
 mod verdict;
 
@@ -99,13 +99,22 @@ pub struct SessionResult {
     pub verdict: Verdict,
     /// The active frame for the same robot, station and frame name, and how far the new fit
     /// moved from it.
-    pub previous: Option<(FrameVersion, calib::FrameDelta)>,
+    pub previous: Option<ChangeFromActive>,
     pub times: StepTimes,
     /// The repeatability the verdict compares with, mm: the robot's newest reference run, or
     /// its configured value while it has none.
     pub reference_rp_mm: f64,
     /// Where `reference_rp_mm` comes from, in words for the result screen.
     pub reference_source: String,
+}
+
+/// How far a new fit is from the active frame of its robot, station and name.
+pub struct ChangeFromActive {
+    pub frame: FrameVersion,
+    pub change: calib::FrameDelta,
+    /// Beyond a drift threshold ([`crate::config::Thresholds::moved_or_bumped`], the rule
+    /// `/drift` applies too): the cobot or the table was moved or bumped.
+    pub moved_or_bumped: bool,
 }
 
 impl<'a> Context<'a> {
@@ -347,8 +356,10 @@ impl<'a> Context<'a> {
             "frame": solution.frame,
             "quality": solution.quality,
         });
+        let (reference_rp_mm, _) = self.reference(&state.session.robot).await?;
+        let verdict = self.verdict(&state, &solution, reference_rp_mm);
         self.store
-            .insert_solution(id, solution.method, &json.to_string())
+            .insert_solution(id, solution.method, &json.to_string(), &to_json(&verdict)?)
             .await?;
         self.step_change(edit, id, Step::Capture, Step::Result)
             .await
@@ -364,32 +375,20 @@ impl<'a> Context<'a> {
         let state = self.state(id).await?;
         let solution = self.solve(&state)?;
         let session = &state.session;
-        let robot = self.robot(&session.robot)?;
-        let (reference_rp_mm, reference_source) =
-            match self.store.latest_reference_run(&session.robot).await? {
-                Some((run, result)) => (
-                    result.rp_all_mm,
-                    format!(
-                        "measured by reference run #{} on {}",
-                        run.id,
-                        result.computed_at.date()
-                    ),
-                ),
-                None => (
-                    robot.settings.reference_rp_mm,
-                    "configured value: no reference run yet".to_string(),
-                ),
-            };
-        let verdict = Verdict::new(
-            &solution,
-            &state.analysis,
-            reference_rp_mm,
-            &self.settings.thresholds,
-        );
+        let (reference_rp_mm, reference_source) = self.reference(&session.robot).await?;
+        let verdict = self.verdict(&state, &solution, reference_rp_mm);
+        let thresholds = &self.settings.thresholds;
         let previous = self
             .previous_frame(session)
             .await?
-            .map(|(version, old)| (version, old.difference(&solution.frame)));
+            .map(|(frame, old)| {
+                let change = old.difference(&solution.frame);
+                ChangeFromActive {
+                    moved_or_bumped: thresholds.moved_or_bumped(&change),
+                    frame,
+                    change,
+                }
+            });
         let times = StepTimes::new(&self.store.step_times(id).await?, Timestamp::now());
         Ok(SessionResult {
             state,
@@ -424,8 +423,7 @@ impl<'a> Context<'a> {
             None
         };
         let solution = &result.solution;
-        let quality_json = serde_json::to_string(&solution.quality)
-            .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))?;
+        let quality_json = to_json(&solution.quality)?;
         let frame_id = self
             .store
             .accept_calib_session(crate::store::NewFrameVersion {
@@ -440,6 +438,7 @@ impl<'a> Context<'a> {
                     seen: by.seen,
                 },
                 red_override_reason,
+                verdict_json: &to_json(&result.verdict)?,
             })
             .await?;
         tracing::info!(
@@ -574,6 +573,12 @@ fn check_position(marker: &str, robot_mm: &Vector3<f64>) -> Result<(), SessionEr
         &format!("{marker} robot position"),
         robot_mm,
     )?)
+}
+
+/// A stored document (a quality report, a verdict) as JSON.
+fn to_json(value: &impl serde::Serialize) -> Result<String, SessionError> {
+    serde_json::to_string(value)
+        .map_err(|e| SessionError::Store(crate::store::StoreError::Corrupt(e.to_string())))
 }
 
 fn find_marker<'s>(session: &'s CalibSession, name: &str) -> Result<&'s Marker, SessionError> {

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
 use super::{ActionForm, ChangedQuery, MarkerForm, at_step, chrome, refused_change};
-use crate::calib::{Formats, Vendor};
+use crate::calib::{Evidence, Formats, Vendor};
 use crate::config::Brand;
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
@@ -48,14 +48,22 @@ struct ResultPage {
     vendor: VendorView,
     drawing: Drawing,
     points: Vec<PointRow>,
-    rms: String,
+    /// The per-point column's heading, by [`Evidence`]: residuals judge only a fitted frame.
+    residual_heading: &'static str,
+    /// More points than the method needs: RMS, max and leave-one-out judge the fit.
+    fitted: bool,
+    /// The frame's summary figure in the words every screen uses.
+    summary: String,
     max: String,
     flatness: String,
     reference_rp: String,
     reference_source: String,
     outlier: Option<String>,
     notes: Vec<String>,
-    moved: Option<(i64, String, String)>,
+    /// Against the active frame: its version, moved (mm), turned (°), moved or bumped.
+    moved: Option<(i64, String, String, bool)>,
+    /// The drift thresholds "moved or bumped" is judged by, e.g. "0.50 mm or 0.100°".
+    drift_limits: String,
     times: Vec<(&'static str, String)>,
     total_time: String,
     revision: i64,
@@ -114,6 +122,8 @@ pub async fn page(
     let brand = sessions.robot(&session.robot)?.settings.brand;
     let vendor = vendor_for(brand);
     let values = Formats::from_frame(&result.solution.frame).values(vendor);
+    let points = quality.residuals_mm.len();
+    let evidence = Evidence::of(result.solution.method, points);
     let page = ResultPage {
         chrome: chrome(&state, &user, id, query.changed).await?,
         revision: session.revision,
@@ -152,20 +162,28 @@ pub async fn page(
                 loo: loo_of(i).map_or("—".into(), mm),
             })
             .collect(),
-        rms: mm(quality.rms_mm),
+        residual_heading: evidence.residual_heading(),
+        fitted: evidence == Evidence::Fitted,
+        summary: evidence.summary(points as i64, Some(quality.rms_mm)),
         max: mm(quality.max_mm),
         flatness: mm(quality.flatness_mm),
         reference_rp: mm(result.reference_rp_mm),
         reference_source: result.reference_source.clone(),
         outlier,
         notes: quality.notes.clone(),
-        moved: result.previous.as_ref().map(|(frame, delta)| {
+        moved: result.previous.as_ref().map(|p| {
             (
-                frame.version,
-                mm(delta.translation_mm),
-                format!("{:.3}", delta.rotation_deg),
+                p.frame.version,
+                mm(p.change.translation_mm),
+                format!("{:.3}", p.change.rotation_deg),
+                p.moved_or_bumped,
             )
         }),
+        drift_limits: format!(
+            "{} mm or {:.3}°",
+            mm(state.settings.thresholds.drift_translation_mm),
+            state.settings.thresholds.drift_rotation_deg
+        ),
         times: result
             .times
             .steps
