@@ -4,6 +4,7 @@
 use plotters::prelude::*;
 
 use super::ChartError;
+use super::axis::{ValueAxis, ValueRange};
 use super::style::{
     AXIS_PX, Area, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite, colour, render,
 };
@@ -21,13 +22,20 @@ pub struct BarChart {
     pub title: String,
     /// The categories' axis, e.g. "method".
     pub x_label: String,
-    /// With its unit, e.g. "calibration time (s)".
+    /// With its unit, e.g. "calibration time (m:ss)".
     pub y_label: String,
     pub bars: Vec<Bar>,
 }
 
 impl BarChart {
+    /// The chart on a plain value axis.
     pub fn svg(&self) -> Result<String, ChartError> {
+        self.svg_on(ValueAxis::Plain)
+    }
+
+    /// The chart on this value axis (durations: from 0, ticks in the page's format; an error
+    /// bar stops at 0).
+    pub fn svg_on(&self, axis: ValueAxis) -> Result<String, ChartError> {
         if self.bars.is_empty() {
             return Err(ChartError::Data {
                 chart: self.title.clone(),
@@ -38,16 +46,18 @@ impl BarChart {
             check_finite(&self.title, &format!("the mean of {}", b.label), b.mean)?;
             check_finite(&self.title, &format!("the spread of {}", b.label), b.sd)?;
         }
-        render(&self.title, |root| self.draw(root))
+        render(&self.title, |root| self.draw(root, axis))
     }
 
-    fn draw(&self, root: &Area<'_>) -> DrawResult {
+    fn draw(&self, root: &Area<'_>, axis: ValueAxis) -> DrawResult {
         let top = self
             .bars
             .iter()
             .map(|b| b.mean + b.sd.abs())
             .fold(0.0, f64::max);
         let low = self.bars.iter().map(|b| b.mean).fold(0.0, f64::min);
+        let y = ValueRange::new(low..(top * 1.15).max(low + 1e-9), axis);
+        let floor = y.floor();
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FONT, TITLE_PX))
             .margin(16)
@@ -55,7 +65,7 @@ impl BarChart {
             .y_label_area_size(96)
             .build_cartesian_2d(
                 Categories(self.bars.iter().map(|b| b.label.clone()).collect()),
-                low..(top * 1.15).max(low + 1e-9),
+                y,
             )?;
         chart
             .configure_mesh()
@@ -71,15 +81,13 @@ impl BarChart {
         }))?;
         for (i, b) in self.bars.iter().enumerate().filter(|(_, b)| b.sd != 0.0) {
             let (x, sd) = (i as f64 + 0.5, b.sd.abs());
+            let bottom = (b.mean - sd).max(floor);
             let cap = |y: f64| {
                 PathElement::new(vec![(x - 0.08, y), (x + 0.08, y)], BLACK.stroke_width(2))
             };
             chart.draw_series([
-                PathElement::new(
-                    vec![(x, b.mean - sd), (x, b.mean + sd)],
-                    BLACK.stroke_width(2),
-                ),
-                cap(b.mean - sd),
+                PathElement::new(vec![(x, bottom), (x, b.mean + sd)], BLACK.stroke_width(2)),
+                cap(bottom),
                 cap(b.mean + sd),
             ])?;
         }

@@ -6,6 +6,7 @@ use plotters::prelude::*;
 use plotters::series::LineSeries as Polyline;
 
 use super::ChartError;
+use super::axis::{ValueAxis, ValueRange};
 use super::style::{
     ALERT, AXIS_PX, Area, Categories, DrawResult, FONT, LABEL_PX, TITLE_PX, check_finite,
     check_series_shape, colour, padded_range, render,
@@ -38,7 +39,13 @@ pub struct LineChart {
 }
 
 impl LineChart {
+    /// The chart on a plain value axis.
     pub fn svg(&self) -> Result<String, ChartError> {
+        self.svg_on(ValueAxis::Plain)
+    }
+
+    /// The chart on this value axis (durations: from 0, ticks in the page's format).
+    pub fn svg_on(&self, axis: ValueAxis) -> Result<String, ChartError> {
         check_series_shape(
             &self.title,
             ("x labels", self.x_labels.len()),
@@ -55,21 +62,24 @@ impl LineChart {
         if let Some(t) = &self.threshold {
             check_finite(&self.title, "the threshold", t.value)?;
         }
-        render(&self.title, |root| self.draw(root))
+        render(&self.title, |root| self.draw(root, axis))
     }
 
     fn is_alert(&self, v: f64) -> bool {
         self.threshold.as_ref().is_some_and(|t| v > t.value)
     }
 
-    fn draw(&self, root: &Area<'_>) -> DrawResult {
+    fn draw(&self, root: &Area<'_>, axis: ValueAxis) -> DrawResult {
         let n = self.x_labels.len();
         let values = self.series.iter().flat_map(|s| s.values.iter().copied());
-        let y = padded_range(
-            values
-                .chain(self.threshold.iter().map(|t| t.value))
-                .chain([0.0]),
-            0.1 * self.series.len() as f64,
+        let y = ValueRange::new(
+            padded_range(
+                values
+                    .chain(self.threshold.iter().map(|t| t.value))
+                    .chain([0.0]),
+                0.1 * self.series.len() as f64,
+            ),
+            axis,
         );
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FONT, TITLE_PX))

@@ -6,13 +6,18 @@
 //!   as the study's Figures 2–4.
 //! - [`BarChart`]: mean ± standard deviation per category (calibration time per method, the
 //!   study's Figure 7).
-//! - [`LineChart`]: values over frame versions with a threshold (drift).
+//! - [`LineChart`]: values over frame versions with a threshold (drift), or over weeks.
+//!
+//! Bars and lines draw on a [`ValueAxis`]: plain, or durations from 0 with ticks in the
+//! page's own duration format.
 
+mod axis;
 mod bars;
 mod boxplot;
 mod lines;
 mod style;
 
+pub use axis::ValueAxis;
 pub use bars::{Bar, BarChart};
 pub use boxplot::{BoxPlot, BoxSeries, repeatability_axis};
 pub use lines::{LineChart, LineSeries, Threshold};

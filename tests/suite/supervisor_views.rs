@@ -174,6 +174,23 @@ async fn seed_verification(pool: &SqlitePool, frame_version_id: i64, rp_all_mm: 
 }
 
 /// The session ids of a history page, in order.
+/// The `<text>` contents of the chart section `testid`.
+fn chart_texts(html: &str, testid: &str) -> Vec<String> {
+    let start = html
+        .find(&format!("data-testid=\"{testid}\""))
+        .unwrap_or_else(|| panic!("no {testid} in {html}"));
+    let section = &html[start..start + html[start..].find("</section>").unwrap()];
+    section
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            t.split_once('>')
+                .and_then(|(_, rest)| rest.split_once("</text>"))
+        })
+        .map(|(text, _)| text.trim().to_string())
+        .collect()
+}
+
 fn session_ids(html: &str) -> Vec<i64> {
     html.split("data-session=\"")
         .skip(1)
@@ -277,6 +294,30 @@ async fn history_filters_and_keyset_pages() {
         "{}",
         times.html
     );
+    // The charts speak m:ss as the tables do (no tick in bare seconds), and their value axes
+    // start at 0:00: one tick reads 0:00 (a tick below zero would read 0:00 too).
+    for chart in ["times-chart", "trend-chart"] {
+        let texts = chart_texts(&times.html, chart);
+        let is_m_ss = |t: &String| {
+            t.split_once(':').is_some_and(|(m, s)| {
+                m.parse::<u32>().is_ok() && s.len() == 2 && s.parse::<u32>().is_ok()
+            })
+        };
+        assert!(
+            texts.iter().filter(|t| is_m_ss(t)).count() >= 3,
+            "{chart}: {texts:?}"
+        );
+        assert_eq!(
+            texts.iter().filter(|t| *t == "0:00").count(),
+            1,
+            "{chart}: {texts:?}"
+        );
+        assert!(
+            !texts.iter().any(|t| t.parse::<f64>().is_ok()),
+            "{chart}: {texts:?}"
+        );
+    }
+    assert!(!times.html.contains("(s)"), "{}", times.html);
     let methods = w.admin.get("/methods").await;
     assert!(methods.html.contains("Layout layout-5"), "{}", methods.html);
 }

@@ -8,7 +8,7 @@ use axum::response::Html;
 use super::super::pages::{Chrome, duration, mm};
 use super::history::FilterView;
 use super::{mm_or_dash, query};
-use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold};
+use crate::charts::{Bar, BarChart, ChartError, LineChart, LineSeries, Threshold, ValueAxis};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, HistoryFilter, Summary};
@@ -55,7 +55,7 @@ pub async fn times(
             BarChart {
                 title: "Calibration time per method (mean ± sd)".into(),
                 x_label: "method".into(),
-                y_label: "calibration time (s)".into(),
+                y_label: "calibration time (m:ss)".into(),
                 bars: report
                     .by_method
                     .iter()
@@ -66,7 +66,7 @@ pub async fn times(
                     })
                     .collect(),
             }
-            .svg()
+            .svg_on(ValueAxis::Seconds(duration))
         })
         .transpose()
         .map_err(chart_failed)?;
@@ -75,19 +75,19 @@ pub async fn times(
             LineChart {
                 title: "Mean calibration time per week".into(),
                 x_label: "week (from Monday, UTC)".into(),
-                y_label: "calibration time (s)".into(),
+                y_label: "calibration time (m:ss)".into(),
                 x_labels: report
                     .by_week
                     .iter()
                     .map(|w| w.week_start.format("%m-%d").to_string())
                     .collect(),
                 series: vec![LineSeries {
-                    name: "mean time (s)".into(),
+                    name: "mean time".into(),
                     values: report.by_week.iter().map(|w| w.total_s.mean).collect(),
                 }],
                 threshold: None,
             }
-            .svg()
+            .svg_on(ValueAxis::Seconds(duration))
         })
         .transpose()
         .map_err(chart_failed)?;
