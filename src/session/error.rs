@@ -22,9 +22,7 @@ pub enum SessionError {
         layout: String,
         known: Vec<String>,
     },
-    #[error(
-        "frame name {0:?} is not valid: use 1 to 40 letters, digits, '-', '_' or '.', e.g. table-A"
-    )]
+    #[error("frame name {0:?} is not valid: use {rule}", rule = super::FRAME_NAME_RULE)]
     BadFrameName(String),
     #[error("session {id} is at step {at}, not {wanted}: reload the page")]
     WrongStep { id: i64, at: Step, wanted: Step },

@@ -508,6 +508,10 @@ fn wrong_step(session: &CalibSession, wanted: Step) -> SessionError {
     }
 }
 
+/// What a frame name may be, in the words the Start screen and the refusal use.
+pub const FRAME_NAME_RULE: &str =
+    "1 to 40 letters (A–Z, a–z), digits, '-', '_' or '.', no spaces, e.g. table-A";
+
 /// Frame names appear in exports and vendor programs: 1–40 letters, digits, `-`, `_`, `.`.
 fn is_valid_frame_name(name: &str) -> bool {
     (1..=40).contains(&name.len())

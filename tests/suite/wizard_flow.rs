@@ -46,6 +46,17 @@ async fn five_point_calibration_accepts_a_new_frame_version() {
 
     let (id, result) = calibrate(&browser, "iso5-close", &FIVE).await;
     assert!(result.contains("data-level=\"green\""), "{result}");
+    // The figures it is judged by, large and with their units.
+    for figure in ["key-expected-error", "key-ratio", "key-rms"] {
+        assert!(
+            result.contains(&format!("data-testid=\"{figure}\"")),
+            "{result}"
+        );
+    }
+    assert!(
+        result.contains("<span class=\"unit\">mm</span>"),
+        "{result}"
+    );
     assert!(result.contains("P<sub>robot</sub> = M · P<sub>user</sub>"));
     assert!(result.contains("UR format"));
     assert!(result.contains("data-testid=\"total-time\""));
@@ -56,6 +67,11 @@ async fn five_point_calibration_accepts_a_new_frame_version() {
     let done = browser.action(id, "accept").await;
     assert!(
         done.html.contains("data-testid=\"frame-version\">1<"),
+        "{}",
+        done.html
+    );
+    assert!(
+        done.html.contains("data-testid=\"key-expected-error\""),
         "{}",
         done.html
     );
@@ -232,6 +248,30 @@ async fn bad_input_gets_a_clear_4xx_reason() {
     let page = start_with("sim-1", "iso5-close", "bad name <script>").await;
     assert_eq!(page.status, StatusCode::UNPROCESSABLE_ENTITY);
     assert!(!page.html.contains("<script>"), "escaped");
+    // A refused frame name brings back the Start screen: the rule, what was typed, the choices.
+    assert!(
+        page.html.contains("data-testid=\"start-refused\""),
+        "{}",
+        page.html
+    );
+    assert!(
+        page.html.contains("no spaces, e.g. table-A"),
+        "{}",
+        page.html
+    );
+    assert!(
+        page.html.contains("value=\"bad name &#60;script&#62;\"")
+            || page.html.contains("value=\"bad name &lt;script&gt;\""),
+        "{}",
+        page.html
+    );
+    assert!(
+        page.html
+            .contains("value=\"iso5-close\" data-testid=\"layout-iso5-close\" checked"),
+        "{}",
+        page.html
+    );
+    assert!(page.html.contains("name=\"opened_at\""), "{}", page.html);
 
     let id = browser.start_session("iso5-close", "table-A").await;
     browser.action(id, "placement").await;

@@ -8,6 +8,7 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
+use super::key_figures::{KeyFigure, key_figures};
 use super::{ActionForm, MarkerForm, at_step};
 use crate::calib::{Formats, Vendor};
 use crate::config::Brand;
@@ -44,6 +45,7 @@ struct ResultPage {
     may_overrule: bool,
     headline: String,
     explanation: String,
+    key_figures: Vec<KeyFigure>,
     matrix: Vec<Vec<String>>,
     vendor: VendorView,
     drawing: Drawing,
@@ -125,6 +127,7 @@ pub async fn page(
         may_overrule: user.role >= Role::Supervisor,
         headline: result.verdict.headline.clone(),
         explanation: result.verdict.explanation.clone(),
+        key_figures: key_figures(&result),
         matrix: rows
             .iter()
             .map(|row| row.iter().map(|v| format!("{v:.6}")).collect())
@@ -271,6 +274,8 @@ struct DonePage {
     verification: Option<(i64, String, Option<String>)>,
     /// Why a supervisor accepted this version despite a red verdict.
     red_override_reason: Option<String>,
+    /// The accepted result's figures; none for a discarded session.
+    key_figures: Vec<KeyFigure>,
 }
 
 pub async fn done(
@@ -287,6 +292,11 @@ pub async fn done(
         None => None,
     };
     let version = frame.as_ref().map(|f| f.version);
+    let key_figures = if session.status == SessionStatus::Accepted {
+        key_figures(&state.sessions().result(id).await?)
+    } else {
+        Vec::new()
+    };
     let red_override_reason = frame.and_then(|f| f.red_override_reason);
     // verification_results is the one source of "RP_all (if verified)".
     let verification = match session.frame_version_id {
@@ -314,6 +324,7 @@ pub async fn done(
         frame_name: session.frame_name,
         version,
         red_override_reason,
+        key_figures,
     };
     Ok(Html(page.render()?).into_response())
 }

@@ -1,15 +1,28 @@
+//! The Start screen: robot, station, frame name and layout. A frame name the server refuses
+//! brings the screen back with the rule and everything as it was typed.
+
 use askama::Template;
 use axum::extract::State;
-use axum::response::{Html, Redirect};
+use axum::response::{Html, IntoResponse, Redirect, Response};
+
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, StepMark, step_marks};
 use super::super::robots::{RobotStatus, statuses};
-use crate::gateway::{AppState, WebResult};
+use crate::failure::Failure;
+use crate::gateway::{AppState, WebResult, status_of};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::kinds::Timestamp;
 use crate::layouts::{Layout, RECOMMENDED};
-use crate::session::{StartRequest, Step};
+use crate::session::{FRAME_NAME_RULE, SessionError, StartRequest, Step};
+
+/// What the form shows as chosen: the defaults, or what was sent.
+struct Chosen {
+    robot: String,
+    station: String,
+    frame_name: String,
+    layout: String,
+}
 
 #[derive(Template)]
 #[template(path = "start.html")]
@@ -17,27 +30,26 @@ struct StartPage {
     chrome: Chrome,
     steps: Vec<StepMark>,
     robot_status: Vec<RobotStatus>,
-    /// The robot picked at first: the first one that is connected.
-    preselected: String,
     stations: Vec<String>,
     layouts: Vec<Layout>,
     recommended: &'static str,
     opened_at: Timestamp,
+    chosen: Chosen,
+    frame_name_rule: &'static str,
+    /// Why the server refused what was sent.
+    refusal: Option<String>,
 }
 
-pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
-    let robot_status = statuses(&state.fleet);
-    let preselected = robot_status
-        .iter()
-        .find(|r| r.connected)
-        .or(robot_status.first())
-        .map(|r| r.name.clone())
-        .unwrap_or_default();
+async fn render(
+    state: &AppState,
+    user: &CurrentUser,
+    chosen: Chosen,
+    refusal: Option<String>,
+) -> WebResult<String> {
     let page = StartPage {
-        chrome: Chrome::from(&user),
+        chrome: Chrome::from(user),
         steps: step_marks(Step::Start),
-        robot_status,
-        preselected,
+        robot_status: statuses(&state.fleet),
         stations: state
             .settings
             .stations
@@ -47,8 +59,29 @@ pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult
         layouts: state.sessions().layouts().await?,
         recommended: RECOMMENDED,
         opened_at: Timestamp::now(),
+        chosen,
+        frame_name_rule: FRAME_NAME_RULE,
+        refusal,
     };
-    Ok(Html(page.render()?))
+    Ok(page.render()?)
+}
+
+pub async fn page(State(state): State<AppState>, user: CurrentUser) -> WebResult<Html<String>> {
+    let robot_status = statuses(&state.fleet);
+    // The robot picked at first: the first one that is connected.
+    let robot = robot_status
+        .iter()
+        .find(|r| r.connected)
+        .or(robot_status.first())
+        .map(|r| r.name.clone())
+        .unwrap_or_default();
+    let chosen = Chosen {
+        robot,
+        station: String::new(),
+        frame_name: "table-A".into(),
+        layout: RECOMMENDED.into(),
+    };
+    Ok(Html(render(&state, &user, chosen, None).await?))
 }
 
 #[derive(Deserialize)]
@@ -72,8 +105,8 @@ impl HasCsrf for StartForm {
 pub async fn submit(
     State(state): State<AppState>,
     CsrfForm { user, form, .. }: CsrfForm<StartForm>,
-) -> WebResult<Redirect> {
-    let id = state
+) -> WebResult<Response> {
+    let started = state
         .sessions()
         .start(
             user.id,
@@ -85,6 +118,20 @@ pub async fn submit(
                 start_opened_at: form.opened_at.parse().ok(),
             },
         )
-        .await?;
-    Ok(Redirect::to(&format!("/wizard/{id}/placement")))
+        .await;
+    match started {
+        Ok(id) => Ok(Redirect::to(&format!("/wizard/{id}/placement")).into_response()),
+        Err(refused @ SessionError::BadFrameName(_)) => {
+            let chosen = Chosen {
+                robot: form.robot,
+                station: form.station,
+                frame_name: form.frame_name,
+                layout: form.layout,
+            };
+            let status = status_of(refused.failure().0);
+            let html = render(&state, &user, chosen, Some(refused.to_string())).await?;
+            Ok((status, Html(html)).into_response())
+        }
+        Err(other) => Err(other.into()),
+    }
 }
