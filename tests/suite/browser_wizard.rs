@@ -205,6 +205,21 @@ async fn wait_until_still(client: &Client) {
     panic!("the capture screen never showed the robot as still");
 }
 
+/// Signs in as the admin from the login page the browser is on.
+async fn sign_in(client: &Client) {
+    find(client, "login-name")
+        .await
+        .send_keys("admin")
+        .await
+        .unwrap();
+    find(client, "login-secret")
+        .await
+        .send_keys(common::ADMIN_PASSWORD)
+        .await
+        .unwrap();
+    tap(client, "login-submit").await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn five_point_calibration_by_taps_at_tablet_size() {
     let Some(driver) = start_driver().await else {
@@ -216,21 +231,7 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
 
     client.goto(&format!("{base}/")).await.unwrap();
     screenshot(&client, "0-login").await;
-    client
-        .find(Locator::Css("[data-testid='login-name']"))
-        .await
-        .unwrap()
-        .send_keys("admin")
-        .await
-        .unwrap();
-    client
-        .find(Locator::Css("[data-testid='login-secret']"))
-        .await
-        .unwrap()
-        .send_keys(common::ADMIN_PASSWORD)
-        .await
-        .unwrap();
-    tap(&client, "login-submit").await;
+    sign_in(&client).await;
     tap(&client, "new-calibration").await;
     screenshot(&client, "1-start").await;
     choose(&client, "layout-iso5-close").await;
@@ -368,6 +369,271 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
         ("/api/docs", "details.api-op"),
     ] {
         visit(&client, &base, path, content).await;
+    }
+
+    client.close().await.unwrap();
+    server.stop().await.unwrap();
+}
+
+/// The two tablet screens the line uses: portrait and landscape.
+const TABLET: [(u32, u32); 2] = [(800, 1280), (1280, 800)];
+
+/// Saves a screenshot as `legible-NAME.png` in the system's temporary folder, after the CSP
+/// check, for a person to look at.
+async fn legible_screenshot(client: &Client, name: &str) {
+    assert_no_csp_violation(client, name).await;
+    let png = client.screenshot().await.expect("screenshot");
+    let path = std::env::temp_dir().join(format!("legible-{name}.png"));
+    std::fs::write(path, png).expect("write screenshot");
+}
+
+/// Runs `script` (which returns a JSON value) on the page.
+async fn measure(client: &Client, script: &str) -> serde_json::Value {
+    client
+        .execute(script, vec![])
+        .await
+        .expect("the script runs")
+}
+
+/// The drawing's labels as drawn: the smallest on-screen font size (CSS px: the size in
+/// drawing units times the SVG's scale), and every pair of things that overlap on screen
+/// (a marker's label block, an axis label, an axis arrow).
+const DRAWING_LABELS: &str = r#"
+    const svg = document.querySelector("[data-testid='layout-drawing']");
+    svg.scrollIntoView();
+    const scale = svg.getScreenCTM().a;
+    const texts = Array.from(svg.querySelectorAll("text"));
+    const smallest = Math.min(...texts.map(t => parseFloat(getComputedStyle(t).fontSize) * scale));
+    const union = rects => rects.reduce((a, r) => ({
+        left: Math.min(a.left, r.left), right: Math.max(a.right, r.right),
+        top: Math.min(a.top, r.top), bottom: Math.max(a.bottom, r.bottom)}));
+    const things = [];
+    svg.querySelectorAll("g.marker").forEach(g => things.push(["label of " + g.dataset.marker,
+        union(Array.from(g.querySelectorAll("text")).map(t => t.getBoundingClientRect()))]));
+    svg.querySelectorAll("text.axis-label").forEach(t => things.push([t.textContent, t.getBoundingClientRect()]));
+    svg.querySelectorAll("line.axis").forEach(l => things.push([l.dataset.testid, l.getBoundingClientRect()]));
+    const overlaps = [];
+    for (let i = 0; i < things.length; i++) for (let j = i + 1; j < things.length; j++) {
+        const [a, ra] = things[i], [b, rb] = things[j];
+        if (ra.left < rb.right && rb.left < ra.right && ra.top < rb.bottom && rb.top < ra.bottom)
+            overlaps.push(a + " / " + b);
+    }
+    return {smallest, overlaps, compared: things.length};
+"#;
+
+async fn assert_drawing_legible(client: &Client, screen: &str) {
+    let drawn = measure(client, DRAWING_LABELS).await;
+    let smallest = drawn["smallest"].as_f64().unwrap();
+    eprintln!("{screen}: smallest drawing label {smallest:.1} px");
+    assert!(
+        smallest >= 18.0,
+        "{screen}: a drawing label is {smallest:.1} px: {drawn}"
+    );
+    // Five markers' labels, "+X", "+Y" and the two arrows.
+    assert!(drawn["compared"].as_u64() >= Some(9), "{screen}: {drawn}");
+    assert_eq!(drawn["overlaps"], json!([]), "{screen}: {drawn}");
+}
+
+/// The font size, CSS px, of the element `testid`.
+async fn font_px(client: &Client, testid: &str) -> f64 {
+    let script = format!(
+        "const e = document.querySelector(\"[data-testid='{testid}']\"); \
+         return parseFloat(getComputedStyle(e).fontSize);"
+    );
+    measure(client, &script).await.as_f64().unwrap()
+}
+
+/// Moves the keyboard focus with Tab until it is on `testid`; its focus ring as drawn.
+async fn focus_ring_by_keyboard(client: &Client, testid: &str) -> serde_json::Value {
+    measure(
+        client,
+        "document.activeElement.blur(); window.scrollTo(0, 0); return 0;",
+    )
+    .await;
+    for _ in 0..60 {
+        let on = client.active_element().await.unwrap();
+        if on.attr("data-testid").await.unwrap().as_deref() == Some(testid) {
+            break;
+        }
+        on.send_keys(&fantoccini::key::Key::Tab.to_string())
+            .await
+            .unwrap();
+    }
+    measure(
+        client,
+        "const e = document.activeElement; const s = getComputedStyle(e);
+         return {testid: e.dataset.testid, visible: e.matches(':focus-visible'),
+                 width: parseFloat(s.outlineWidth), style: s.outlineStyle,
+                 colour: s.outlineColor, background: s.backgroundColor,
+                 offset: parseFloat(s.outlineOffset)};",
+    )
+    .await
+}
+
+/// Issue 13, point 10 and the frame-name rule of point 9, measured in Chromium at both
+/// tablet sizes: drawing labels of 18 px or more that overlap nothing, a focus ring of 3 px
+/// or more on a primary button, key figures of 32 px or more, the frame-name rule in view.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn legible_at_arms_length_in_portrait_and_landscape() {
+    let Some(driver) = start_driver().await else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let client = open_browser(&driver, 800, 1280).await;
+    client.goto(&format!("{base}/login")).await.unwrap();
+    sign_in(&client).await;
+
+    // Start: the frame-name rule beside the field and in its title; a ring on Start.
+    for (width, height) in TABLET {
+        client.set_window_size(width, height).await.unwrap();
+        visit(
+            &client,
+            &base,
+            "/wizard/new",
+            "[data-testid='frame-name-rule']",
+        )
+        .await;
+        let hint = measure(
+            &client,
+            "const h = document.querySelector(\"[data-testid='frame-name-rule']\");
+             const r = h.getBoundingClientRect(); const s = getComputedStyle(h);
+             const input = document.querySelector(\"[data-testid='frame-name']\");
+             return {text: h.textContent, height: r.height, width: r.width,
+                     shown: s.display !== 'none' && s.visibility === 'visible' && parseFloat(s.opacity) > 0,
+                     size: parseFloat(s.fontSize), title: input.title,
+                     below_field: r.top >= input.getBoundingClientRect().bottom};",
+        )
+        .await;
+        assert!(
+            hint["shown"] == json!(true) && hint["height"].as_f64().unwrap() > 0.0,
+            "{hint}"
+        );
+        assert!(hint["size"].as_f64().unwrap() >= 16.0, "{hint}");
+        assert!(hint["below_field"] == json!(true), "{hint}");
+        assert!(
+            hint["text"].as_str().unwrap().contains("no spaces"),
+            "{hint}"
+        );
+        assert!(
+            hint["title"].as_str().unwrap().contains("no spaces"),
+            "{hint}"
+        );
+        let ring = focus_ring_by_keyboard(&client, "start").await;
+        eprintln!("{width} × {height}: focus ring on Start {ring}");
+        assert_eq!(ring["testid"], "start", "{ring}");
+        assert_eq!(ring["visible"], json!(true), "{ring}");
+        assert!(ring["width"].as_f64().unwrap() >= 3.0, "{ring}");
+        assert_eq!(ring["style"], "solid", "{ring}");
+        assert_ne!(ring["colour"], ring["background"], "{ring}");
+        legible_screenshot(&client, &format!("start-focus-{width}x{height}")).await;
+    }
+    // The browser's own refusal of a bad name says the rule (the title), and so does the
+    // server's.
+    let name = find(&client, "frame-name").await;
+    name.clear().await.unwrap();
+    name.send_keys("table A").await.unwrap();
+    let refused = measure(
+        &client,
+        "const i = document.querySelector(\"[data-testid='frame-name']\");
+         return {valid: i.checkValidity(), title: i.title};",
+    )
+    .await;
+    assert_eq!(refused["valid"], json!(false), "{refused}");
+    measure(
+        &client,
+        "document.querySelector(\"[data-testid='frame-name']\").removeAttribute('pattern'); return 0;",
+    )
+    .await;
+    tap(&client, "start").await;
+    assert!(
+        text_of(&client, "start-refused")
+            .await
+            .contains("no spaces")
+    );
+    assert_eq!(
+        find(&client, "frame-name")
+            .await
+            .prop("value")
+            .await
+            .unwrap()
+            .as_deref(),
+        Some("table A")
+    );
+    legible_screenshot(&client, "start-refused").await;
+    let name = find(&client, "frame-name").await;
+    name.clear().await.unwrap();
+    name.send_keys("table-A").await.unwrap();
+    tap(&client, "start").await;
+    tap(&client, "confirm-placement").await;
+
+    // Capture: the drawing's labels, in portrait (where it is smallest) and landscape.
+    for (i, _) in FIVE.iter().enumerate() {
+        tap(&client, "guide").await;
+        wait_until_still(&client).await;
+        if i == 0 {
+            for (width, height) in TABLET {
+                client.set_window_size(width, height).await.unwrap();
+                assert_drawing_legible(&client, &format!("capture {width} × {height}")).await;
+                legible_screenshot(&client, &format!("capture-{width}x{height}")).await;
+            }
+        }
+        tap(&client, "capture").await;
+    }
+    tap(&client, "finish").await;
+
+    // Result: the residual drawing and the key figures.
+    for (width, height) in TABLET {
+        client.set_window_size(width, height).await.unwrap();
+        find(&client, "verdict").await;
+        assert_drawing_legible(&client, &format!("result {width} × {height}")).await;
+        for figure in ["key-expected-error", "key-ratio", "key-rms"] {
+            let px = font_px(&client, figure).await;
+            eprintln!("{width} × {height}: {figure} {px} px");
+            assert!(px >= 32.0, "{figure} is {px} px at {width} × {height}");
+        }
+        measure(&client, "window.scrollTo(0, 0); return 0;").await;
+        legible_screenshot(&client, &format!("result-{width}x{height}")).await;
+    }
+    let level = find(&client, "verdict")
+        .await
+        .attr("data-level")
+        .await
+        .unwrap();
+    if level.as_deref() == Some("red") {
+        find(&client, "reason")
+            .await
+            .send_keys("the legibility walk accepts whatever the simulator gives")
+            .await
+            .unwrap();
+        tap(&client, "accept-red").await;
+    } else {
+        let ring = focus_ring_by_keyboard(&client, "accept").await;
+        assert!(ring["width"].as_f64().unwrap() >= 3.0, "{ring}");
+        tap(&client, "accept").await;
+    }
+
+    // Done: the accepted frame's figures, large.
+    for (width, height) in TABLET {
+        client.set_window_size(width, height).await.unwrap();
+        let px = font_px(&client, "key-expected-error").await;
+        assert!(
+            px >= 32.0,
+            "done: expected error is {px} px at {width} × {height}"
+        );
+        legible_screenshot(&client, &format!("done-{width}x{height}")).await;
+    }
+
+    // Times: m:ss on the charts as in the tables.
+    for (width, height) in TABLET {
+        client.set_window_size(width, height).await.unwrap();
+        visit(&client, &base, "/times", "[data-testid='trend-chart']").await;
+        measure(
+            &client,
+            "document.querySelector(\"[data-testid='times-chart']\").scrollIntoView(); return 0;",
+        )
+        .await;
+        legible_screenshot(&client, &format!("times-{width}x{height}")).await;
     }
 
     client.close().await.unwrap();

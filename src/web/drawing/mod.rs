@@ -12,14 +12,14 @@ use super::pages::mm;
 use labels::{Line, PlacedLine, Rect, Request};
 
 /// The drawing's size in its own units, the same for every layout, so a label's size on screen
-/// depends only on the page: the smallest the pages show it is 0.83 CSS px per unit (600 px
-/// wide in a column of a 1280 × 800 screen; 410 px high, 32vh, on the capture screen at
-/// 800 × 1280).
+/// depends only on the page. The smallest the pages show it is on the capture screen of a
+/// portrait tablet: 32vh high, 365 px in Chromium's 1140 px tall view at 800 × 1280, 0.76 CSS
+/// px per unit.
 const WIDTH: f64 = 720.0;
 const HEIGHT: f64 = 480.0;
-/// Type sizes in drawing units: at 0.83 px per unit, names 25 px and the rest 20 px.
+/// Type sizes in drawing units: at 0.76 px per unit, names 23 px and the rest 19.7 px.
 const NAME_SIZE: f64 = 30.0;
-const DETAIL_SIZE: f64 = 24.0;
+const DETAIL_SIZE: f64 = 26.0;
 /// Room around the markers for their labels (left and right, top, bottom).
 const MARGIN_X: f64 = 110.0;
 const MARGIN_TOP: f64 = 50.0;

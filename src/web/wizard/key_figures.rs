@@ -27,7 +27,7 @@ pub fn key_figures(result: &SessionResult) -> Vec<KeyFigure> {
     }];
     if let Some(ratio) = verdict.ratio {
         figures.push(KeyFigure {
-            label: "× the robot's own repeatability",
+            label: "Ratio to the robot's repeatability",
             value: format!("{ratio:.1}"),
             unit: "×",
             testid: "key-ratio",
