@@ -215,3 +215,68 @@ fn lay_out(lines: &[Line], block: Rect) -> Vec<PlacedLine> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn label(cx: f64, cy: f64) -> Request {
+        Request {
+            cx,
+            cy,
+            r: 10.0,
+            lines: vec![Line {
+                text: "P1".into(),
+                size: 20.0,
+                bold: true,
+                class: "name",
+            }],
+        }
+    }
+
+    const BOUNDS: Rect = Rect {
+        x: 0.0,
+        y: 0.0,
+        w: 400.0,
+        h: 300.0,
+    };
+
+    #[test]
+    fn a_label_goes_below_its_marker_unless_something_is_there() {
+        let free = place(&[label(200.0, 100.0)], &[], BOUNDS);
+        assert!(free[0].bounds.y >= 100.0 + 10.0, "{:?}", free[0].bounds);
+        let arrow = Rect::spanning((150.0, 130.0), (250.0, 130.0), 10.0);
+        let blocked = place(&[label(200.0, 100.0)], &[arrow], BOUNDS);
+        let b = blocked[0].bounds;
+        assert_eq!(b.overlap(&arrow), 0.0, "{b:?}");
+        assert!(b.y + b.h <= 100.0 - 10.0, "above: {b:?}");
+    }
+
+    #[test]
+    fn labels_of_neighbours_do_not_overlap_and_stay_inside() {
+        let placed = place(&[label(20.0, 290.0), label(40.0, 290.0)], &[], BOUNDS);
+        let (a, b) = (placed[0].bounds, placed[1].bounds);
+        assert_eq!(a.overlap(&b), 0.0, "{a:?} {b:?}");
+        for r in [a, b] {
+            assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= 400.0 && r.y + r.h <= 300.0);
+        }
+    }
+
+    #[test]
+    fn lines_stack_in_their_block() {
+        let mut request = label(200.0, 100.0);
+        request.lines.push(Line {
+            text: "0.12 mm".into(),
+            size: 16.0,
+            bold: false,
+            class: "coords",
+        });
+        let placed = &place(&[request], &[], BOUNDS)[0];
+        let [name, detail] = &placed.lines[..] else {
+            panic!("two lines: {placed:?}");
+        };
+        assert_eq!(name.x, detail.x);
+        assert!(detail.y - name.y >= 16.0, "{placed:?}");
+        assert!(placed.bounds.w >= detail.line.width());
+    }
+}

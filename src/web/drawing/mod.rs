@@ -145,27 +145,9 @@ impl Plan {
         let (ox, oy) = to_svg(0.0, 0.0);
         let marker_boxes = circles.iter().map(|&(cx, cy, r)| Rect::around(cx, cy, r));
         let arrows = arrow_boxes(ox, oy);
+        // Inside the drawing's rounded border.
         let whole = Rect::spanning((0.0, 0.0), (WIDTH, HEIGHT), -4.0);
-        // "+X" in line beyond the X arrow's head, "+Y" left of the Y arrow's head.
-        let axis_label = |text: &str, class: &'static str, cx: f64, cy: f64| {
-            let line = Line {
-                text: text.into(),
-                size: NAME_SIZE,
-                bold: true,
-                class,
-            };
-            let (w, h) = (line.width(), line.height());
-            labels::Placed::at(vec![line], cx - w / 2.0, cy - h / 2.0)
-        };
-        let axis_labels = vec![
-            axis_label("+X", "axis-label x", ox + ARROW + HEAD + 34.0, oy),
-            axis_label(
-                "+Y",
-                "axis-label y",
-                ox - ARROW_HALF_WIDTH - 34.0,
-                oy - ARROW,
-            ),
-        ];
+        let axis_labels = axis_labels(ox, oy);
         let obstacles: Vec<Rect> = arrows
             .into_iter()
             .chain(axis_labels.iter().map(|l| l.bounds))
@@ -179,28 +161,7 @@ impl Plan {
                 cx,
                 cy,
                 r,
-                lines: vec![
-                    Line {
-                        text: m.name.clone(),
-                        size: NAME_SIZE,
-                        bold: true,
-                        class: "name",
-                    },
-                    match residual {
-                        Some(r) => Line {
-                            text: format!("{} mm", mm(*r)),
-                            size: DETAIL_SIZE,
-                            bold: true,
-                            class: "residual-label",
-                        },
-                        None => Line {
-                            text: format!("{}, {} mm", coordinate(m.x), coordinate(m.y)),
-                            size: DETAIL_SIZE,
-                            bold: false,
-                            class: "coords",
-                        },
-                    },
-                ],
+                lines: marker_label(m, *residual),
             })
             .collect();
         let labels = labels::place(&requests, &obstacles, whole);
@@ -253,6 +214,56 @@ impl Drawing {
                 .collect(),
         }
     }
+}
+
+/// "+X" in line beyond the X arrow's head, "+Y" left of the Y arrow's head.
+fn axis_labels(ox: f64, oy: f64) -> Vec<labels::Placed> {
+    let axis_label = |text: &str, class: &'static str, cx: f64, cy: f64| {
+        let line = Line {
+            text: text.into(),
+            size: NAME_SIZE,
+            bold: true,
+            class,
+        };
+        let (w, h) = (line.width(), line.height());
+        labels::Placed::at(vec![line], cx - w / 2.0, cy - h / 2.0)
+    };
+    vec![
+        axis_label("+X", "axis-label x", ox + ARROW + HEAD + 34.0, oy),
+        axis_label(
+            "+Y",
+            "axis-label y",
+            ox - ARROW_HALF_WIDTH - 34.0,
+            oy - ARROW,
+        ),
+    ]
+}
+
+/// A marker's label: its name, then its residual (result screen) or its coordinates.
+fn marker_label(m: &Marker, residual_mm: Option<f64>) -> Vec<Line> {
+    let detail = match residual_mm {
+        Some(r) => Line {
+            text: format!("{} mm", mm(r)),
+            size: DETAIL_SIZE,
+            bold: true,
+            class: "residual-label",
+        },
+        None => Line {
+            text: format!("{}, {} mm", coordinate(m.x), coordinate(m.y)),
+            size: DETAIL_SIZE,
+            bold: false,
+            class: "coords",
+        },
+    };
+    vec![
+        Line {
+            text: m.name.clone(),
+            size: NAME_SIZE,
+            bold: true,
+            class: "name",
+        },
+        detail,
+    ]
 }
 
 /// The X arrow, the Y arrow (each with its head, which reaches `HEAD` past the tip) and the
