@@ -378,17 +378,14 @@ impl<'a> Context<'a> {
         let (reference_rp_mm, reference_source) = self.reference(&session.robot).await?;
         let verdict = self.verdict(&state, &solution, reference_rp_mm);
         let thresholds = &self.settings.thresholds;
-        let previous = self
-            .previous_frame(session)
-            .await?
-            .map(|(frame, old)| {
-                let change = old.difference(&solution.frame);
-                ChangeFromActive {
-                    moved_or_bumped: thresholds.moved_or_bumped(&change),
-                    frame,
-                    change,
-                }
-            });
+        let previous = self.previous_frame(session).await?.map(|(frame, old)| {
+            let change = old.difference(&solution.frame);
+            ChangeFromActive {
+                moved_or_bumped: thresholds.moved_or_bumped(&change),
+                frame,
+                change,
+            }
+        });
         let times = StepTimes::new(&self.store.step_times(id).await?, Timestamp::now());
         Ok(SessionResult {
             state,
@@ -654,6 +651,10 @@ fn describe_change(change: &SessionChange) -> String {
         change.changed_at.time()
     )
 }
+
+/// What a frame name may be, in the words the Start screen and the refusal use.
+pub const FRAME_NAME_RULE: &str =
+    "1 to 40 letters (A–Z, a–z), digits, '-', '_' or '.', no spaces, e.g. table-A";
 
 /// Frame names appear in exports and vendor programs: 1–40 letters, digits, `-`, `_`, `.`.
 fn is_valid_frame_name(name: &str) -> bool {
