@@ -158,7 +158,7 @@ async fn the_tablet_tells_the_truth_at_both_sizes() {
         .await
         .unwrap();
     screenshot(&first, "truth-typed-kept").await;
-    let p2 = api_marker_robot(&api, &capture_url, "P2").await;
+    let p2 = api_guide(&api, &capture_url, "P2").await;
     let typed = p2.map(|v| format!("{v:.1}").replace('.', ","));
     first.goto(capture_url.as_str()).await.unwrap();
     manual_entry(&first, [&typed[0], &typed[1], &typed[2]]).await;
@@ -179,7 +179,7 @@ async fn the_tablet_tells_the_truth_at_both_sizes() {
 
     // 9: a verification run beside the session (from before one robot, one job) is named.
     let store = uframe::store::Store::open(&db).await.unwrap();
-    let run = busy_run(&store).await;
+    let run = common::live_run_beside(&store).await;
     first.refresh().await.unwrap();
     let busy = text_of(&first, "robot-busy").await;
     assert!(
@@ -207,8 +207,9 @@ fn session_of(capture_url: &url::Url) -> i64 {
         .unwrap()
 }
 
-/// The simulator's guide, as the other operator's hand would move the robot.
-async fn api_guide(api: &Api, capture_url: &url::Url, marker: &str) {
+/// The simulator's guide, as the other operator's hand would move the robot; where the tip
+/// is then, mm.
+async fn api_guide(api: &Api, capture_url: &url::Url, marker: &str) -> [f64; 3] {
     let id = session_of(capture_url);
     let guided = api
         .post(
@@ -217,17 +218,6 @@ async fn api_guide(api: &Api, capture_url: &url::Url, marker: &str) {
         )
         .await;
     assert!(guided.status.is_success(), "{}", guided.json);
-}
-
-/// Where the robot finds `marker` (guiding there and reading the TCP).
-async fn api_marker_robot(api: &Api, capture_url: &url::Url, marker: &str) -> [f64; 3] {
-    let id = session_of(capture_url);
-    let guided = api
-        .post(
-            &format!("/api/v1/sessions/{id}/sim/guide"),
-            json!({"marker": marker}),
-        )
-        .await;
     let tcp = guided.json["tcp_mm"].as_array().unwrap();
     [0, 1, 2].map(|k| tcp[k].as_f64().unwrap())
 }
@@ -251,27 +241,4 @@ async fn first_open_manual(client: &Client) {
         )
         .await
         .unwrap();
-}
-
-async fn busy_run(store: &uframe::store::Store) -> i64 {
-    use uframe::iso9283::{Measurement, Pose, RunKind, RunSpec, Target};
-    let spec = RunSpec {
-        kind: RunKind::Reference,
-        poses: vec![Pose {
-            name: "C1".into(),
-            target: Target::RobotMm(nalgebra::Vector3::new(500.0, 0.0, 100.0)),
-        }],
-        cycles: 30,
-        measurement: Measurement::Probe1d,
-    };
-    store
-        .create_verification_run(uframe::store::NewVerificationRun {
-            robot: "sim-1",
-            frame_version_id: None,
-            session_id: None,
-            spec: &spec,
-            created_by: 1,
-        })
-        .await
-        .unwrap()
 }

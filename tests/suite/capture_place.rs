@@ -174,7 +174,6 @@ async fn a_failed_distance_check_names_the_capture_that_does_not_fit() {
 /// and a capture is refused with the run named.
 #[tokio::test]
 async fn the_capture_screen_says_which_run_keeps_the_robot_busy() {
-    use uframe::iso9283::{Measurement, Pose, RunKind, RunSpec, Target};
     let dir = tempfile::tempdir().unwrap();
     let db = common::db_path(&dir);
     let (server, base) = common::start_on_simulator(&db).await;
@@ -182,25 +181,7 @@ async fn the_capture_screen_says_which_run_keeps_the_robot_busy() {
     let id = browser.start_session("iso5-close", "table-A").await;
     browser.action(id, "placement").await;
     let store = uframe::store::Store::open(&db).await.unwrap();
-    let spec = RunSpec {
-        kind: RunKind::Reference,
-        poses: vec![Pose {
-            name: "C1".into(),
-            target: Target::RobotMm(nalgebra::Vector3::new(500.0, 0.0, 100.0)),
-        }],
-        cycles: 30,
-        measurement: Measurement::Probe1d,
-    };
-    let run = store
-        .create_verification_run(uframe::store::NewVerificationRun {
-            robot: "sim-1",
-            frame_version_id: None,
-            session_id: None,
-            spec: &spec,
-            created_by: 1,
-        })
-        .await
-        .unwrap();
+    let run = common::live_run_beside(&store).await;
 
     let page = browser.get(&format!("/wizard/{id}/capture")).await;
     let note = page

@@ -319,16 +319,15 @@ async fn a_cancelled_run_keeps_its_samples_and_resumes_to_exactly_cycles_times_p
     server.stop().await.unwrap();
 }
 
-#[tokio::test]
-async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
+/// Starts a five-cycle run of `mode` on a fresh five-point frame, restarts the server in the
+/// middle of it, and checks that the run is interrupted and resumes to all 25 samples.
+async fn interrupted_by_a_restart_then_resumed(mode: &str) {
     let dir = tempfile::tempdir().unwrap();
     let db = common::db_path(&dir);
     let (server, base) = start_on_simulator_at(&db, 0.02).await;
     let browser = signed_in(&base).await;
     let (_, frame) = accept_five_point_frame(&browser).await;
-    // Re-teach per cycle: the restarted simulator is a new world whose markers exist only once
-    // guided to, and re-teaching guides to them every cycle.
-    let id = start_verification(&browser, frame, "reteach", "5").await;
+    let id = start_verification(&browser, frame, mode, "5").await;
     server.stop().await.unwrap();
 
     let (server, base) = start_on_simulator_at(&db, 0.0).await;
@@ -345,30 +344,17 @@ async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
     server.stop().await.unwrap();
 }
 
+/// Re-teach per cycle guides to every marker each cycle, so it finds them after a restart.
+#[tokio::test]
+async fn a_restart_mid_run_marks_it_interrupted_and_it_resumes() {
+    interrupted_by_a_restart_then_resumed("reteach").await;
+}
+
 /// A frame-fixed run goes to M · u without guiding: after a restart it resumes on the markers
 /// the simulated table kept (before, the resumed run read the bare table and stopped).
 #[tokio::test]
 async fn a_frame_fixed_run_interrupted_by_a_restart_resumes_on_the_kept_markers() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = common::db_path(&dir);
-    let (server, base) = start_on_simulator_at(&db, 0.02).await;
-    let browser = signed_in(&base).await;
-    let (_, frame) = accept_five_point_frame(&browser).await;
-    let id = start_frame_fixed(&browser, frame, "5").await;
-    server.stop().await.unwrap();
-
-    let (server, base) = start_on_simulator_at(&db, 0.0).await;
-    let browser = signed_in(&base).await;
-    let page = browser.get(&format!("/verifications/{id}")).await;
-    assert_eq!(state_of(&page.html), "interrupted", "{}", page.html);
-    let csrf = browser.csrf().await;
-    browser
-        .post(&format!("/verifications/{id}/resume"), &[("csrf", &csrf)])
-        .await;
-    let done = until_stopped(&browser, id).await;
-    assert_eq!(state_of(&done.html), "completed", "{}", done.html);
-    assert_eq!(testid(&done.html, "samples"), "25 of 25");
-    server.stop().await.unwrap();
+    interrupted_by_a_restart_then_resumed("frame_fixed").await;
 }
 
 #[tokio::test]

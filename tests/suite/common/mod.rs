@@ -232,3 +232,28 @@ async fn page(response: reqwest::Response) -> Page {
         html: response.text().await.unwrap(),
     }
 }
+
+/// A running reference run on sim-1 written straight into the store, beside whatever else is
+/// open: the state a database from before "one robot, one job" can hold. Returns its id.
+pub async fn live_run_beside(store: &uframe::store::Store) -> i64 {
+    use uframe::iso9283::{Measurement, Pose, RunKind, RunSpec, Target};
+    let spec = RunSpec {
+        kind: RunKind::Reference,
+        poses: vec![Pose {
+            name: "C1".into(),
+            target: Target::RobotMm(nalgebra::Vector3::new(500.0, 0.0, 100.0)),
+        }],
+        cycles: 30,
+        measurement: Measurement::Probe1d,
+    };
+    store
+        .create_verification_run(uframe::store::NewVerificationRun {
+            robot: "sim-1",
+            frame_version_id: None,
+            session_id: None,
+            spec: &spec,
+            created_by: 1,
+        })
+        .await
+        .unwrap()
+}
