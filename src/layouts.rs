@@ -113,15 +113,20 @@ pub fn builtin_named(name: &str) -> Option<Layout> {
 /// Why a supervisor's layout is refused, in the words the layouts page shows.
 #[derive(Debug, thiserror::Error)]
 pub enum LayoutError {
-    #[error("the layout name must be 1 to 40 letters, digits, '-', '_' or '.'")]
+    #[error("the layout name must be {}", crate::text::name_rule(LAYOUT_NAME_MAX))]
     BadName,
+    #[error("the description {0}")]
+    BadDescription(crate::text::TextProblem),
     #[error("{0} is a built-in layout; choose another name")]
     BuiltinName(String),
     #[error(
         "line {line_no} ({line:?}): write the marker name and its x, y and optional z in mm, e.g. \"P1 0 0\""
     )]
     BadLine { line_no: usize, line: String },
-    #[error("line {line_no}: marker name {marker:?} must be up to 16 letters, digits, '-' or '_'")]
+    #[error(
+        "line {line_no}: marker name {marker:?} must be {}",
+        crate::text::name_rule(MARKER_NAME_MAX)
+    )]
     BadMarkerName { line_no: usize, marker: String },
     #[error("line {line_no}: there is already a marker {marker}")]
     DuplicateMarker { line_no: usize, marker: String },
@@ -151,6 +156,12 @@ pub enum LayoutError {
     Collinear,
 }
 
+const LAYOUT_NAME_MAX: usize = 40;
+/// Marker names label small drawings and table columns.
+const MARKER_NAME_MAX: usize = 16;
+/// What the layouts page's description field says it takes.
+const DESCRIPTION_MAX: usize = 200;
+
 /// A supervisor's layout as typed on the layouts page: one marker per line,
 /// `NAME X Y [Z]` in mm (commas or spaces between the values).
 ///
@@ -164,14 +175,15 @@ pub fn parse_custom(
     min_separation_mm: f64,
 ) -> Result<Layout, LayoutError> {
     let name = name.trim();
-    let name_ok = !name.is_empty()
-        && name.len() <= 40
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
-    if !name_ok {
+    if !crate::text::is_name(name, LAYOUT_NAME_MAX) {
         return Err(LayoutError::BadName);
     }
+    let description = match description.trim() {
+        "" => "",
+        text => {
+            crate::text::check_text(text, DESCRIPTION_MAX).map_err(LayoutError::BadDescription)?
+        }
+    };
     if builtin_named(name).is_some() {
         return Err(LayoutError::BuiltinName(name.to_owned()));
     }
@@ -195,11 +207,7 @@ pub fn parse_custom(
                 });
             }
         };
-        if marker.len() > 16
-            || !marker
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "-_".contains(c))
-        {
+        if !crate::text::is_name(marker, MARKER_NAME_MAX) {
             return Err(LayoutError::BadMarkerName {
                 line_no,
                 marker: marker.to_owned(),
@@ -251,7 +259,7 @@ pub fn parse_custom(
     }
     Ok(Layout {
         name: name.to_string(),
-        description: description.trim().to_string(),
+        description: description.to_string(),
         markers,
         builtin: false,
     })
@@ -308,6 +316,34 @@ mod tests {
             let err = parse_custom(name, "", text, 10.0).unwrap_err().to_string();
             assert!(err.contains(expected), "{name} {text:?}: {err}");
         }
+    }
+
+    #[test]
+    fn names_and_descriptions_take_the_server_wide_text_rules() {
+        let three = "P1 0 0\nP2 100 0\nP3 0 100";
+        for (name, description, markers, expected) in [
+            ("=cmd", "", three, "layout name"),
+            (
+                "x",
+                &"d".repeat(10_240),
+                three,
+                "has 10240 characters (at most 200)",
+            ),
+            ("x", "table \u{202E}A", three, "invisible character U+202E"),
+            (
+                "x",
+                "",
+                "<b> 0 0\nP2 100 0\nP3 0 100",
+                "marker name \"<b>\"",
+            ),
+        ] {
+            let err = parse_custom(name, description, markers, 10.0)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(expected), "{name} {description:.20}: {err}");
+        }
+        let ok = parse_custom("x", "  Assembly table A  ", three, 10.0).unwrap();
+        assert_eq!(ok.description, "Assembly table A");
     }
 
     #[test]

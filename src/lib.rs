@@ -22,6 +22,7 @@ pub mod server;
 pub mod session;
 pub mod store;
 pub mod study;
+pub mod text;
 pub mod verifier;
 pub mod web;
 pub mod webhooks;

@@ -3,6 +3,7 @@
 
 use crate::failure::{Failure, FailureKind};
 use crate::store::{Store, StoreError};
+use crate::text::{TextProblem, check_text};
 
 use super::{TokenScope, random_token, token_hash};
 
@@ -11,8 +12,8 @@ const PREFIX: &str = "uft_";
 
 #[derive(Debug, thiserror::Error)]
 pub enum TokenError {
-    #[error("a token name is 1 to 60 characters, e.g. mes-line-3")]
-    BadName,
+    #[error("the token name {0}: use 1 to 60 characters, e.g. mes-line-3")]
+    BadName(TextProblem),
     #[error(transparent)]
     Store(#[from] StoreError),
 }
@@ -20,7 +21,7 @@ pub enum TokenError {
 impl Failure for TokenError {
     fn failure(&self) -> (FailureKind, &'static str) {
         match self {
-            TokenError::BadName => (FailureKind::BadRequest, "bad_token_name"),
+            TokenError::BadName(_) => (FailureKind::BadRequest, "bad_token_name"),
             TokenError::Store(store) => store.failure(),
         }
     }
@@ -38,10 +39,7 @@ pub async fn issue_api_token(
     scope: TokenScope,
     created_by: i64,
 ) -> Result<IssuedToken, TokenError> {
-    let name = name.trim();
-    if name.is_empty() || name.chars().count() > 60 {
-        return Err(TokenError::BadName);
-    }
+    let name = check_text(name, 60).map_err(TokenError::BadName)?;
     let token = format!("{PREFIX}{}", random_token());
     let id = store
         .create_api_token(name, scope, &token_hash(&token), created_by)

@@ -71,6 +71,11 @@ pub enum AdminError {
     Hash(#[from] HashError),
     #[error(transparent)]
     Token(#[from] crate::auth::TokenError),
+    #[error(
+        "user name {0:?} is not valid: use {rule}",
+        rule = crate::text::name_rule(USER_NAME_MAX)
+    )]
+    BadUserName(String),
     #[error("the password needs at least 8 characters")]
     ShortPassword,
     #[error("a PIN is 4 to 8 digits")]
@@ -78,6 +83,9 @@ pub enum AdminError {
     #[error("there is no admin named {0}")]
     NoAdmin(String),
 }
+
+/// User names show in every history row and export: plain names, e.g. anna.meier.
+const USER_NAME_MAX: usize = 40;
 
 /// Opens the database the settings name, saying which file could not be opened.
 pub(super) async fn open_store(settings: &Settings) -> Result<Store, AdminError> {
@@ -107,6 +115,10 @@ fn run_inner(args: AdminArgs) -> Result<String, AdminError> {
         Some(p) => p,
         None => read_password()?,
     };
+    let name = name.trim().to_owned();
+    if !crate::text::is_name(&name, USER_NAME_MAX) {
+        return Err(AdminError::BadUserName(name));
+    }
     if password.chars().count() < 8 {
         return Err(AdminError::ShortPassword);
     }
@@ -124,10 +136,10 @@ fn run_inner(args: AdminArgs) -> Result<String, AdminError> {
             None => None,
         };
         let id = store
-            .create_user(name.trim(), role, &hash, pin_hash.as_deref(), None)
+            .create_user(&name, role, &hash, pin_hash.as_deref(), None)
             .await?;
         store.close().await;
-        Ok(format!("created user {} ({role}), id {id}", name.trim()))
+        Ok(format!("created user {name} ({role}), id {id}"))
     })
 }
 

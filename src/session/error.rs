@@ -22,7 +22,7 @@ pub enum SessionError {
         layout: String,
         known: Vec<String>,
     },
-    #[error("frame name {0:?} is not valid: use {rule}", rule = super::FRAME_NAME_RULE)]
+    #[error("frame name {0:?} is not valid: use {rule}", rule = super::frame_name_rule())]
     BadFrameName(String),
     #[error("session {id} is at step {at}, not {wanted}: reload the page")]
     WrongStep { id: i64, at: Step, wanted: Step },

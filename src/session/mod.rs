@@ -21,6 +21,7 @@ use crate::robot::BurstSpec;
 use crate::store::{
     CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, SessionChange, Store,
 };
+use crate::text;
 
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 use crate::kinds::{ChangeKind, Role, Timestamp};
@@ -410,12 +411,11 @@ impl<'a> Context<'a> {
             if by.role < Role::Supervisor {
                 return Err(SessionError::RedVerdict { headline });
             }
-            let reason = by.reason.map(str::trim).unwrap_or_default();
-            let chars = reason.chars().count();
-            if !(5..=500).contains(&chars) || reason.chars().any(char::is_control) {
-                return Err(SessionError::ReasonNeeded { headline });
+            let reason = by.reason.and_then(|r| text::check_text(r, 500).ok());
+            match reason {
+                Some(reason) if reason.chars().count() >= 5 => Some(reason),
+                _ => return Err(SessionError::ReasonNeeded { headline }),
             }
-            Some(reason)
         } else {
             None
         };
@@ -652,16 +652,16 @@ fn describe_change(change: &SessionChange) -> String {
     )
 }
 
-/// What a frame name may be, in the words the Start screen and the refusal use.
-pub const FRAME_NAME_RULE: &str =
-    "1 to 40 letters (A–Z, a–z), digits, '-', '_' or '.', no spaces, e.g. table-A";
+/// Frame names appear in exports and vendor programs: a [`text::is_name`] of this length.
+const FRAME_NAME_MAX: usize = 40;
 
-/// Frame names appear in exports and vendor programs: 1–40 letters, digits, `-`, `_`, `.`.
+/// What a frame name may be, in the words the Start screen and the refusal use.
+pub fn frame_name_rule() -> String {
+    format!("{}, e.g. table-A", text::name_rule(FRAME_NAME_MAX))
+}
+
 fn is_valid_frame_name(name: &str) -> bool {
-    (1..=40).contains(&name.len())
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    text::is_name(name, FRAME_NAME_MAX)
 }
 
 /// The fitted points of a session, for callers that show them (result drawing).

@@ -819,6 +819,62 @@ async fn the_cli_creates_a_token_that_the_server_accepts() {
     server.server.stop().await.unwrap();
 }
 
+/// Names and texts take one rule wherever they come in: the shell's create-user refuses
+/// HTML, a formula prefix and a direction override ("\u{202E}nimda" shows as "admin"), and the
+/// admin page refuses a token name with one.
+#[tokio::test]
+async fn names_with_markup_formulas_or_hidden_characters_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = common::db_path(&dir);
+    let server = common::start(&db, Arc::new(FakeRobot::new())).await;
+    for name in [
+        "<b>boss</b>",
+        "=HYPERLINK(\"x\")",
+        "\u{202E}nimda",
+        "anna meier",
+    ] {
+        let refused = uframe()
+            .args(["admin", "create-user", name, "--role", "operator"])
+            .args(["--password", "long enough", "--database"])
+            .arg(&db)
+            .output()
+            .unwrap();
+        assert!(!refused.status.success(), "{name:?} was created");
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            stderr.contains("is not valid: use 1 to 40 letters"),
+            "{stderr}"
+        );
+    }
+    let created = uframe()
+        .args(["admin", "create-user", "anna.meier", "--role", "operator"])
+        .args(["--password", "long enough", "--database"])
+        .arg(&db)
+        .output()
+        .unwrap();
+    assert!(
+        created.status.success(),
+        "{}",
+        String::from_utf8_lossy(&created.stderr)
+    );
+
+    let admin = common::signed_in(&server.base).await;
+    let csrf = admin.csrf().await;
+    let page = admin
+        .post(
+            "/admin/tokens",
+            &[("csrf", &csrf), ("name", "mes\u{202E}"), ("scope", "read")],
+        )
+        .await;
+    assert_eq!(page.status, StatusCode::BAD_REQUEST, "{}", page.html);
+    assert!(
+        page.html.contains("invisible character U+202E"),
+        "{}",
+        page.html
+    );
+    server.server.stop().await.unwrap();
+}
+
 #[tokio::test]
 async fn a_revoked_token_cannot_replay_an_idempotent_answer() {
     let dir = tempfile::tempdir().unwrap();

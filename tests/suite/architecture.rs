@@ -260,6 +260,7 @@ fn api_and_web_are_siblings_and_the_leaves_import_nothing() {
     for (module, allowed) in [
         ("kinds", &[][..]),
         ("failure", &[][..]),
+        ("text", &[][..]),
         ("calib", &["failure"][..]),
     ] {
         wrong.extend(

@@ -14,7 +14,7 @@ use crate::gateway::{AppState, WebResult, status_of};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::kinds::Timestamp;
 use crate::layouts::{Layout, RECOMMENDED};
-use crate::session::{FRAME_NAME_RULE, SessionError, StartRequest, Step};
+use crate::session::{SessionError, StartRequest, Step, frame_name_rule};
 
 /// What the form shows as chosen: the defaults, or what was sent.
 struct Chosen {
@@ -35,7 +35,7 @@ struct StartPage {
     recommended: &'static str,
     opened_at: Timestamp,
     chosen: Chosen,
-    frame_name_rule: &'static str,
+    frame_name_rule: String,
     /// Why the server refused what was sent.
     refusal: Option<String>,
 }
@@ -60,7 +60,7 @@ async fn render(
         recommended: RECOMMENDED,
         opened_at: Timestamp::now(),
         chosen,
-        frame_name_rule: FRAME_NAME_RULE,
+        frame_name_rule: frame_name_rule(),
         refusal,
     };
     Ok(page.render()?)
