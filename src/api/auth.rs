@@ -33,6 +33,7 @@ impl Caller {
     pub fn edit(&self) -> crate::session::Edit {
         crate::session::Edit {
             by: self.user_id,
+            role: self.role,
             seen: None,
         }
     }
@@ -140,5 +141,19 @@ impl FromRequestParts<AppState> for Supervisor {
         let Reader(caller) = Reader::from_request_parts(parts, state).await?;
         require_role(&caller.name, caller.role, Role::Supervisor)?;
         Ok(Supervisor)
+    }
+}
+
+/// An API token of any scope, never a signed-in browser: what machines read (`/metrics`).
+pub struct Machine;
+
+impl FromRequestParts<AppState> for Machine {
+    type Rejection = ApiError;
+    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+        if bearer(&parts.headers).is_none() {
+            return Err(AccessError::TokenNeeded.into());
+        }
+        Reader::from_request_parts(parts, state).await?;
+        Ok(Machine)
     }
 }

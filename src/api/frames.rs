@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::auth::Reader;
+use super::auth::Supervisor;
 use super::error::{ApiError, ApiResult, Problem};
 use super::etag::conditional_json;
 use super::json::ApiJson;
@@ -126,11 +126,12 @@ pub(super) async fn frame_view(state: &AppState, id: i64) -> ApiResult<FrameView
         (status = 200, description = "The active frames", body = Vec<FrameView>, headers(("ETag" = String))),
         (status = 304, description = "Unchanged since the ETag in If-None-Match"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn list(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     headers: HeaderMap,
     Query(q): Query<FrameListQuery>,
 ) -> ApiResult<Response> {
@@ -157,12 +158,13 @@ pub async fn list(
         (status = 304, description = "Unchanged since the ETag in If-None-Match"),
         (status = 400, description = "Unknown format", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn get(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     headers: HeaderMap,
     Path(id): Path<i64>,
     Query(q): Query<FormatQuery>,
@@ -206,12 +208,13 @@ fn export(full: &FrameView, format: FormatName) -> FrameExport {
         (status = 200, description = "The versions, newest first", body = Vec<FrameView>, headers(("ETag" = String))),
         (status = 304, description = "Unchanged since the ETag in If-None-Match"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn versions(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     headers: HeaderMap,
     Path(id): Path<i64>,
 ) -> ApiResult<Response> {
@@ -234,6 +237,7 @@ pub async fn versions(
         (status = 200, description = "The points in the other frame", body = TransformResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "A coordinate that is not a finite number of mm; too many points", body = Problem, content_type = "application/problem+json"),
@@ -241,7 +245,7 @@ pub async fn versions(
     security(("bearer" = [])))]
 pub async fn transform(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     Path(id): Path<i64>,
     ApiJson(request): ApiJson<TransformRequest>,
 ) -> ApiResult<Json<TransformResponse>> {

@@ -5,12 +5,13 @@ use axum::extract::State;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 
-use super::auth::Reader;
+use super::auth::Machine;
 use super::error::{ApiError, ApiResult};
 use crate::gateway::AppState;
 
-/// `/metrics` on the main listener: any API token (or a signed-in user).
-pub async fn guarded(State(state): State<AppState>, _caller: Reader) -> ApiResult<Response> {
+/// `/metrics` on the main listener: any API token (a scraper is a machine; a browser's login
+/// is refused, as the README says).
+pub async fn guarded(State(state): State<AppState>, _caller: Machine) -> ApiResult<Response> {
     open(State(state)).await
 }
 

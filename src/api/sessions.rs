@@ -7,7 +7,7 @@ use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::auth::{Reader, Writer};
+use super::auth::{Reader, Supervisor, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::frames::frame_view;
 use super::json::ApiJson;
@@ -18,7 +18,7 @@ use crate::contract::FrameView;
 use crate::contract::SolveResponse;
 use crate::gateway::AppState;
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
-use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict};
+use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict, check_owner};
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -148,11 +148,12 @@ pub async fn create(
         (status = 200, description = "One page of sessions", body = SessionPage),
         (status = 400, description = "A bad filter or cursor", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: the history is the supervisor's, as on the pages", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn list(
     State(state): State<AppState>,
-    _caller: Reader,
+    _caller: Supervisor,
     ApiQuery(filter): ApiQuery<HistoryFilter>,
     ApiQuery(paging): ApiQuery<PageQuery>,
 ) -> ApiResult<Json<SessionPage>> {
@@ -196,15 +197,18 @@ fn decode_cursor(text: &str) -> ApiResult<Cursor> {
     responses(
         (status = 200, description = "The session", body = SessionView),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator reading another user's session (`not_your_session`)", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn get(
     State(state): State<AppState>,
-    _caller: Reader,
+    Reader(caller): Reader,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<SessionView>> {
-    Ok(Json(SessionView::from(&state.sessions().state(id).await?)))
+    let s = state.sessions().state(id).await?;
+    check_owner(&s.session, caller.edit())?;
+    Ok(Json(SessionView::from(&s)))
 }
 
 /// Captures a marker: from the robot (`{"marker"}`), or a position measured elsewhere

@@ -14,6 +14,9 @@ pub enum AccessError {
         "send an API token as `Authorization: Bearer <token>` (an admin creates one), or sign in"
     )]
     SignInNeeded,
+    /// A route for machines, reached with a browser's login.
+    #[error("this route is for machines: send an API token as `Authorization: Bearer <token>`")]
+    TokenNeeded,
     #[error("a signed-in browser must send its CSRF token in X-CSRF-Token")]
     CsrfMissing,
     #[error(
@@ -37,7 +40,9 @@ pub enum AccessError {
 impl Failure for AccessError {
     fn failure(&self) -> (FailureKind, &'static str) {
         match self {
-            AccessError::SignInNeeded => (FailureKind::Unauthorized, "unauthorized"),
+            AccessError::SignInNeeded | AccessError::TokenNeeded => {
+                (FailureKind::Unauthorized, "unauthorized")
+            }
             AccessError::CsrfMissing
             | AccessError::CsrfMismatch
             | AccessError::RoleTooLow { .. }

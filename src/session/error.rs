@@ -32,6 +32,12 @@ pub enum SessionError {
         status: SessionStatus,
         at: String,
     },
+    /// An operator acting on a session another user started.
+    #[error(
+        "session {id} is {operator}'s: only {operator} or a supervisor can see or change it; \
+         ask a supervisor to discard it if {operator} cannot go on"
+    )]
+    NotYourSession { id: i64, operator: String },
     /// The form came from a screen that showed an older revision of the session.
     #[error(
         "your screen was out of date, so nothing was changed: {}. This is the screen as it is now",
@@ -61,8 +67,8 @@ pub enum SessionError {
     /// One robot, one calibration at a time: another session holds the robot.
     #[error(
         "robot {robot} is in use by calibration session {session} ({operator}, since {since}, \
-         {captured} of {markers} markers captured): resume that session, or ask a supervisor \
-         to discard it"
+         {captured} of {markers} markers captured): {operator} (or a supervisor) can resume \
+         it; a supervisor can discard it"
     )]
     RobotInUse {
         robot: String,
@@ -137,6 +143,7 @@ impl Failure for SessionError {
             E::WrongStep { .. } => (FailureKind::Conflict, "wrong_step"),
             E::Closed { .. } => (FailureKind::Conflict, "session_closed"),
             E::StaleScreen { .. } => (FailureKind::Conflict, "stale_screen"),
+            E::NotYourSession { .. } => (FailureKind::Forbidden, "not_your_session"),
             E::Incomplete { .. } => (FailureKind::Conflict, "incomplete"),
             E::NeedsPrediction => (FailureKind::Conflict, "needs_prediction"),
             E::CannotMove(_) => (FailureKind::Conflict, "cannot_move"),

@@ -25,7 +25,6 @@ use crate::text;
 
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 use crate::kinds::{ChangeKind, Role, Timestamp};
-pub use crate::store::Edit;
 pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
 pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use error::SessionError;
@@ -55,6 +54,25 @@ pub struct StartRequest<'a> {
     pub layout: &'a str,
     /// When the Start screen was opened, for the Start step's time.
     pub start_opened_at: Option<Timestamp>,
+}
+
+/// Who changes a session (the user and their role) and the revision their screen showed
+/// (`None`: not checked, for callers that hold no screen, such as the REST API). An operator
+/// changes only their own sessions; a supervisor or an admin any session, on the record.
+#[derive(Clone, Copy, Debug)]
+pub struct Edit {
+    pub by: i64,
+    pub role: Role,
+    pub seen: Option<i64>,
+}
+
+impl From<Edit> for crate::store::Edit {
+    fn from(edit: Edit) -> Self {
+        crate::store::Edit {
+            by: edit.by,
+            seen: edit.seen,
+        }
+    }
 }
 
 /// Who accepts a result, and why, when the verdict is red.
@@ -242,7 +260,7 @@ impl<'a> Context<'a> {
         marker: &str,
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
-        let session = self.open_at(id, Step::Capture, edit.seen).await?;
+        let session = self.open_at(id, Step::Capture, Some(edit)).await?;
         find_marker(&session, marker)?;
         let robot = self.robot(&session.robot)?;
         // A run's poses are not a marker (sessions opened before one robot, one job).
@@ -260,7 +278,7 @@ impl<'a> Context<'a> {
                 spread_mm: Some(capture.spread_mm),
                 burst_json,
                 source: CaptureSource::Backend,
-                edit,
+                edit: edit.into(),
             })
             .await?;
         tracing::info!(session = id, marker, "captured from the robot");
@@ -277,7 +295,7 @@ impl<'a> Context<'a> {
         robot_mm: [f64; 3],
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
-        let session = self.open_at(id, Step::Capture, edit.seen).await?;
+        let session = self.open_at(id, Step::Capture, Some(edit)).await?;
         find_marker(&session, marker)?;
         self.vet_capture(id, marker, &Vector3::from(robot_mm), far)
             .await?;
@@ -289,7 +307,7 @@ impl<'a> Context<'a> {
                 spread_mm: None,
                 burst_json: None,
                 source: CaptureSource::Manual,
-                edit,
+                edit: edit.into(),
             })
             .await?;
         self.state(id).await
@@ -349,7 +367,7 @@ impl<'a> Context<'a> {
 
     /// Every marker captured: fit, store the fit, go to the Result step.
     pub async fn finish_capture(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
-        self.open_at(id, Step::Capture, edit.seen).await?;
+        self.open_at(id, Step::Capture, Some(edit)).await?;
         let state = self.state(id).await?;
         let solution = self.solve(&state)?;
         let json = serde_json::json!({
@@ -403,7 +421,12 @@ impl<'a> Context<'a> {
     /// A red verdict ("do not use") is refused to an operator; a supervisor may accept it with
     /// a written reason, stored with the version.
     pub async fn accept(&self, by: Acceptor<'_>, id: i64) -> Result<i64, SessionError> {
-        self.open_at(id, Step::Result, by.seen).await?;
+        let edit = Edit {
+            by: by.user_id,
+            role: by.role,
+            seen: by.seen,
+        };
+        self.open_at(id, Step::Result, Some(edit)).await?;
         let result = self.result(id).await?;
         let state = &result.state;
         let red_override_reason = if result.verdict.level == Level::Red {
@@ -430,10 +453,7 @@ impl<'a> Context<'a> {
                 points: state.captures.len() as i64,
                 rms_mm: Some(solution.quality.rms_mm),
                 quality_json: &quality_json,
-                edit: Edit {
-                    by: by.user_id,
-                    seen: by.seen,
-                },
+                edit: edit.into(),
                 red_override_reason,
                 verdict_json: &to_json(&result.verdict)?,
             })
@@ -453,7 +473,8 @@ impl<'a> Context<'a> {
         if session.status != SessionStatus::Open {
             return Err(closed(&session));
         }
-        self.store.discard_calib_session(id, edit).await?;
+        check_owner(&session, edit)?;
+        self.store.discard_calib_session(id, edit.into()).await?;
         tracing::info!(session = id, "session discarded");
         Ok(())
     }
@@ -482,15 +503,21 @@ impl<'a> Context<'a> {
         Ok(calib::solve(state.session.method, &points, &self.limits())?)
     }
 
-    /// The session, when it is open at `step` and (if `seen` is given) still at that revision.
+    /// The session, when it is open at `step` and, for an `edit`, still at the revision its
+    /// screen showed and the editor's to change.
     async fn open_at(
         &self,
         id: i64,
         step: Step,
-        seen: Option<i64>,
+        edit: Option<Edit>,
     ) -> Result<CalibSession, SessionError> {
         let session = self.session(id).await?;
-        check_seen(self.store, &session, seen).await?;
+        if let Some(edit) = edit {
+            check_seen(self.store, &session, edit.seen).await?;
+            if session.status == SessionStatus::Open {
+                check_owner(&session, edit)?;
+            }
+        }
         if session.status != SessionStatus::Open || session.step != step {
             return Err(wrong_step(&session, step));
         }
@@ -504,8 +531,10 @@ impl<'a> Context<'a> {
         from: Step,
         to: Step,
     ) -> Result<(), SessionError> {
-        let session = self.open_at(id, from, edit.seen).await?;
-        self.store.change_step(session.id, from, to, edit).await?;
+        let session = self.open_at(id, from, Some(edit)).await?;
+        self.store
+            .change_step(session.id, from, to, edit.into())
+            .await?;
         Ok(())
     }
 
@@ -608,6 +637,18 @@ fn closed(session: &CalibSession) -> SessionError {
         status: session.status,
         at: session.updated_at.date_time().to_string(),
     }
+}
+
+/// An operator sees and changes only the sessions they started; supervisors and admins (and
+/// the tokens admins create) any session, each change recorded with who made it.
+pub fn check_owner(session: &CalibSession, edit: Edit) -> Result<(), SessionError> {
+    if edit.role < Role::Supervisor && edit.by != session.operator_id {
+        return Err(SessionError::NotYourSession {
+            id: session.id,
+            operator: session.operator_name.clone(),
+        });
+    }
+    Ok(())
 }
 
 /// Refuses a change from a screen that showed an older revision, saying what changed since.

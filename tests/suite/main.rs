@@ -23,6 +23,7 @@ mod consistent_screens;
 mod iso9283;
 mod middleware_stack;
 mod no_silent_mistakes;
+mod roles;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;

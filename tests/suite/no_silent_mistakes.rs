@@ -326,9 +326,9 @@ async fn a_red_result_is_never_accepted_without_a_supervisors_reason() {
     let api = writer(&base).await;
 
     // The operator: no Accept button on the result screen, and a post refused with the reason.
-    let id = red_session(&api, "table-A").await;
     let olga = common::Browser::new(&base);
     olga.login("olga", "operator-password").await;
+    let id = red_session(&Api::of_browser(&olga).await, "table-A").await;
     let result = olga.get(&format!("/wizard/{id}/result")).await;
     assert_eq!(result.status, StatusCode::OK, "{}", result.html);
     assert!(

@@ -9,10 +9,10 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
-use super::{ActionForm, MarkerForm, at_step, chrome, refused_change, sentence};
+use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{APPROACH_HEIGHT_MM, Edit, FarCapture, SessionError, SessionState, Step};
+use crate::session::{APPROACH_HEIGHT_MM, FarCapture, SessionError, SessionState, Step};
 
 /// One row of the marker list.
 struct MarkerRow {
@@ -354,13 +354,6 @@ impl CaptureForm {
         Ok(Some(values))
     }
 
-    fn edit(&self, user: &CurrentUser) -> Edit {
-        Edit {
-            by: user.id,
-            seen: self.revision,
-        }
-    }
-
     fn far(&self) -> FarCapture {
         match self.confirm_far {
             Some(_) => FarCapture::Confirmed,
@@ -399,7 +392,7 @@ pub async fn capture(
     CsrfForm { user, form, .. }: CsrfForm<CaptureForm>,
 ) -> WebResult<Response> {
     let sessions = state.sessions();
-    let edit = form.edit(&user);
+    let edit = edit_by(&user, form.revision);
     let outcome = match form.manual() {
         Err(e) => {
             return refused(
@@ -468,7 +461,11 @@ pub async fn finish(
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
 ) -> WebResult<Response> {
-    match state.sessions().finish_capture(form.edit(&user), id).await {
+    match state
+        .sessions()
+        .finish_capture(edit_by(&user, form.revision), id)
+        .await
+    {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response()),
         Err(e) => {
             let at = (form.revision, None);

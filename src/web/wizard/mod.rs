@@ -116,20 +116,20 @@ async fn refused_change(
     }
 }
 
+/// A change by the signed-in user from a screen that showed revision `seen`.
+fn edit_by(user: &CurrentUser, seen: Option<i64>) -> Edit {
+    Edit {
+        by: user.id,
+        role: user.role,
+        seen,
+    }
+}
+
 /// A form whose only content is the CSRF token and the revision its screen showed.
 #[derive(Deserialize)]
 pub struct ActionForm {
     pub csrf: String,
     pub revision: Option<i64>,
-}
-
-impl ActionForm {
-    fn edit(&self, user: &CurrentUser) -> Edit {
-        Edit {
-            by: user.id,
-            seen: self.revision,
-        }
-    }
 }
 
 impl HasCsrf for ActionForm {
@@ -144,15 +144,6 @@ pub struct MarkerForm {
     pub csrf: String,
     pub marker: String,
     pub revision: Option<i64>,
-}
-
-impl MarkerForm {
-    fn edit(&self, user: &CurrentUser) -> Edit {
-        Edit {
-            by: user.id,
-            seen: self.revision,
-        }
-    }
 }
 
 impl HasCsrf for MarkerForm {

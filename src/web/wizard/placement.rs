@@ -4,7 +4,7 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, step_marks};
-use super::{ActionForm, ChangedQuery, at_step, chrome, refused_change};
+use super::{ActionForm, ChangedQuery, at_step, chrome, edit_by, refused_change};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser};
 use crate::session::Step;
@@ -47,7 +47,7 @@ pub async fn confirm(
 ) -> WebResult<Response> {
     match state
         .sessions()
-        .confirm_placement(form.edit(&user), id)
+        .confirm_placement(edit_by(&user, form.revision), id)
         .await
     {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/capture")).into_response()),

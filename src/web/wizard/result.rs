@@ -9,7 +9,7 @@ use serde::Deserialize;
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
 use super::key_figures::{KeyFigure, key_figures};
-use super::{ActionForm, ChangedQuery, MarkerForm, at_step, chrome, refused_change};
+use super::{ActionForm, ChangedQuery, MarkerForm, at_step, chrome, edit_by, refused_change};
 use crate::calib::{Evidence, Formats, Vendor};
 use crate::config::Brand;
 use crate::gateway::{AppState, WebResult};
@@ -206,7 +206,10 @@ pub async fn recapture(
 ) -> WebResult<Response> {
     let sessions = state.sessions();
     let marker = sessions.state(id).await?.marker(&form.marker)?.name.clone();
-    match sessions.back_to_capture(form.edit(&user), id).await {
+    match sessions
+        .back_to_capture(edit_by(&user, form.revision), id)
+        .await
+    {
         Ok(()) => Ok(Redirect::to(&format!(
             "/wizard/{id}/capture?marker={}",
             super::capture::urlencode(&marker)
@@ -294,7 +297,11 @@ pub async fn discard(
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
 ) -> WebResult<Response> {
-    match state.sessions().discard(form.edit(&user), id).await {
+    match state
+        .sessions()
+        .discard(edit_by(&user, form.revision), id)
+        .await
+    {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/done")).into_response()),
         Err(e) => refused_change(&state, id, form.revision, e).await,
     }

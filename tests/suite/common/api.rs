@@ -58,6 +58,8 @@ pub struct Api {
     pub client: Client,
     pub base: String,
     pub token: Option<String>,
+    /// A signed-in browser's CSRF token, sent as `X-CSRF-Token` (the API with a login cookie).
+    pub csrf: Option<String>,
 }
 
 impl Api {
@@ -66,11 +68,26 @@ impl Api {
             client: Client::new(),
             base: base.to_owned(),
             token: token.map(str::to_owned),
+            csrf: None,
+        }
+    }
+
+    /// The API as a signed-in browser calls it: its login cookie and its CSRF token.
+    pub async fn of_browser(browser: &super::Browser) -> Self {
+        Self {
+            client: browser.client.clone(),
+            base: browser.base.clone(),
+            token: None,
+            csrf: Some(browser.csrf().await),
         }
     }
 
     pub fn request(&self, method: Method, path: &str) -> reqwest::RequestBuilder {
         let builder = self.client.request(method, format!("{}{path}", self.base));
+        let builder = match &self.csrf {
+            Some(csrf) => builder.header("x-csrf-token", csrf),
+            None => builder,
+        };
         match &self.token {
             Some(token) => builder.bearer_auth(token),
             None => builder,
