@@ -12,6 +12,7 @@ mod formats;
 mod frame;
 pub mod geometry;
 mod point;
+pub mod prediction;
 mod quality;
 pub mod repeatability;
 mod three_point;

@@ -26,7 +26,7 @@ pub use crate::iso9283::{Marker, PROBE_STANDOFF_MM};
 pub use layout::Layout;
 pub use report::{MethodReport, ReferenceReport, StudyReport};
 
-use crate::calib::{CalibError, Limits, Method, Solution};
+use crate::calib::{CalibError, Limits, Method, Solution, prediction};
 use crate::iso9283::{
     self, Measurement, Pose, RunControl, RunKind, RunResult, RunSpec, Target, VerifyError,
 };
@@ -142,6 +142,7 @@ async fn evaluate(
         Err(e) => return Err(e),
     };
     let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &taught_once, layout);
+    let predicted = forecast(robot, procedure, checks)?;
 
     let kind = RunKind::ReteachPerCycle {
         method,
@@ -164,8 +165,45 @@ async fn evaluate(
         ratio_to_reference: result.ratio_to_reference,
         accuracy_mean_mm: Some(accuracy_mean_mm),
         accuracy_max_mm: Some(accuracy_max_mm),
+        predicted_ratio: Some(predicted.ratio_to_reference),
         unavailable: None,
     })
+}
+
+/// What the first-order model ([`prediction`]) expects of the procedure, from the simulator's
+/// noise where each marker and check pose is: a capture's height scatters with the contact,
+/// the arm's backlash while guided and the burst's averaged reading noise; a check pose with
+/// the arm's scatter there and the probe's.
+fn forecast(
+    robot: &SimRobot,
+    procedure: &Procedure,
+    checks: &[Marker],
+) -> Result<prediction::Forecast, StudyError> {
+    let config = robot.config();
+    let burst = crate::robot::BurstSpec::default().samples.max(1) as f64;
+    let sigma_at = |user: &nalgebra::Vector3<f64>, standoff: f64| {
+        robot.truth_repeatability_sigma(&robot.truth_above_marker(user, standoff))
+    };
+    let markers: Vec<prediction::NoisyMarker> = procedure
+        .markers
+        .iter()
+        .map(|m| prediction::NoisyMarker {
+            user: m.user,
+            sigma_mm: (config.contact_sigma_mm.powi(2)
+                + sigma_at(&m.user, 0.0).powi(2)
+                + config.reading_noise_mm.powi(2) / burst)
+                .sqrt(),
+        })
+        .collect();
+    let poses: Vec<prediction::CheckPose> = checks
+        .iter()
+        .map(|c| prediction::CheckPose {
+            user: c.user,
+            robot_sigma_mm: sigma_at(&c.user, PROBE_STANDOFF_MM),
+        })
+        .collect();
+    prediction::forecast(procedure.method, &markers, &poses, config.probe_noise_mm)
+        .map_err(VerifyError::calib)
 }
 
 /// A probe run of `cycles` cycles without operator control, evaluated.

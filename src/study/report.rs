@@ -44,6 +44,8 @@ pub struct MethodReport {
     pub accuracy_mean_mm: Option<f64>,
     /// Largest such distance, mm.
     pub accuracy_max_mm: Option<f64>,
+    /// The ratio the first-order model (`calib::prediction`) expects before any capture.
+    pub predicted_ratio: Option<f64>,
     /// Why the method could not be used with this layout.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unavailable: Option<String>,
@@ -59,6 +61,7 @@ impl MethodReport {
             ratio_to_reference: None,
             accuracy_mean_mm: None,
             accuracy_max_mm: None,
+            predicted_ratio: None,
             unavailable: Some(why),
         }
     }
@@ -88,8 +91,8 @@ impl fmt::Display for StudyReport {
         }
         writeln!(
             f,
-            " {:>7} {:>6} {:>9} {:>8}",
-            "RP_all", "ratio", "acc mean", "acc max"
+            " {:>7} {:>6} {:>9} {:>8} {:>9}",
+            "RP_all", "ratio", "acc mean", "acc max", "predicted"
         )?;
         for m in &self.methods {
             write!(f, "{:<24}", m.label())?;
@@ -104,7 +107,13 @@ impl fmt::Display for StudyReport {
                     for v in rp {
                         write!(f, " {v:>6.2}")?;
                     }
-                    writeln!(f, " {all:>7.2} {ratio:>6.2} {mean:>9.2} {max:>8.2}")?;
+                    let predicted = m
+                        .predicted_ratio
+                        .map_or("—".to_string(), |p| format!("{p:.2}"));
+                    writeln!(
+                        f,
+                        " {all:>7.2} {ratio:>6.2} {mean:>9.2} {max:>8.2} {predicted:>9}"
+                    )?;
                 }
                 _ => writeln!(
                     f,
@@ -120,7 +129,8 @@ impl fmt::Display for StudyReport {
         writeln!(f, " {:>7.2} {:>6.2}", self.reference.rp_all_mm, 1.0)?;
         writeln!(
             f,
-            "ratio = RP_all / reference RP_all (1.0 is the robot's physical limit); accuracy: frame \
+            "ratio = RP_all / reference RP_all (1.0 is the robot's physical limit); predicted: the \
+             ratio the first-order model expects before any capture; accuracy: frame \
              taught once, tip vs the real table over an 11 × 11 grid, against the simulator's truth."
         )
     }

@@ -196,6 +196,11 @@ impl SimRobot {
         world.user_to_robot(&Vector3::new(user_xy_mm.x, user_xy_mm.y, z))
     }
 
+    /// **Sim truth.** The arm's per-axis repeatability σ at robot position `robot_mm`, mm.
+    pub fn truth_repeatability_sigma(&self, robot_mm: &Vector3<f64>) -> f64 {
+        self.lock().world.repeatability_sigma(robot_mm)
+    }
+
     /// **Sim truth.** The robot-frame point `standoff_mm` above the top of the marker at user
     /// coordinates `marker_user_mm` (placing the marker there if it is new).
     pub fn truth_above_marker(
