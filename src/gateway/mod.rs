@@ -6,10 +6,12 @@ mod access;
 mod current_user;
 mod error;
 mod page_error;
+mod shutdown;
 mod state;
 
 pub use access::{AccessError, Admin, NeedsRole, Operator, Supervisor, check_csrf, require_role};
 pub use current_user::{CSRF_HEADER, CsrfForm, CurrentUser, HasCsrf, LOGIN_COOKIE, SignedIn};
 pub use error::{log_refusal, status_of};
 pub use page_error::{WebError, WebResult};
+pub use shutdown::{Shutdown, ShutdownTrigger, shutdown_signal};
 pub use state::AppState;

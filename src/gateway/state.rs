@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use super::Shutdown;
 use crate::auth::LoginLimiter;
 use crate::config::Settings;
 use crate::fleet::Fleet;
@@ -20,6 +21,8 @@ pub struct AppState {
     pub login_limiter: Arc<LoginLimiter>,
     pub metrics: Arc<Metrics>,
     pub verifier: Verifier,
+    /// Ends the live streams when the server stops.
+    pub shutdown: Shutdown,
 }
 
 impl AppState {

@@ -10,7 +10,6 @@ use std::net::SocketAddr;
 use std::sync::Arc;
 
 use tokio::net::TcpListener;
-use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
 pub use app::make_app;
@@ -19,7 +18,7 @@ use app::make_metrics_app;
 use crate::auth::{LoginLimiter, ensure_admin};
 use crate::config::{Secret, Settings};
 use crate::fleet::Fleet;
-use crate::gateway::AppState;
+use crate::gateway::{AppState, ShutdownTrigger, shutdown_signal};
 use crate::metrics::Metrics;
 use crate::store::{Store, StoreError};
 use crate::verifier::Verifier;
@@ -46,7 +45,8 @@ pub enum ServeError {
 /// A running server: where it listens, and how to stop it.
 pub struct RunningServer {
     pub addr: SocketAddr,
-    shutdown: oneshot::Sender<()>,
+    /// Ends the listener and every live stream.
+    shutdown: ShutdownTrigger,
     task: JoinHandle<std::io::Result<()>>,
     store: Store,
     /// The webhook dispatcher and the metrics listener: their state is in the database, so
@@ -57,9 +57,10 @@ pub struct RunningServer {
 }
 
 impl RunningServer {
-    /// Stops accepting, lets requests in flight finish, then closes the database.
+    /// Stops accepting, ends the live streams, lets requests in flight finish, then closes
+    /// the database.
     pub async fn stop(self) -> Result<(), ServeError> {
-        let _ = self.shutdown.send(());
+        self.shutdown.trigger();
         for task in &self.background {
             task.abort();
         }
@@ -101,6 +102,7 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
             path: settings.database.clone(),
             source,
         })?;
+    let (shutdown, stopping) = shutdown_signal();
     let state = AppState {
         store: store.clone(),
         settings: Arc::new(settings),
@@ -108,6 +110,7 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         verifier,
         login_limiter: Arc::new(LoginLimiter::default()),
         metrics: Arc::new(Metrics::new()?),
+        shutdown: stopping.clone(),
     };
     let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();
     let metrics_addr = match state.settings.metrics_bind {
@@ -119,12 +122,9 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         None => None,
     };
     let app = make_app(state).into_make_service_with_connect_info::<SocketAddr>();
-    let (shutdown, stopped) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
         axum::serve(listener, app)
-            .with_graceful_shutdown(async {
-                let _ = stopped.await;
-            })
+            .with_graceful_shutdown(stopping.signalled())
             .await
     });
     tracing::info!(%addr, "uframe listening");

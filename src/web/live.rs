@@ -43,6 +43,7 @@ impl From<&RobotState> for LiveTcp {
     }
 }
 
+/// The robot's state as it changes, until the page closes or the server stops.
 pub async fn tcp_events(
     State(state): State<AppState>,
     _user: CurrentUser,
@@ -58,5 +59,5 @@ pub async fn tcp_events(
                 .unwrap_or_else(|_| Event::default().comment("unserialisable state"));
             Ok(event)
         });
-    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+    Ok(Sse::new(state.shutdown.ends(stream)).keep_alive(KeepAlive::default()))
 }

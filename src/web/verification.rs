@@ -366,7 +366,8 @@ pub async fn control(
     Ok(Redirect::to(&format!("/verifications/{id}")))
 }
 
-/// The run's progress as server-sent events `progress`; the stream ends with the task. A run
+/// The run's progress as server-sent events `progress`; the stream ends with the task or
+/// when the server stops. A run
 /// without a task sends one event saying so.
 pub async fn live_events(
     State(state): State<AppState>,
@@ -389,7 +390,7 @@ pub async fn live_events(
             .json_data(&live)
             .unwrap_or_else(|_| Event::default().comment("unserialisable progress")))
     });
-    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+    Ok(Sse::new(state.shutdown.ends(stream)).keep_alive(KeepAlive::default()))
 }
 
 #[derive(Template)]

@@ -23,6 +23,7 @@ mod no_silent_mistakes;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;
+mod shutdown;
 mod sim_backend;
 mod study;
 mod supervisor_views;
