@@ -3,7 +3,9 @@
 //! again (marked `Idempotent-Replayed: true`) without running the request twice, so a MES that
 //! retries after a timeout never captures twice. A key reused for another body is a 422; a
 //! retry while the first request still runs is a 409. Server faults (5xx) are not kept, so
-//! they can be retried. The credential is checked before anything is claimed or replayed, so
+//! they can be retried; nor is a request that ended without an answer (the client went away,
+//! the timeout cut it: [`Claim`] frees its key), nor one whose process died (its claim lapses
+//! after a lease of twice the request timeout, longer than any handler runs). The credential is checked before anything is claimed or replayed, so
 //! a token revoked (or a browser session ended) since the first answer gets a 401, never
 //! the stored answer.
 
@@ -17,13 +19,52 @@ use sha2::{Digest, Sha256};
 use super::BODY_LIMIT_BYTES;
 use super::auth::{Caller, credential_hash};
 use super::error::ApiError;
-use crate::gateway::AppState;
-use crate::store::{IdempotencyClaim, StoredResponse};
+use crate::gateway::{AppState, REQUEST_TIMEOUT};
+use crate::store::{IdempotencyClaim, Store, StoreResult, StoredResponse};
 
 pub const HEADER: &str = "idempotency-key";
 const REPLAYED: &str = "idempotent-replayed";
 /// Longer keys are refused; a UUID is 36 characters.
 const MAX_KEY_LEN: usize = 255;
+
+/// How long a claim without an answer holds its key: twice the request timeout, so a
+/// request still running is never taken over.
+fn lease() -> chrono::Duration {
+    chrono::Duration::from_std(REQUEST_TIMEOUT * 2).unwrap_or(chrono::Duration::MAX)
+}
+
+/// A claimed key until its answer is kept. Dropped before that (the request's task ended
+/// without an answer), it frees the key, so a retry runs again instead of getting a 409.
+struct Claim {
+    store: Store,
+    id: i64,
+    settled: bool,
+}
+
+impl Claim {
+    /// Keeps the answer for retries; on failure the key is freed when the claim drops.
+    async fn keep(mut self, response: &StoredResponse) -> StoreResult<()> {
+        self.store.finish_idempotent(self.id, response).await?;
+        self.settled = true;
+        Ok(())
+    }
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        if self.settled {
+            return;
+        }
+        let (store, id) = (self.store.clone(), self.id);
+        if let Ok(runtime) = tokio::runtime::Handle::try_current() {
+            runtime.spawn(async move {
+                if let Err(e) = store.release_idempotency_key(id).await {
+                    tracing::warn!(error = %e, "could not free an idempotency key; it lapses with its lease");
+                }
+            });
+        }
+    }
+}
 
 pub async fn layer(State(state): State<AppState>, request: Request, next: Next) -> Response {
     match run(&state, request, next).await {
@@ -65,11 +106,15 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
     let request_hash = hex::encode(Sha256::digest(&bytes));
     let claim = state
         .store
-        .claim_idempotency_key(&principal, &key, &route, &request_hash)
+        .claim_idempotency_key(&principal, &key, &route, &request_hash, lease())
         .await
         .map_err(|e| ApiError::from(e).into_response())?;
-    let id = match claim {
-        IdempotencyClaim::New(id) => id,
+    let claim = match claim {
+        IdempotencyClaim::New(id) => Claim {
+            store: state.store.clone(),
+            id,
+            settled: false,
+        },
         IdempotencyClaim::Done(stored) => return Ok(replay(stored)),
         IdempotencyClaim::InFlight => {
             return Err(ApiError::new(
@@ -92,13 +137,9 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
         .run(Request::from_parts(parts, Body::from(bytes)))
         .await;
     let (parts, body) = response.into_parts();
-    let body = match to_bytes(body, usize::MAX).await {
-        Ok(body) => body,
-        Err(e) => {
-            let _ = state.store.release_idempotency_key(id).await;
-            return Err(ApiError::internal(e).into_response());
-        }
-    };
+    let body = to_bytes(body, usize::MAX)
+        .await
+        .map_err(|e| ApiError::internal(e).into_response())?;
     let stored = StoredResponse {
         status: parts.status.as_u16(),
         content_type: parts
@@ -108,12 +149,10 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
             .map(str::to_owned),
         body: body.to_vec(),
     };
-    let kept = if parts.status.is_server_error() {
-        state.store.release_idempotency_key(id).await
-    } else {
-        state.store.finish_idempotent(id, &stored).await
-    };
-    if let Err(e) = kept {
+    // A server fault is not kept: dropping the claim frees the key.
+    if !parts.status.is_server_error()
+        && let Err(e) = claim.keep(&stored).await
+    {
         tracing::error!(error = %e, "could not keep the idempotent response");
     }
     Ok(Response::from_parts(parts, Body::from(body)))

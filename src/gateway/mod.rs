@@ -15,3 +15,7 @@ pub use error::{log_refusal, status_of};
 pub use page_error::{WebError, WebResult};
 pub use shutdown::{Shutdown, ShutdownTrigger, shutdown_signal};
 pub use state::AppState;
+
+/// The one request timeout of pages and API (`server` applies it): long enough for "Move
+/// near marker" (pages) and `sim/guide` (API) to finish their motion. No handler runs longer.
+pub const REQUEST_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(60);

@@ -13,8 +13,8 @@ use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::trace::{DefaultOnFailure, TraceLayer};
 
 use super::span::{request_span, route_of};
-use super::timeout::{self, REQUEST_TIMEOUT};
-use crate::gateway::AppState;
+use super::timeout;
+use crate::gateway::{AppState, REQUEST_TIMEOUT};
 use crate::{api, web};
 
 /// Only the server's own files: no inline script or style, no framing, no plugins. Charts and

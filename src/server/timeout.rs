@@ -12,9 +12,6 @@ use crate::api::{self, ApiError};
 use crate::failure::{Failure, FailureKind};
 use crate::gateway::WebError;
 
-/// Long enough for "Move near marker" (pages) and `sim/guide` (API) to finish their motion.
-pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
-
 /// A request that took longer than the timeout: the same status and code on pages and API.
 #[derive(Debug, thiserror::Error)]
 #[error("the server took longer than {seconds} s to answer; nothing was lost: try again")]

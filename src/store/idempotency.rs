@@ -6,7 +6,7 @@ use crate::kinds::Timestamp;
 pub enum IdempotencyClaim {
     /// First use of the key: run the request, then [`Store::finish_idempotent`].
     New(i64),
-    /// The first request with this key is still running.
+    /// The first request with this key is still running (claimed less than a lease ago).
     InFlight,
     /// The key was used for a different request body.
     Mismatch,
@@ -25,19 +25,26 @@ pub struct StoredResponse {
 const KEEP_HOURS: i64 = 24;
 
 impl Store {
-    /// Claims `key` for (principal, route), or tells what it already holds.
+    /// Claims `key` for (principal, route), or tells what it already holds. A claim without
+    /// an answer older than `lease` belongs to a request that is gone (the process was killed
+    /// while it ran): it is dropped, so this retry takes the key over.
     pub async fn claim_idempotency_key(
         &self,
         principal: &str,
         key: &str,
         route: &str,
         request_hash: &str,
+        lease: chrono::Duration,
     ) -> StoreResult<IdempotencyClaim> {
-        let expired = Timestamp::now() - chrono::Duration::hours(KEEP_HOURS);
-        sqlx::query("DELETE FROM idempotency_keys WHERE created_at < ?")
-            .bind(expired)
-            .execute(&self.pool)
-            .await?;
+        let now = Timestamp::now();
+        sqlx::query(
+            "DELETE FROM idempotency_keys
+             WHERE created_at < ? OR (status IS NULL AND created_at < ?)",
+        )
+        .bind(now - chrono::Duration::hours(KEEP_HOURS))
+        .bind(now - lease)
+        .execute(&self.pool)
+        .await?;
         let inserted = sqlx::query(
             "INSERT INTO idempotency_keys (principal, key, route, request_hash, created_at)
              VALUES (?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
@@ -46,7 +53,7 @@ impl Store {
         .bind(key)
         .bind(route)
         .bind(request_hash)
-        .bind(Timestamp::now())
+        .bind(now)
         .execute(&self.pool)
         .await?;
         if inserted.rows_affected() == 1 {
@@ -91,12 +98,81 @@ impl Store {
         Ok(())
     }
 
-    /// Frees a claimed key whose request failed on the server's side, so a retry runs again.
+    /// Frees a claimed key whose request failed on the server's side or ended without an
+    /// answer, so a retry runs again. A key that already holds its answer is kept.
     pub async fn release_idempotency_key(&self, id: i64) -> StoreResult<()> {
-        sqlx::query("DELETE FROM idempotency_keys WHERE id = ?")
+        sqlx::query("DELETE FROM idempotency_keys WHERE id = ? AND status IS NULL")
             .bind(id)
             .execute(&self.pool)
             .await?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LEASE: chrono::Duration = chrono::Duration::minutes(2);
+
+    async fn store() -> (tempfile::TempDir, Store) {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("keys.db")).await.unwrap();
+        (dir, store)
+    }
+
+    async fn claim(store: &Store, lease: chrono::Duration) -> IdempotencyClaim {
+        store
+            .claim_idempotency_key("token", "k-1", "POST /x", "body", lease)
+            .await
+            .unwrap()
+    }
+
+    #[tokio::test]
+    async fn a_claim_within_its_lease_is_in_flight() {
+        let (_dir, store) = store().await;
+        assert!(matches!(
+            claim(&store, LEASE).await,
+            IdempotencyClaim::New(_)
+        ));
+        assert_eq!(claim(&store, LEASE).await, IdempotencyClaim::InFlight);
+    }
+
+    #[tokio::test]
+    async fn a_stale_claim_past_its_lease_is_taken_over_by_a_retry() {
+        let (_dir, store) = store().await;
+        let IdempotencyClaim::New(first) = claim(&store, LEASE).await else {
+            panic!("the first claim is new");
+        };
+        // As left by a process killed while its request ran: claimed three minutes ago.
+        sqlx::query("UPDATE idempotency_keys SET created_at = ? WHERE id = ?")
+            .bind(Timestamp::now() - chrono::Duration::minutes(3))
+            .bind(first)
+            .execute(&store.pool)
+            .await
+            .unwrap();
+        assert!(
+            matches!(claim(&store, LEASE).await, IdempotencyClaim::New(_)),
+            "the retry takes the key over"
+        );
+    }
+
+    #[tokio::test]
+    async fn a_kept_answer_outlives_the_lease_and_is_never_released() {
+        let (_dir, store) = store().await;
+        let IdempotencyClaim::New(id) = claim(&store, LEASE).await else {
+            panic!("the first claim is new");
+        };
+        let answer = StoredResponse {
+            status: 201,
+            content_type: None,
+            body: b"{}".to_vec(),
+        };
+        store.finish_idempotent(id, &answer).await.unwrap();
+        store.release_idempotency_key(id).await.unwrap();
+        assert_eq!(
+            claim(&store, chrono::Duration::zero()).await,
+            IdempotencyClaim::Done(answer)
+        );
     }
 }

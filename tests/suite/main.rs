@@ -17,6 +17,7 @@ mod calib_properties;
 mod charts;
 mod cli_compute;
 mod cli_simulate;
+mod idempotency_release;
 mod iso9283;
 mod middleware_stack;
 mod no_silent_mistakes;
