@@ -7,13 +7,15 @@ mod bootstrap;
 mod rate_limit;
 
 mod secrets;
+mod sign_in;
 
 pub use api_token::{IssuedToken, TokenError, issue_api_token};
 pub use bootstrap::ensure_admin;
 
 pub use crate::kinds::{Role, TokenScope};
-pub use rate_limit::LoginLimiter;
+pub use rate_limit::{LoginLimiter, LoginRefusal};
 pub use secrets::{
     HashError, hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash,
-    verify_secret, verify_secret_async,
+    verify_secret,
 };
+pub use sign_in::check_sign_in;

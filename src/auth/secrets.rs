@@ -40,13 +40,6 @@ pub async fn hash_secret_async(secret: String) -> Result<String, HashError> {
         .map_err(HashError::Argon2)
 }
 
-/// [`verify_secret`] off the async runtime.
-pub async fn verify_secret_async(hash: String, secret: String) -> bool {
-    tokio::task::spawn_blocking(move || verify_secret(&hash, &secret))
-        .await
-        .unwrap_or(false)
-}
-
 /// 32 random bytes, hex encoded.
 pub fn random_token() -> String {
     let mut bytes = [0u8; 32];

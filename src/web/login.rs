@@ -7,11 +7,12 @@ use std::net::SocketAddr;
 use askama::Template;
 use axum::Form;
 use axum::extract::{ConnectInfo, State};
+use axum::http::{HeaderValue, header};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
 use serde::Deserialize;
 
-use crate::auth::{is_valid_pin, random_token, token_hash, verify_secret_async};
+use crate::auth::{check_sign_in, random_token, token_hash};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, HasCsrf, LOGIN_COOKIE};
 
@@ -85,27 +86,25 @@ pub async fn submit(
         );
     }
     let name = form.name.trim().to_owned();
-    if !state.login_limiter.allow(&name, peer.ip()) {
-        return render(
+    if let Err(refused) = state.login_limiter.allow(&name, peer.ip()) {
+        // Whole seconds, rounded up: never "try again" before the attempt would count.
+        let seconds =
+            refused.retry_after.as_secs() + u64::from(refused.retry_after.subsec_nanos() > 0);
+        let mut page = render(
             jar,
             name,
-            Some("Too many sign-in attempts: wait a minute, then try again.".into()),
+            Some(format!(
+                "{}: wait {seconds} s, then try again.",
+                refused.reason
+            )),
             axum::http::StatusCode::TOO_MANY_REQUESTS,
-        );
+        )?;
+        page.headers_mut()
+            .insert(header::RETRY_AFTER, HeaderValue::from(seconds));
+        return Ok(page);
     }
     let user = state.store.user_by_name(&name).await?;
-    let verified = match &user {
-        None => false,
-        Some(user) => {
-            let by_pin = match (&user.pin_hash, is_valid_pin(&form.secret)) {
-                (Some(pin_hash), true) => {
-                    verify_secret_async(pin_hash.clone(), form.secret.clone()).await
-                }
-                _ => false,
-            };
-            by_pin || verify_secret_async(user.password_hash.clone(), form.secret.clone()).await
-        }
-    };
+    let verified = check_sign_in(user.as_ref(), form.secret).await;
     let Some(user) = user.filter(|_| verified) else {
         return render(
             jar,

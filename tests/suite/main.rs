@@ -19,6 +19,7 @@ mod cli_compute;
 mod cli_simulate;
 mod idempotency_release;
 mod iso9283;
+mod login_abuse;
 mod middleware_stack;
 mod no_silent_mistakes;
 mod ros_bridge;
