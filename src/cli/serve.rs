@@ -69,8 +69,8 @@ pub fn run(args: ServeArgs) -> ExitCode {
     };
     match runtime.block_on(serve(settings)) {
         Ok(()) => ExitCode::SUCCESS,
+        // Said once, on standard error (the log would say it a second time).
         Err(e) => {
-            tracing::error!("{e}");
             eprintln!("uframe: {e}");
             ExitCode::FAILURE
         }

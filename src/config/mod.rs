@@ -31,6 +31,9 @@ pub struct Settings {
     pub bind: SocketAddr,
     /// The SQLite file, created on first start. It is the only file uframe writes.
     pub database: PathBuf,
+    /// How often the server re-runs SQLite's quick check of the whole database (it also runs
+    /// at every start); `/healthz` reports what the last one found. Seconds.
+    pub integrity_check_interval_s: u64,
     /// Password for the `admin` user created on first start; generated and logged once if unset.
     pub admin_password: Option<Secret>,
     pub robots: Vec<RobotSettings>,
@@ -71,6 +74,7 @@ impl Default for Settings {
         Self {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             database: PathBuf::from("uframe.db"),
+            integrity_check_interval_s: 600,
             admin_password: None,
             robots: vec![RobotSettings::default_sim()],
             stations: vec![StationSettings {
@@ -140,6 +144,12 @@ impl Settings {
             return Err(invalid(
                 "stations",
                 "at least one [[stations]] entry is needed",
+            ));
+        }
+        if self.integrity_check_interval_s == 0 {
+            return Err(invalid(
+                "integrity_check_interval_s",
+                "must be at least 1 (seconds between checks of the database)",
             ));
         }
         unique_names("robots", self.robots.iter().map(|r| r.name.as_str()))?;

@@ -1,13 +1,16 @@
 //! Starting and stopping the server: the database, the first admin, the listeners (the main
-//! one and the optional metrics one), the background tasks (webhook dispatcher) and graceful
+//! one and the optional metrics one), the background tasks (webhook dispatcher, integrity
+//! checks of the database) and graceful
 //! shutdown. `make_app` is the one place where the pages and the API are put together.
 
 mod app;
+mod integrity;
 mod span;
 mod timeout;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
+use std::time::Duration;
 
 use tokio::net::TcpListener;
 use tokio::task::JoinHandle;
@@ -49,8 +52,8 @@ pub struct RunningServer {
     shutdown: ShutdownTrigger,
     task: JoinHandle<std::io::Result<()>>,
     store: Store,
-    /// The webhook dispatcher and the metrics listener: their state is in the database, so
-    /// stopping them at any point loses nothing.
+    /// The webhook dispatcher, the integrity checks and the metrics listener: their state is
+    /// in the database (or nowhere), so stopping them at any point loses nothing.
     background: Vec<JoinHandle<()>>,
     /// Where `/metrics` listens without credentials, when `metrics_bind` is set.
     pub metrics_addr: Option<SocketAddr>,
@@ -113,6 +116,10 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         shutdown: stopping.clone(),
     };
     let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();
+    background.push(integrity::spawn_checks(
+        store.clone(),
+        Duration::from_secs(state.settings.integrity_check_interval_s),
+    ));
     let metrics_addr = match state.settings.metrics_bind {
         Some(bind) => {
             let (addr, task) = serve_metrics(bind, state.clone()).await?;

@@ -14,6 +14,7 @@ mod idempotency;
 mod layouts;
 mod logins;
 mod method_column;
+mod open;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -22,6 +23,7 @@ mod verifications;
 mod webhooks;
 
 use std::path::Path;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
@@ -39,6 +41,7 @@ pub use history::{
 };
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
+pub use open::Integrity;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
@@ -58,6 +61,14 @@ pub enum StoreError {
     Corrupt(String),
     #[error("{0}")]
     Conflict(String),
+    /// The file cannot be opened where it is (no such directory, a read-only one).
+    #[error("{0}")]
+    Unopenable(String),
+    #[error(
+        "the file is damaged (SQLite's integrity check found: {0}); stop uframe and restore \
+         the last backup"
+    )]
+    Damaged(String),
 }
 
 /// A uniqueness conflict is the caller's (409); anything else is a fault of the server.
@@ -65,9 +76,11 @@ impl Failure for StoreError {
     fn failure(&self) -> (FailureKind, &'static str) {
         match self {
             StoreError::Conflict(_) => (FailureKind::Conflict, "conflict"),
-            StoreError::Sql(_) | StoreError::Migrate(_) | StoreError::Corrupt(_) => {
-                (FailureKind::Internal, "internal")
-            }
+            StoreError::Sql(_)
+            | StoreError::Migrate(_)
+            | StoreError::Corrupt(_)
+            | StoreError::Unopenable(_)
+            | StoreError::Damaged(_) => (FailureKind::Internal, "internal"),
         }
     }
 }
@@ -78,11 +91,18 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Clone, Debug)]
 pub struct Store {
     pool: SqlitePool,
+    /// How the file was opened, for checks on a connection of their own.
+    options: SqliteConnectOptions,
+    /// What the last integrity check found (the one at open, then [`Store::check_integrity`]).
+    integrity: Arc<Mutex<Integrity>>,
 }
 
 impl Store {
-    /// Opens (creating it if missing) the SQLite file and applies pending migrations.
+    /// Opens (creating it if missing) the SQLite file, refuses it if SQLite's quick check
+    /// finds it damaged, and applies pending migrations. A missing or read-only directory
+    /// and a damaged file are said in those words.
     pub async fn open(path: &Path) -> StoreResult<Self> {
+        open::check_directory(path)?;
         let options = SqliteConnectOptions::new()
             .filename(path)
             .create_if_missing(true)
@@ -91,10 +111,39 @@ impl Store {
             .busy_timeout(Duration::from_secs(5));
         let pool = SqlitePoolOptions::new()
             .max_connections(4)
-            .connect_with(options)
-            .await?;
+            .connect_with(options.clone())
+            .await
+            .map_err(|e| open::explain_open_failure(path, e))?;
+        if let Integrity::Damaged(problems) = open::quick_check(&pool).await? {
+            pool.close().await;
+            return Err(StoreError::Damaged(problems));
+        }
         sqlx::migrate!().run(&pool).await?;
-        Ok(Self { pool })
+        Ok(Self {
+            pool,
+            options,
+            integrity: Arc::new(Mutex::new(Integrity::Ok)),
+        })
+    }
+
+    /// Runs SQLite's quick check of the whole file again (on a connection of its own: tens
+    /// of milliseconds on a line's database) and keeps what it found for
+    /// [`Store::last_integrity`].
+    pub async fn check_integrity(&self) -> StoreResult<Integrity> {
+        let found = open::quick_check_file(&self.options).await?;
+        *self
+            .integrity
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner) = found.clone();
+        Ok(found)
+    }
+
+    /// What the last integrity check found; cheap enough for every `/healthz`.
+    pub fn last_integrity(&self) -> Integrity {
+        self.integrity
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
     }
 
     /// Waits for open connections to finish, so the WAL is checkpointed on shutdown.

@@ -17,6 +17,7 @@ mod calib_properties;
 mod charts;
 mod cli_compute;
 mod cli_simulate;
+mod database_faults;
 mod idempotency_release;
 mod iso9283;
 mod login_abuse;
