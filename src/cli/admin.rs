@@ -1,6 +1,7 @@
 //! `uframe admin create-user NAME --role R`: creates a user from the shell (the password from
 //! `--password`, or the first line of standard input, so it stays out of the shell history).
 //! `uframe admin create-token --name N --scope read|write`: an API token (`admin_token.rs`).
+//! `uframe admin backup FILE`: a consistent copy of the running database (`admin_backup.rs`).
 
 use std::io::BufRead;
 use std::path::PathBuf;
@@ -41,6 +42,8 @@ pub enum AdminCommand {
     },
     /// Creates an API token for machines (printed once; only its hash is stored).
     CreateToken(super::admin_token::CreateTokenArgs),
+    /// Writes a consistent copy of the database while the server runs, then checks it.
+    Backup(super::admin_backup::BackupArgs),
 }
 
 pub fn run(args: AdminArgs) -> ExitCode {
@@ -77,6 +80,11 @@ pub enum AdminError {
     BadPin,
     #[error("there is no admin named {0}")]
     NoAdmin(String),
+    #[error(
+        "the backup {} fails SQLite's quick check ({problems}): the database itself may be \
+         damaged; keep the last good backup", path.display()
+    )]
+    DamagedBackup { path: PathBuf, problems: String },
 }
 
 /// Opens the database the settings name, saying which file could not be opened.
@@ -102,6 +110,7 @@ fn run_inner(args: AdminArgs) -> Result<String, AdminError> {
             pin,
         } => (name, role, password, pin),
         AdminCommand::CreateToken(token) => return super::admin_token::run(&settings, token),
+        AdminCommand::Backup(backup) => return super::admin_backup::run(&settings, backup),
     };
     let password = match password {
         Some(p) => p,

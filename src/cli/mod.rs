@@ -2,6 +2,7 @@
 //! and prints is the contract in [`crate::contract`].
 
 mod admin;
+mod admin_backup;
 mod admin_token;
 mod compute;
 mod convert;

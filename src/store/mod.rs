@@ -5,6 +5,7 @@
 //! captures are only inserted too (a redo adds a newer row for the marker).
 
 mod api_tokens;
+mod backup;
 mod calib_sessions;
 mod captures;
 mod frame_lists;
