@@ -1,7 +1,7 @@
 //! The supervisor history at 100 000 sessions: seeds a fresh SQLite file (20 operators, four
 //! robots, three stations, 70 % accepted with a frame version, 5 % of those verified, four
-//! step visits each), then times the first page, filtered pages, a deep cursor page, the
-//! full CSV export and the times report. Prints the median and the slowest of several runs.
+//! step visits each), then times a backup (`uframe admin backup`), the first page, filtered
+//! pages, a deep cursor page, the full CSV export and the times report. Prints the median and the slowest of several runs.
 //!
 //! `cargo bench --bench history` (`-- 20000` seeds fewer sessions; under `cargo test` it seeds
 //! 2 000, as a smoke test).
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use sqlx::SqlitePool;
 use uframe::kinds::Timestamp;
 use uframe::reports::{self, Cursor, HistoryFilter};
-use uframe::store::Store;
+use uframe::store::{Integrity, Store};
 
 const ROBOTS: [&str; 4] = ["ur-1", "ur-2", "abb-1", "kuka-1"];
 const STATIONS: [&str; 3] = ["station-1", "station-2", "station-3"];
@@ -43,6 +43,17 @@ async fn run(sessions: usize) {
     seed(&pool, sessions).await.expect("seeding");
     println!(
         "seeded {sessions} sessions in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+
+    // `uframe admin backup` on this database: its size and time.
+    let backup = dir.path().join("backup.db");
+    let started = Instant::now();
+    let integrity = store.backup_into(&backup).await.expect("a backup");
+    assert_eq!(integrity, Integrity::Ok);
+    println!(
+        "backup of {sessions} sessions: {:.1} MB in {:.2} s, quick check included",
+        std::fs::metadata(&backup).expect("the backup").len() as f64 / 1e6,
         started.elapsed().as_secs_f64()
     );
 
