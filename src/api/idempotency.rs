@@ -5,9 +5,9 @@
 //! retry while the first request still runs is a 409. Server faults (5xx) are not kept, so
 //! they can be retried; nor is a request that ended without an answer (the client went away,
 //! the timeout cut it: [`Claim`] frees its key), nor one whose process died (its claim lapses
-//! after a lease of twice the request timeout, longer than any handler runs). The credential is checked before anything is claimed or replayed, so
-//! a token revoked (or a browser session ended) since the first answer gets a 401, never
-//! the stored answer.
+//! after a lease of twice the request timeout, longer than any handler runs). The credential
+//! is checked before anything is claimed or replayed, so a token revoked (or a browser session
+//! ended) since the first answer gets a 401, never the stored answer.
 
 use axum::body::{Body, to_bytes};
 use axum::extract::{FromRequestParts, Request, State};
@@ -59,7 +59,7 @@ impl Drop for Claim {
         if let Ok(runtime) = tokio::runtime::Handle::try_current() {
             runtime.spawn(async move {
                 if let Err(e) = store.release_idempotency_key(id).await {
-                    tracing::warn!(error = %e, "could not free an idempotency key; it lapses with its lease");
+                    tracing::warn!(error = %e, "an idempotency key stays claimed until its lease");
                 }
             });
         }
