@@ -11,8 +11,8 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteConnection, SqlitePool};
 use super::StoreError;
 
 /// SQLite's primary result codes for a damaged file and for a file that is not a database.
-const SQLITE_CORRUPT: &str = "11";
-const SQLITE_NOTADB: &str = "26";
+const SQLITE_CORRUPT: i64 = 11;
+const SQLITE_NOTADB: i64 = 26;
 
 /// What the check of the file found: nothing, or the problems SQLite names.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,7 +89,10 @@ pub(super) fn is_damage(error: &sqlx::Error) -> bool {
     error
         .as_database_error()
         .and_then(|e| e.code())
-        .is_some_and(|code| code == SQLITE_CORRUPT || code == SQLITE_NOTADB)
+        .and_then(|code| code.parse::<i64>().ok())
+        // An extended code (e.g. SQLITE_CORRUPT_INDEX, 779) carries its primary one in the
+        // low byte.
+        .is_some_and(|code| matches!(code & 0xff, SQLITE_CORRUPT | SQLITE_NOTADB))
 }
 
 /// `PRAGMA quick_check` (the b-tree structure of every page, not the indexes' content): a

@@ -212,3 +212,13 @@ fn a_read_only_directory_is_named() {
     );
     drop(read_only);
 }
+
+#[test]
+fn a_file_that_is_not_a_database_is_refused_as_damaged() {
+    let dir = tempfile::tempdir().unwrap();
+    let garbage = dir.path().join("uframe.db");
+    std::fs::write(&garbage, vec![0x5a; 2 * PAGE as usize]).unwrap();
+    let said = refused_start(&garbage);
+    says_once(&said, "the file is damaged (SQLite's integrity check found: ");
+    assert!(said.contains("not a database"), "{said}");
+}
