@@ -59,7 +59,8 @@ def login_form(port):
 
 
 def attempt(port, cookie, token, n, addresses):
-    source = f"127.0.{1 + n % addresses // 250}.{1 + n % 250}"
+    address = n % addresses
+    source = f"127.0.{1 + address // 250}.{1 + address % 250}"
     name = f"{n}-" + "x" * NAME_BYTES
     body = urllib.parse.urlencode({"login_token": token, "name": name, "secret": "guess"})
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60,

@@ -2,6 +2,7 @@
 //! rate limit and the `CurrentUser` extractor that every page and action goes through.
 
 mod api_token;
+mod argon2_threads;
 mod bootstrap;
 
 mod rate_limit;

@@ -1,10 +1,14 @@
 //! Hashing and random tokens. Passwords and PINs are hashed with argon2 (slow on purpose);
 //! session and API tokens are long random values, so a fast SHA-256 is enough to store them.
 
-use argon2::Argon2;
-use argon2::password_hash::{PasswordHash, PasswordHasher, PasswordVerifier, SaltString};
+use std::cell::RefCell;
+
+use argon2::password_hash::{Output, PasswordHash, PasswordHasher, SaltString};
+use argon2::{Algorithm, Argon2, Block, Params, Version};
 use rand_core::{OsRng, RngCore};
 use sha2::{Digest, Sha256};
+
+use super::argon2_threads::{NoArgon2Thread, on_argon2_thread};
 
 pub fn hash_secret(secret: &str) -> Result<String, argon2::password_hash::Error> {
     let salt = SaltString::generate(&mut OsRng);
@@ -13,15 +17,51 @@ pub fn hash_secret(secret: &str) -> Result<String, argon2::password_hash::Error>
         .to_string())
 }
 
-/// False for a wrong secret and for an unreadable stored hash alike.
+thread_local! {
+    /// The memory argon2 works in (19 MiB with the default parameters), kept per thread and
+    /// reused: allocated afresh for every check, the allocator kept about ten of them per
+    /// thread after a burst of sign-ins (20 checks took a server from 28 MB to 390 MB).
+    static WORK_MEMORY: RefCell<Vec<Block>> = const { RefCell::new(Vec::new()) };
+}
+
+/// False for a wrong secret and for an unreadable stored hash alike. What argon2's own
+/// `verify_password` does (the stored hash's algorithm, version, parameters and salt; a
+/// constant-time comparison), in this thread's reused memory.
 pub fn verify_secret(hash: &str, secret: &str) -> bool {
-    PasswordHash::new(hash)
-        .map(|parsed| {
-            Argon2::default()
-                .verify_password(secret.as_bytes(), &parsed)
-                .is_ok()
-        })
-        .unwrap_or(false)
+    matches_hash(hash, secret).unwrap_or(false)
+}
+
+fn matches_hash(hash: &str, secret: &str) -> Result<bool, argon2::password_hash::Error> {
+    let stored = PasswordHash::new(hash)?;
+    let (Some(salt), Some(expected)) = (stored.salt, stored.hash) else {
+        return Ok(false);
+    };
+    let version = stored.version.map(Version::try_from).transpose()?;
+    let params = Params::try_from(&stored)?;
+    let argon2 = Argon2::new(
+        Algorithm::try_from(stored.algorithm)?,
+        version.unwrap_or_default(),
+        params.clone(),
+    );
+    let mut salt_bytes = [0u8; 64];
+    let salt = salt.decode_b64(&mut salt_bytes)?;
+    let computed = Output::init_with(expected.len(), |out| {
+        WORK_MEMORY.with_borrow_mut(|memory| {
+            memory.resize(params.block_count(), Block::default());
+            let hashed = argon2.hash_password_into_with_memory(
+                secret.as_bytes(),
+                salt,
+                out,
+                &mut memory[..],
+            );
+            // What is left there derives from the secret.
+            memory.fill(Block::default());
+            hashed
+        })?;
+        Ok(())
+    })?;
+    // `Output`'s equality is constant-time.
+    Ok(computed == expected)
 }
 
 /// Why a secret could not be hashed.
@@ -30,12 +70,12 @@ pub enum HashError {
     #[error("{0}")]
     Argon2(argon2::password_hash::Error),
     #[error("{0}")]
-    Task(#[from] tokio::task::JoinError),
+    Threads(#[from] NoArgon2Thread),
 }
 
-/// [`hash_secret`] off the async runtime (argon2 takes tens of milliseconds of CPU).
+/// [`hash_secret`] on an argon2 thread (it takes tens of milliseconds of CPU and 19 MiB).
 pub async fn hash_secret_async(secret: String) -> Result<String, HashError> {
-    tokio::task::spawn_blocking(move || hash_secret(&secret))
+    on_argon2_thread(move || hash_secret(&secret))
         .await?
         .map_err(HashError::Argon2)
 }
@@ -66,6 +106,31 @@ mod tests {
         assert!(verify_secret(&hash, "1234"));
         assert!(!verify_secret(&hash, "1235"));
         assert!(!verify_secret("not a hash", "1234"));
+    }
+
+    #[test]
+    fn the_check_agrees_with_argon2_for_other_algorithms_and_parameters() {
+        for algorithm in [Algorithm::Argon2id, Algorithm::Argon2i, Algorithm::Argon2d] {
+            let params = Params::new(8 * 1024, 1, 2, Some(24)).unwrap();
+            let argon2 = Argon2::new(algorithm, Version::V0x10, params);
+            let salt = SaltString::generate(&mut OsRng);
+            let hash = argon2.hash_password(b"s3cret", &salt).unwrap().to_string();
+            assert!(verify_secret(&hash, "s3cret"), "{hash}");
+            assert!(!verify_secret(&hash, "s3cres"), "{hash}");
+        }
+    }
+
+    #[test]
+    fn every_check_on_a_thread_works_in_the_same_memory() {
+        let hash = hash_secret("1234").unwrap();
+        let blocks = Params::try_from(&PasswordHash::new(&hash).unwrap())
+            .unwrap()
+            .block_count();
+        for _ in 0..3 {
+            assert!(!verify_secret(&hash, "4321"));
+            let (len, capacity) = WORK_MEMORY.with_borrow(|m| (m.len(), m.capacity()));
+            assert_eq!((len, capacity), (blocks, blocks));
+        }
     }
 
     #[test]

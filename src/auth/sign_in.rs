@@ -4,6 +4,7 @@
 
 use std::sync::OnceLock;
 
+use super::argon2_threads::on_argon2_thread;
 use super::secrets::{hash_secret, is_valid_pin, random_token, verify_secret};
 use crate::store::User;
 
@@ -11,7 +12,7 @@ use crate::store::User;
 /// an unknown user, after the same work as for a known one.
 pub async fn check_sign_in(user: Option<&User>, secret: String) -> bool {
     let stored = StoredHashes::of(user);
-    tokio::task::spawn_blocking(move || stored.verify(&secret))
+    on_argon2_thread(move || stored.verify(&secret))
         .await
         .unwrap_or(false)
 }

@@ -219,6 +219,9 @@ fn a_file_that_is_not_a_database_is_refused_as_damaged() {
     let garbage = dir.path().join("uframe.db");
     std::fs::write(&garbage, vec![0x5a; 2 * PAGE as usize]).unwrap();
     let said = refused_start(&garbage);
-    says_once(&said, "the file is damaged (SQLite's integrity check found: ");
+    says_once(
+        &said,
+        "the file is damaged (SQLite's integrity check found: ",
+    );
     assert!(said.contains("not a database"), "{said}");
 }
