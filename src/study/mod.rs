@@ -142,7 +142,8 @@ async fn evaluate(
         Err(e) => return Err(e),
     };
     let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &taught_once, layout);
-    let predicted = forecast(robot, procedure, checks)?;
+    let predicted = forecast(robot, procedure, checks, Touch::AsConfigured)?;
+    let floor = forecast(robot, procedure, checks, Touch::Perfect)?;
 
     let kind = RunKind::ReteachPerCycle {
         method,
@@ -166,8 +167,18 @@ async fn evaluate(
         accuracy_mean_mm: Some(accuracy_mean_mm),
         accuracy_max_mm: Some(accuracy_max_mm),
         predicted_ratio: Some(predicted.ratio_to_reference),
+        floor_ratio: Some(floor.ratio_to_reference),
         unavailable: None,
     })
+}
+
+/// How the markers are touched in a forecast.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Touch {
+    /// With the simulator's contact and reading noise.
+    AsConfigured,
+    /// Without them: only the arm's own scatter while guided, the floor for that many touches.
+    Perfect,
 }
 
 /// What the first-order model ([`prediction`]) expects of the procedure, from the simulator's
@@ -178,9 +189,16 @@ fn forecast(
     robot: &SimRobot,
     procedure: &Procedure,
     checks: &[Marker],
+    touch: Touch,
 ) -> Result<prediction::Forecast, StudyError> {
     let config = robot.config();
     let burst = crate::robot::BurstSpec::default().samples.max(1) as f64;
+    let touch_variance = match touch {
+        Touch::AsConfigured => {
+            config.contact_sigma_mm.powi(2) + config.reading_noise_mm.powi(2) / burst
+        }
+        Touch::Perfect => 0.0,
+    };
     let sigma_at = |user: &nalgebra::Vector3<f64>, standoff: f64| {
         robot.truth_repeatability_sigma(&robot.truth_above_marker(user, standoff))
     };
@@ -189,10 +207,7 @@ fn forecast(
         .iter()
         .map(|m| prediction::NoisyMarker {
             user: m.user,
-            sigma_mm: (config.contact_sigma_mm.powi(2)
-                + sigma_at(&m.user, 0.0).powi(2)
-                + config.reading_noise_mm.powi(2) / burst)
-                .sqrt(),
+            sigma_mm: (touch_variance + sigma_at(&m.user, 0.0).powi(2)).sqrt(),
         })
         .collect();
     let poses: Vec<prediction::CheckPose> = checks

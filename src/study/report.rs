@@ -46,6 +46,9 @@ pub struct MethodReport {
     pub accuracy_max_mm: Option<f64>,
     /// The ratio the first-order model (`calib::prediction`) expects before any capture.
     pub predicted_ratio: Option<f64>,
+    /// The model's ratio with perfect touches (only the arm's own scatter while guided): the
+    /// physical floor for this many touches.
+    pub floor_ratio: Option<f64>,
     /// Why the method could not be used with this layout.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unavailable: Option<String>,
@@ -62,6 +65,7 @@ impl MethodReport {
             accuracy_mean_mm: None,
             accuracy_max_mm: None,
             predicted_ratio: None,
+            floor_ratio: None,
             unavailable: Some(why),
         }
     }
@@ -91,8 +95,8 @@ impl fmt::Display for StudyReport {
         }
         writeln!(
             f,
-            " {:>7} {:>6} {:>9} {:>8} {:>9}",
-            "RP_all", "ratio", "acc mean", "acc max", "predicted"
+            " {:>7} {:>6} {:>9} {:>8} {:>9} {:>6}",
+            "RP_all", "ratio", "acc mean", "acc max", "predicted", "floor"
         )?;
         for m in &self.methods {
             write!(f, "{:<24}", m.label())?;
@@ -107,12 +111,13 @@ impl fmt::Display for StudyReport {
                     for v in rp {
                         write!(f, " {v:>6.2}")?;
                     }
-                    let predicted = m
-                        .predicted_ratio
-                        .map_or("—".to_string(), |p| format!("{p:.2}"));
+                    let figure =
+                        |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
                     writeln!(
                         f,
-                        " {all:>7.2} {ratio:>6.2} {mean:>9.2} {max:>8.2} {predicted:>9}"
+                        " {all:>7.2} {ratio:>6.2} {mean:>9.2} {max:>8.2} {:>9} {:>6}",
+                        figure(m.predicted_ratio),
+                        figure(m.floor_ratio)
                     )?;
                 }
                 _ => writeln!(
@@ -130,7 +135,8 @@ impl fmt::Display for StudyReport {
         writeln!(
             f,
             "ratio = RP_all / reference RP_all (1.0 is the robot's physical limit); predicted: the \
-             ratio the first-order model expects before any capture; accuracy: frame \
+             ratio the first-order model expects before any capture, floor: the same with perfect \
+             touches; accuracy: frame \
              taught once, tip vs the real table over an 11 × 11 grid, against the simulator's truth."
         )
     }

@@ -115,3 +115,32 @@ async fn out_of_range_check_poses_are_offset_as_in_eq_15() {
         .unwrap_err();
     assert!(e.to_string().contains("out of range"), "{e}");
 }
+
+/// The first-order forecast (`calib::prediction`) of every procedure on both layouts lies
+/// within ±15 % of what the simulator measures, over enough cycles that the measurement's own
+/// scatter is small (at 30 cycles a single RP_all scatters by about ±10 %).
+#[tokio::test]
+async fn the_forecast_is_within_15_percent_of_the_measured_ratio() {
+    for layout in [Layout::Close, Layout::Wide] {
+        let report = run(layout, 1, 300).await;
+        for m in report.methods.iter().filter(|m| m.unavailable.is_none()) {
+            let measured = m.ratio_to_reference.unwrap();
+            let predicted = m.predicted_ratio.unwrap();
+            let off = predicted / measured - 1.0;
+            println!(
+                "{} {:?} {} points: predicted {predicted:.2}, measured {measured:.2} ({:+.1} %)",
+                layout.name(),
+                m.method,
+                m.points,
+                off * 100.0
+            );
+            assert!(
+                off.abs() <= 0.15,
+                "{} {:?} {}: predicted {predicted:.2}, measured {measured:.2}",
+                layout.name(),
+                m.method,
+                m.points
+            );
+        }
+    }
+}
