@@ -15,6 +15,7 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 use crate::failure::{Failure, FailureKind};
+pub use sim::SimBump;
 
 /// What a backend can do; the UI and the API offer only what is possible.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -245,6 +246,8 @@ pub trait SimControls: Send + Sync {
     /// restart: a real table keeps its markers, the simulated one only in memory. A marker's
     /// height comes from its position and the seed, so it is the same marker as before.
     fn place_marker(&self, marker_user_mm: Vector3<f64>);
+    /// Shifts and turns the simulated table (see [`SimBump`]); the markers move with it.
+    fn bump(&self, bump: &SimBump);
 }
 
 /// The simulator's hidden truth.

@@ -109,6 +109,15 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         login_limiter: Arc::new(LoginLimiter::default()),
         metrics: Arc::new(Metrics::new()?),
     };
+    // The simulated tables live in memory: put them back where their stored bumps left them.
+    state
+        .sessions()
+        .restore_sim_bumps()
+        .await
+        .map_err(|source| ServeError::Database {
+            path: state.settings.database.clone(),
+            source,
+        })?;
     let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();
     let metrics_addr = match state.settings.metrics_bind {
         Some(bind) => {

@@ -106,6 +106,12 @@ pub enum SessionError {
         limit_mm: f64,
         predicted_by: String,
     },
+    #[error("frame {0} does not exist")]
+    FrameNotFound(i64),
+    #[error("the station's check settings were not changed: {0}")]
+    BadCheckSettings(String),
+    #[error("the simulator was not bumped: {0}")]
+    BadBump(String),
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -129,6 +135,9 @@ impl Failure for SessionError {
             // route that is not there, 404, which the API has always answered. A 409 would tell
             // a client to retry once the state changes, and it never will.
             E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
+            E::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
+            E::BadCheckSettings(_) => (FailureKind::Unprocessable, "bad_check_settings"),
+            E::BadBump(_) => (FailureKind::Unprocessable, "bad_bump"),
             E::UnknownRobot(_) => (FailureKind::Unprocessable, "unknown_robot"),
             E::UnknownStation(_) => (FailureKind::Unprocessable, "unknown_station"),
             E::UnknownLayout(_) => (FailureKind::Unprocessable, "unknown_layout"),

@@ -6,8 +6,10 @@
 
 mod analysis;
 mod capture_check;
+mod check;
 mod error;
 mod judgement;
+mod sim_bump;
 mod timing;
 mod verdict;
 
@@ -27,6 +29,7 @@ use crate::kinds::{ChangeKind, Role, Timestamp};
 pub use crate::store::Edit;
 pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
 pub use capture_check::{FarCapture, SAME_PLACE_MM};
+pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};
 pub use error::SessionError;
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};

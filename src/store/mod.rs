@@ -7,6 +7,7 @@
 mod api_tokens;
 mod calib_sessions;
 mod captures;
+mod frame_checks;
 mod frame_lists;
 mod frames;
 mod history;
@@ -15,6 +16,7 @@ mod layouts;
 mod logins;
 mod method_column;
 mod revisions;
+mod sim_bumps;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -32,6 +34,7 @@ use crate::failure::{Failure, FailureKind};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
+pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSettings};
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use history::{
@@ -41,6 +44,7 @@ pub use history::{
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
 pub use revisions::{Edit, SessionChange};
+pub use sim_bumps::SimBumpRow;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{

@@ -7,6 +7,7 @@
 //! the *physical* one (where the tip truly is, which the probe and the markers see). Backlash,
 //! kinematic errors and hand-guiding errors are the differences between them.
 
+mod bump;
 mod config;
 mod noise;
 mod world;
@@ -19,6 +20,7 @@ use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use tokio::sync::watch;
 use tokio::time::Instant;
 
+pub use bump::{MAX_BUMP_DEG, MAX_BUMP_MM, SimBump};
 pub use config::SimConfig;
 
 use super::{
@@ -490,6 +492,10 @@ impl SimControls for SimRobot {
         if marker_user_mm.iter().all(|v| v.is_finite()) {
             self.lock().world.marker_top(&marker_user_mm.xy());
         }
+    }
+
+    fn bump(&self, bump: &SimBump) {
+        self.lock().world.bump(bump);
     }
 
     fn truth(&self) -> SimTruth {

@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 
+use super::bump::SimBump;
 use super::config::SimConfig;
 use super::noise;
 
@@ -79,6 +80,13 @@ impl World {
     /// The true user frame: p_robot = rotation · p_user + translation.
     pub fn frame(&self) -> (Matrix3<f64>, Vector3<f64>) {
         (self.rotation, self.translation)
+    }
+
+    /// Moves the table, and with it the user frame and the markers glued on it (they keep their
+    /// user coordinates): p_robot = R · (B_rot · u + B_shift) + t.
+    pub fn bump(&mut self, bump: &SimBump) {
+        self.translation += self.rotation * bump.shift_mm();
+        self.rotation *= bump.rotation().into_inner();
     }
 
     pub fn user_to_robot(&self, user: &Vector3<f64>) -> Vector3<f64> {
@@ -213,6 +221,27 @@ mod tests {
         // Beside the marker, the bare table is one block height further down.
         let beside = w.user_to_robot(&Vector3::new(xy.x + 40.0, xy.y, 1.5));
         assert!((w.distance_down(&beside) - 21.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_bump_moves_the_frame_along_its_own_axes() {
+        let mut w = world(SimConfig::default());
+        let u = Vector3::new(100.0, 50.0, 0.0);
+        let before = w.user_to_robot(&u);
+        w.bump(&SimBump {
+            dx_mm: 2.0,
+            ..SimBump::default()
+        });
+        // A pure shift keeps the axes: the marker is 2 mm further along user X.
+        let (rotation, _) = w.frame();
+        let along = rotation.transpose() * (w.user_to_robot(&u) - before);
+        assert!((along - Vector3::new(2.0, 0.0, 0.0)).norm() < 1e-9);
+        w.bump(&SimBump {
+            rz_deg: 90.0,
+            ..SimBump::default()
+        });
+        let (turned, _) = w.frame();
+        assert!((turned.column(0) - rotation.column(1)).norm() < 1e-9);
     }
 
     #[test]

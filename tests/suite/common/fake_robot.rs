@@ -140,4 +140,6 @@ impl SimControls for FakeRobot {
     }
     /// The fake robot has no table: nothing to put back.
     fn place_marker(&self, _marker_user_mm: Vector3<f64>) {}
+    /// The fake robot's frame is fixed; bumps are the simulator's.
+    fn bump(&self, _bump: &uframe::robot::SimBump) {}
 }
