@@ -1,12 +1,11 @@
--- no-transaction
 -- Issue 16: a frame checked in one touch, the station's check settings, and the simulator's
 -- bumps. All three are append-only: a check, a setting and a bump are facts of their moment.
 --
--- Outside sqlx's transaction because `webhook_events` is rebuilt for the new event kind
--- `frame.check_failed` (SQLite cannot alter a CHECK): foreign keys are switched off for the
--- rebuild, as SQLite's ALTER TABLE procedure says, and the whole change is one transaction.
-PRAGMA foreign_keys = OFF;
-BEGIN;
+-- `webhook_events` is rebuilt for the new event kind `frame.check_failed` (SQLite cannot
+-- alter a CHECK). sqlx runs this file in one transaction with foreign keys on, where they
+-- cannot be switched off; deferred instead, the deliveries pointing at the events are orphaned
+-- by the DROP and matched again by the INSERT before the commit checks them.
+PRAGMA defer_foreign_keys = ON;
 
 -- One touched marker compared with M · u of a frame version. The deviation is the measured
 -- robot position minus M · u, in user axes (mm); passed = deviation_mm <= tolerance_mm.
@@ -55,7 +54,9 @@ CREATE TABLE sim_bumps (
 CREATE INDEX sim_bumps_robot ON sim_bumps(robot, id);
 
 -- The webhook outbox's events, with `frame.check_failed` (once per frame version).
-CREATE TABLE webhook_events_0015 (
+CREATE TABLE webhook_events_before_0015 AS SELECT * FROM webhook_events;
+DROP TABLE webhook_events;
+CREATE TABLE webhook_events (
     id               INTEGER PRIMARY KEY,
     kind             TEXT    NOT NULL
                      CHECK (kind IN ('frame.accepted', 'frame.due', 'frame.check_failed')),
@@ -64,10 +65,7 @@ CREATE TABLE webhook_events_0015 (
     created_at       TEXT    NOT NULL,
     UNIQUE (kind, frame_version_id)
 );
-INSERT INTO webhook_events_0015 (id, kind, frame_version_id, payload_json, created_at)
-    SELECT id, kind, frame_version_id, payload_json, created_at FROM webhook_events;
-DROP TABLE webhook_events;
-ALTER TABLE webhook_events_0015 RENAME TO webhook_events;
-
-COMMIT;
-PRAGMA foreign_keys = ON;
+INSERT INTO webhook_events (id, kind, frame_version_id, payload_json, created_at)
+    SELECT id, kind, frame_version_id, payload_json, created_at
+    FROM webhook_events_before_0015;
+DROP TABLE webhook_events_before_0015;

@@ -1,6 +1,7 @@
 //! Signed webhooks through an outbox. A background task turns every new frame version into a
 //! `frame.accepted` event and every active frame older than `thresholds.max_frame_age_days`
-//! into a `frame.due` event (each once), queues one delivery per configured URL, and POSTs
+//! into a `frame.due` event, and the first failed check of a version into a
+//! `frame.check_failed` event (each once), queues one delivery per configured URL, and POSTs
 //! due deliveries, retrying failures with exponential backoff. Everything lives in the
 //! database, so nothing is lost across a restart: pending deliveries simply go on. It reads
 //! `frame_versions` itself, so frames accepted in the wizard and through the API alike are
@@ -20,7 +21,7 @@ use tokio::task::JoinHandle;
 use std::sync::Arc;
 
 use crate::config::Settings;
-use crate::contract::{FrameView, frame_document};
+use crate::contract::{CheckView, FrameView, frame_document};
 use crate::kinds::Timestamp;
 use crate::metrics::Metrics;
 use crate::store::{AttemptOutcome, DueDelivery, EventKind, Store, StoreError};
@@ -42,6 +43,9 @@ struct Event<'a> {
     /// For `frame.due`: the age limit that it passed, days.
     #[serde(skip_serializing_if = "Option::is_none")]
     max_age_days: Option<u32>,
+    /// For `frame.check_failed`: the check that failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    check: Option<CheckView>,
 }
 
 /// `sha256=<hex>` of the body under the secret (`None` only for a key HMAC refuses, which
@@ -109,7 +113,7 @@ async fn tick(state: &Outbox, client: &reqwest::Client) -> Result<(), DispatchEr
         .map(|w| w.url.clone())
         .collect();
     for id in state.store.versions_without_accepted_event(BATCH).await? {
-        enqueue(state, EventKind::FrameAccepted, id, None, &urls).await?;
+        enqueue(state, EventKind::FrameAccepted, id, Extra::None, &urls).await?;
     }
     let max_age_days = state.settings.thresholds.max_frame_age_days;
     let due_before = Timestamp::now() - chrono::Duration::days(i64::from(max_age_days));
@@ -118,7 +122,25 @@ async fn tick(state: &Outbox, client: &reqwest::Client) -> Result<(), DispatchEr
         .due_versions_without_event(due_before, BATCH)
         .await?
     {
-        enqueue(state, EventKind::FrameDue, id, Some(max_age_days), &urls).await?;
+        enqueue(
+            state,
+            EventKind::FrameDue,
+            id,
+            Extra::MaxAge(max_age_days),
+            &urls,
+        )
+        .await?;
+    }
+    for check in state.store.failed_checks_without_event(BATCH).await? {
+        let extra = Extra::Check(Box::new(CheckView::from(&check)));
+        enqueue(
+            state,
+            EventKind::FrameCheckFailed,
+            check.frame_version_id,
+            extra,
+            &urls,
+        )
+        .await?;
     }
     for delivery in state.store.due_deliveries(BATCH).await? {
         deliver(state, client, &delivery).await?;
@@ -126,21 +148,34 @@ async fn tick(state: &Outbox, client: &reqwest::Client) -> Result<(), DispatchEr
     Ok(())
 }
 
+/// What an event carries beside the frame.
+enum Extra {
+    None,
+    MaxAge(u32),
+    Check(Box<CheckView>),
+}
+
 async fn enqueue(
     state: &Outbox,
     kind: EventKind,
     frame_id: i64,
-    max_age_days: Option<u32>,
+    extra: Extra,
     urls: &[String],
 ) -> Result<(), DispatchError> {
     let frame = frame_document(&state.store, frame_id)
         .await?
         .ok_or(DispatchError::NoFrame(frame_id))?;
+    let (max_age_days, check) = match extra {
+        Extra::None => (None, None),
+        Extra::MaxAge(days) => (Some(days), None),
+        Extra::Check(check) => (None, Some(*check)),
+    };
     let event = Event {
         kind,
         occurred_at: Timestamp::now(),
         frame: &frame,
         max_age_days,
+        check,
     };
     let payload = serde_json::to_string(&event)?;
     state

@@ -10,6 +10,7 @@
 
 mod auth;
 mod catalog;
+mod checks;
 mod compute;
 mod deliveries;
 mod error;
@@ -21,6 +22,7 @@ mod metrics;
 mod query;
 mod session_view;
 mod sessions;
+mod sim_bumps;
 mod stats;
 mod verifications;
 
@@ -102,6 +104,9 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(frames::get))
         .routes(routes!(frames::versions))
         .routes(routes!(frames::transform))
+        .routes(routes!(checks::create, checks::list))
+        .routes(routes!(checks::sim_guide))
+        .routes(routes!(sim_bumps::create, sim_bumps::list))
         .routes(routes!(verifications::start_frame))
         .routes(routes!(verifications::start_reference))
         .routes(routes!(verifications::get))

@@ -3,12 +3,14 @@
 //! the command line works against the server. The frame document is what the API answers
 //! for a frame version and what the webhooks send.
 
+mod check;
 mod convert;
 mod error;
 mod frame;
 mod repeatability;
 mod solve;
 
+pub use check::CheckView;
 pub use convert::{ConvertRequest, FrameFormats, convert};
 pub use error::{ErrorBody, ErrorDetail};
 pub use frame::{CONVENTION, FrameView, frame_document};

@@ -16,6 +16,10 @@ pub enum EventKind {
     #[serde(rename = "frame.due")]
     #[sqlx(rename = "frame.due")]
     FrameDue,
+    /// A check of the version failed (announced once per version, with its first failure).
+    #[serde(rename = "frame.check_failed")]
+    #[sqlx(rename = "frame.check_failed")]
+    FrameCheckFailed,
 }
 
 impl EventKind {
@@ -23,6 +27,7 @@ impl EventKind {
         match self {
             EventKind::FrameAccepted => "frame.accepted",
             EventKind::FrameDue => "frame.due",
+            EventKind::FrameCheckFailed => "frame.check_failed",
         }
     }
 }

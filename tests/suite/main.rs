@@ -20,6 +20,7 @@ mod charts;
 mod cli_compute;
 mod cli_simulate;
 mod consistent_screens;
+mod frame_check;
 mod iso9283;
 mod middleware_stack;
 mod no_silent_mistakes;
