@@ -2,7 +2,8 @@
 //! the previous version. A change beyond the configured thresholds means the cobot (or the
 //! table) was moved or bumped; a frame is due for calibration when its active version is
 //! older than the configured age, or when that version came from such a jump (the new
-//! position should be verified before it is trusted).
+//! position should be verified before it is trusted), or when the newest check of that version
+//! failed. A failed check is a "moved or bumped" event between versions.
 
 use serde::Serialize;
 
@@ -10,7 +11,7 @@ use super::ReviewResult;
 use crate::calib::{Evidence, FrameDelta, Method};
 use crate::config::Thresholds;
 use crate::kinds::Timestamp;
-use crate::store::{FrameVersion, Store, StoreResult};
+use crate::store::{FrameCheck, FrameVersion, Store, StoreResult};
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct DriftVersion {
@@ -39,6 +40,13 @@ pub enum DueReason {
     Age { age_days: f64, max_days: u32 },
     /// The active version moved beyond a threshold from the one before it.
     Jump { version: i64, change: FrameDelta },
+    /// The newest check of the active version failed.
+    CheckFailed {
+        check_id: i64,
+        marker: String,
+        deviation_mm: f64,
+        tolerance_mm: f64,
+    },
 }
 
 impl DueReason {
@@ -52,6 +60,15 @@ impl DueReason {
                 "version {version} moved {:.2} mm and turned {:.3}° from the one before: \
                  the cobot was moved or bumped; verify the frame",
                 change.translation_mm, change.rotation_deg
+            ),
+            DueReason::CheckFailed {
+                marker,
+                deviation_mm,
+                tolerance_mm,
+                ..
+            } => format!(
+                "the newest check failed: {marker} was {deviation_mm:.2} mm from the frame \
+                 (tolerance {tolerance_mm:.2} mm); the cobot or the table was moved or bumped"
             ),
         }
     }
@@ -68,6 +85,46 @@ pub struct FrameDrift {
     pub active_age_days: f64,
     /// Empty when the frame is not due.
     pub due: Vec<DueReason>,
+    /// Failed checks of any version, oldest first: each a "moved or bumped" event.
+    pub failed_checks: Vec<FailedCheck>,
+}
+
+/// A failed frame check as `/drift` shows it.
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct FailedCheck {
+    pub check_id: i64,
+    /// The version checked.
+    pub version: i64,
+    pub marker: String,
+    /// Measured minus M · u in the user axes, mm.
+    pub deviation_user_mm: [f64; 3],
+    pub deviation_mm: f64,
+    pub tolerance_mm: f64,
+    #[schema(value_type = String)]
+    pub checked_at: Timestamp,
+}
+
+impl From<&FrameCheck> for FailedCheck {
+    fn from(c: &FrameCheck) -> Self {
+        Self {
+            check_id: c.id,
+            version: c.version,
+            marker: c.marker.clone(),
+            deviation_user_mm: c.deviation_user_mm,
+            deviation_mm: c.deviation_mm,
+            tolerance_mm: c.tolerance_mm,
+            checked_at: c.checked_at,
+        }
+    }
+}
+
+/// The checks `/drift` takes into account.
+#[derive(Default)]
+pub struct DriftChecks<'a> {
+    /// Every failed check.
+    pub failed: &'a [FrameCheck],
+    /// The newest check of each version.
+    pub newest: &'a [FrameCheck],
 }
 
 /// The drift of every frame in the store, as of `now`.
@@ -76,8 +133,15 @@ pub async fn drift(
     thresholds: &Thresholds,
     now: Timestamp,
 ) -> ReviewResult<Vec<FrameDrift>> {
+    let failed = store.failed_frame_checks().await?;
+    let newest = store.newest_check_per_version().await?;
+    let checks = DriftChecks {
+        failed: &failed,
+        newest: &newest,
+    };
     Ok(drift_report(
         &store.all_frame_versions().await?,
+        &checks,
         thresholds,
         now,
     )?)
@@ -86,6 +150,7 @@ pub async fn drift(
 /// `versions` sorted by robot, station, frame name and version (as the store returns them).
 pub fn drift_report(
     versions: &[FrameVersion],
+    checks: &DriftChecks<'_>,
     thresholds: &Thresholds,
     now: Timestamp,
 ) -> StoreResult<Vec<FrameDrift>> {
@@ -94,12 +159,13 @@ pub fn drift_report(
     };
     versions
         .chunk_by(same_frame)
-        .map(|group| frame_drift(group, thresholds, now))
+        .map(|group| frame_drift(group, checks, thresholds, now))
         .collect()
 }
 
 fn frame_drift(
     group: &[FrameVersion],
+    checks: &DriftChecks<'_>,
     thresholds: &Thresholds,
     now: Timestamp,
 ) -> StoreResult<FrameDrift> {
@@ -148,7 +214,26 @@ fn frame_drift(
             change,
         });
     }
+    let of_this_frame = |c: &&FrameCheck| group.iter().any(|v| v.id == c.frame_version_id);
+    if let Some(newest) = checks
+        .newest
+        .iter()
+        .find(|c| c.frame_version_id == active.id && !c.passed)
+    {
+        due.push(DueReason::CheckFailed {
+            check_id: newest.id,
+            marker: newest.marker.clone(),
+            deviation_mm: newest.deviation_mm,
+            tolerance_mm: newest.tolerance_mm,
+        });
+    }
     Ok(FrameDrift {
+        failed_checks: checks
+            .failed
+            .iter()
+            .filter(of_this_frame)
+            .map(FailedCheck::from)
+            .collect(),
         robot: active.robot.clone(),
         station: active.station.clone(),
         frame_name: active.frame_name.clone(),
@@ -202,6 +287,7 @@ mod tests {
                 version(4, 0.75, 0.05, at),
                 version(5, 0.75, 0.2, at),
             ],
+            &DriftChecks::default(),
             &t,
             now,
         )
@@ -219,6 +305,7 @@ mod tests {
         let t = Thresholds::default();
         let report = drift_report(
             &[version(1, 0.0, 0.0, "2025-01-01T00:00:00.000Z")],
+            &DriftChecks::default(),
             &t,
             "2025-04-02T00:00:00.000Z".parse::<Timestamp>().unwrap(),
         )

@@ -24,7 +24,9 @@ mod times;
 
 pub use capture_replay::CaptureFate;
 pub use detail::{SessionDetail, StepVisit, session_detail};
-pub use drift::{DriftVersion, DueReason, FrameDrift, drift, drift_report};
+pub use drift::{
+    DriftChecks, DriftVersion, DueReason, FailedCheck, FrameDrift, drift, drift_report,
+};
 pub use export::{CSV_HEADER, history_csv, history_json};
 pub use files::{FrameFile, FrameFileKind, frame_file};
 pub use history::{
@@ -34,7 +36,7 @@ pub use history::{
 pub use methods::{LayoutComparison, MethodRow, compare_methods, methods};
 pub use summary::Summary;
 pub use times::{
-    MethodKey, MethodTimes, OperatorTimes, TimesReport, WeekTimes, times, times_report,
+    CheckTimes, MethodKey, MethodTimes, OperatorTimes, TimesReport, WeekTimes, times, times_report,
 };
 
 use crate::failure::{Failure, FailureKind};

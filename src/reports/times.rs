@@ -1,6 +1,7 @@
 //! Calibration time: per method (mean ± sd, as the study's Figure 7), per step, per operator
 //! (who needs training) and per week (the trend). Only accepted sessions count: a discarded
-//! one produced no frame and an open one has not ended.
+//! one produced no frame and an open one has not ended. Frame checks are reported beside them:
+//! how many, how many failed, and how long one took from the check screen to its verdict.
 
 use std::collections::BTreeMap;
 
@@ -10,7 +11,7 @@ use serde::Serialize;
 use super::{HistoryEntry, ReviewResult, Summary, all_history};
 use crate::kinds::Timestamp;
 use crate::session::{SessionStatus, Step};
-use crate::store::{HistoryFilter, Store};
+use crate::store::{FrameCheck, HistoryFilter, Store};
 
 /// A method as operators experience it: the fit and how many points it takes.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
@@ -71,6 +72,29 @@ pub struct TimesReport {
     pub by_operator: Vec<OperatorTimes>,
     /// Oldest week first.
     pub by_week: Vec<WeekTimes>,
+    /// Frame checks in the same filter (robot, station, frame, operator, time range).
+    pub checks: CheckTimes,
+}
+
+/// Frame checks beside the calibrations.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct CheckTimes {
+    pub count: usize,
+    pub failed: usize,
+    /// From the check screen's opening to the verdict, seconds (checks from the pages only:
+    /// an API check has no screen).
+    pub duration_s: Option<Summary>,
+}
+
+impl CheckTimes {
+    pub fn of(checks: &[FrameCheck]) -> Self {
+        let durations: Vec<f64> = checks.iter().filter_map(FrameCheck::duration_s).collect();
+        Self {
+            count: checks.len(),
+            failed: checks.iter().filter(|c| !c.passed).count(),
+            duration_s: Summary::of(&durations),
+        }
+    }
 }
 
 /// The times report of the accepted sessions matching `filter` (its outcome is ignored).
@@ -79,10 +103,14 @@ pub async fn times(store: &Store, filter: &HistoryFilter) -> ReviewResult<TimesR
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
-    Ok(times_report(&all_history(store, &accepted).await?))
+    let checks = store.frame_checks_matching(filter, None).await?;
+    Ok(TimesReport {
+        checks: CheckTimes::of(&checks),
+        ..times_report(&all_history(store, &accepted).await?)
+    })
 }
 
-/// The report of these sessions, whatever their outcome; groups in a stable order.
+/// The report of these sessions, whatever their outcome; groups in a stable order (no checks).
 pub fn times_report(entries: &[HistoryEntry]) -> TimesReport {
     let mut by_method: BTreeMap<MethodKey, Vec<&HistoryEntry>> = BTreeMap::new();
     let mut by_operator: BTreeMap<(String, MethodKey), Vec<f64>> = BTreeMap::new();
@@ -144,6 +172,7 @@ pub fn times_report(entries: &[HistoryEntry]) -> TimesReport {
                 })
             })
             .collect(),
+        checks: CheckTimes::default(),
     }
 }
 

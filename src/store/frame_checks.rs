@@ -3,7 +3,7 @@
 
 use sqlx::FromRow;
 
-use super::{Store, StoreResult, from_json, to_json};
+use super::{HistoryFilter, Store, StoreResult, from_json, to_json};
 use crate::kinds::{CaptureSource, Timestamp};
 
 /// A stored frame check, with the frame version it checked and who checked.
@@ -178,21 +178,51 @@ impl Store {
         rows.into_iter().map(FrameCheck::try_from).collect()
     }
 
-    /// Every check in a time window (either bound open), newest first, at most `limit`.
-    pub async fn frame_checks_between(
+    /// The checks matching the history filter's robot, station, frame name, operator (who
+    /// checked) and time range, newest first; at most `limit` when given. Method and outcome
+    /// are a session's and do not apply to a check.
+    pub async fn frame_checks_matching(
         &self,
-        from: Option<Timestamp>,
-        to: Option<Timestamp>,
-        limit: i64,
+        filter: &HistoryFilter,
+        limit: Option<i64>,
     ) -> StoreResult<Vec<FrameCheck>> {
         let rows: Vec<CheckRow> = sqlx::query_as(&format!(
-            "{CHECK_SELECT} WHERE (?1 IS NULL OR c.checked_at >= ?1)
-                AND (?2 IS NULL OR c.checked_at < ?2)
-             ORDER BY c.checked_at DESC, c.id DESC LIMIT ?3"
+            "{CHECK_SELECT} WHERE (?1 IS NULL OR f.robot = ?1)
+                AND (?2 IS NULL OR f.station = ?2)
+                AND (?3 IS NULL OR f.frame_name = ?3)
+                AND (?4 IS NULL OR u.name = ?4)
+                AND (?5 IS NULL OR c.checked_at >= ?5)
+                AND (?6 IS NULL OR c.checked_at < ?6)
+             ORDER BY c.checked_at DESC, c.id DESC LIMIT ?7"
         ))
-        .bind(from)
-        .bind(to)
-        .bind(limit)
+        .bind(filter.robot.as_deref())
+        .bind(filter.station.as_deref())
+        .bind(filter.frame_name.as_deref())
+        .bind(filter.operator.as_deref())
+        .bind(filter.from.map(|b| b.start()))
+        .bind(filter.to.map(|b| b.end()))
+        .bind(limit.unwrap_or(-1))
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(FrameCheck::try_from).collect()
+    }
+
+    /// Every failed check, oldest first: the "moved or bumped" events of `/drift`.
+    pub async fn failed_frame_checks(&self) -> StoreResult<Vec<FrameCheck>> {
+        let rows: Vec<CheckRow> = sqlx::query_as(&format!(
+            "{CHECK_SELECT} WHERE c.passed = 0 ORDER BY c.checked_at, c.id"
+        ))
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(FrameCheck::try_from).collect()
+    }
+
+    /// The newest check of each frame version that has one.
+    pub async fn newest_check_per_version(&self) -> StoreResult<Vec<FrameCheck>> {
+        let rows: Vec<CheckRow> = sqlx::query_as(&format!(
+            "{CHECK_SELECT} WHERE c.id IN
+                (SELECT MAX(id) FROM frame_checks GROUP BY frame_version_id)"
+        ))
         .fetch_all(&self.pool)
         .await?;
         rows.into_iter().map(FrameCheck::try_from).collect()

@@ -88,7 +88,7 @@ pub struct TimeBoundError(String);
 
 impl TimeBound {
     /// The earliest stored time the range includes, when this bound is its start.
-    fn start(self) -> Timestamp {
+    pub(super) fn start(self) -> Timestamp {
         match self {
             TimeBound::Day(day) => day_start(day),
             TimeBound::At(at) => at,
@@ -97,7 +97,7 @@ impl TimeBound {
 
     /// The earliest stored time past the range, when this bound is its end: a day includes
     /// itself, an instant does not.
-    fn end(self) -> Timestamp {
+    pub(super) fn end(self) -> Timestamp {
         match self {
             TimeBound::Day(day) => day_start(day.succ_opt().unwrap_or(day)),
             TimeBound::At(at) => at,

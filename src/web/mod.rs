@@ -4,6 +4,7 @@
 
 mod admin_tokens;
 mod api_docs;
+mod check;
 mod drawing;
 mod health;
 mod home;
@@ -37,6 +38,7 @@ pub fn routes() -> Router<AppState> {
         .route("/logout", post(login::logout))
         .merge(wizard_routes())
         .merge(verification::pages())
+        .merge(check::pages())
         .route("/layouts", get(layouts::page).post(layouts::create))
         .route(
             "/admin/tokens",

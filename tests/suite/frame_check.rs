@@ -208,3 +208,188 @@ async fn checks_and_bumps_refuse_what_they_cannot_do() {
         .await;
     server.stop().await.unwrap();
 }
+
+/// The pages: "Check frame" from the home screen, the check screen's guide and check, the
+/// result with its deviation, a bump from the robot's page, the failed check offering the
+/// re-teach, and the check shown on the frame page, `/history`, `/drift` and `/times`.
+#[tokio::test]
+async fn the_check_pages_from_home_to_reteach() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let api = writer(&base).await;
+    let frame = accept_guided(&api, "iso5-close", "table-A").await;
+    let browser = signed_in(&base).await;
+
+    let home = browser.get("/").await;
+    assert!(home.html.contains("href=\"/checks/new\""), "{}", home.html);
+    let pick = browser.get("/checks/new").await;
+    assert!(
+        pick.html
+            .contains(&format!("data-testid=\"check-frame-{frame}\"")),
+        "{}",
+        pick.html
+    );
+    let screen = browser.get(&format!("/frames/{frame}/check")).await;
+    assert_eq!(screen.status, StatusCode::OK, "{}", screen.html);
+    assert!(screen.html.contains("0.24 mm"), "{}", screen.html);
+    let csrf = common::field(&screen.html, "csrf");
+    let opened = common::field(&screen.html, "opened_at");
+    let p5 = [
+        ("csrf", csrf.as_str()),
+        ("marker", "P5"),
+        ("opened_at", opened.as_str()),
+    ];
+    let guided = browser
+        .post(&format!("/frames/{frame}/check/guide"), &p5)
+        .await;
+    assert!(
+        guided.html.contains("data-testid=\"guided\""),
+        "{}",
+        guided.html
+    );
+    let passed = browser.post(&format!("/frames/{frame}/check"), &p5).await;
+    assert!(passed.url.contains("/checks/"), "{}", passed.url);
+    assert!(
+        passed.html.contains("data-passed=\"true\""),
+        "{}",
+        passed.html
+    );
+    assert!(!passed.html.contains("data-testid=\"reteach\""));
+
+    let robot = browser.get("/robots/sim-1").await;
+    let bumped = browser
+        .post(
+            "/robots/sim-1/sim/bump",
+            &[
+                ("csrf", common::field(&robot.html, "csrf").as_str()),
+                ("dx", "0"),
+                ("dy", "2,0"),
+                ("dz", ""),
+                ("rz", "0"),
+                ("rx", "0"),
+                ("ry", "0"),
+            ],
+        )
+        .await;
+    assert!(
+        bumped.html.contains("data-testid=\"bumps\""),
+        "{}",
+        bumped.html
+    );
+    assert!(bumped.html.contains("+2.00"), "{}", bumped.html);
+    let refused = browser
+        .post(
+            "/robots/sim-1/sim/bump",
+            &[("csrf", csrf.as_str()), ("dx", "two")],
+        )
+        .await;
+    assert_eq!(refused.status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        refused.html.contains("must be a number, not &#34;two&#34;"),
+        "{}",
+        refused.html
+    );
+
+    browser
+        .post(
+            &format!("/frames/{frame}/check/guide"),
+            &[("csrf", csrf.as_str()), ("marker", "P3"), ("opened_at", "")],
+        )
+        .await;
+    let failed = browser
+        .post(
+            &format!("/frames/{frame}/check"),
+            &[("csrf", csrf.as_str()), ("marker", "P3"), ("opened_at", "")],
+        )
+        .await;
+    assert!(
+        failed.html.contains("data-passed=\"false\""),
+        "{}",
+        failed.html
+    );
+    assert!(failed.html.contains("data-testid=\"calibration-due\""));
+    let dy = failed
+        .html
+        .split("data-testid=\"deviation-dy\">")
+        .nth(1)
+        .unwrap();
+    assert!(dy.starts_with("+1.") || dy.starts_with("+2."), "{dy}");
+
+    let frame_page = browser.get(&format!("/frames/{frame}")).await;
+    assert_eq!(
+        frame_page.html.matches("<tr data-testid=\"check-").count(),
+        2
+    );
+    assert!(frame_page.html.contains("fail: moved or bumped"));
+    let history = browser.get("/history").await;
+    assert!(
+        history.html.contains("data-testid=\"history-checks\""),
+        "{}",
+        history.html
+    );
+    let drift = browser.get("/drift").await;
+    assert!(
+        drift.html.contains("data-testid=\"failed-checks\""),
+        "{}",
+        drift.html
+    );
+    assert!(
+        drift.html.contains("the newest check failed"),
+        "{}",
+        drift.html
+    );
+    let times = browser.get("/times").await;
+    assert!(
+        times.html.contains("data-testid=\"check-count\">2<"),
+        "{}",
+        times.html
+    );
+    assert!(
+        times.html.contains("data-testid=\"check-failed\">1<"),
+        "{}",
+        times.html
+    );
+
+    // Re-teach at once: the same robot, station, frame name and layout.
+    let reteach = browser
+        .post(
+            "/wizard",
+            &[
+                ("csrf", csrf.as_str()),
+                ("robot", "sim-1"),
+                ("station", "station-1"),
+                ("frame_name", "table-A"),
+                ("layout", "iso5-close"),
+                ("opened_at", ""),
+            ],
+        )
+        .await;
+    assert!(reteach.url.ends_with("/placement"), "{}", reteach.url);
+    assert!(failed.html.contains("name=\"layout\" value=\"iso5-close\""));
+
+    // A station's own check marker, with its tolerance.
+    let settings = browser.get("/stations/station-1/checks").await;
+    assert_eq!(settings.status, StatusCode::OK, "{}", settings.html);
+    let saved = browser
+        .post(
+            "/stations/station-1/checks",
+            &[
+                ("csrf", csrf.as_str()),
+                ("marker", "C1"),
+                ("x", "100"),
+                ("y", "40"),
+                ("z", "0"),
+                ("tolerance", "0.5"),
+            ],
+        )
+        .await;
+    assert!(saved.html.contains("value=\"C1\""), "{}", saved.html);
+    let screen = browser.get(&format!("/frames/{frame}/check")).await;
+    assert!(
+        screen.html.contains("data-testid=\"check-C1\""),
+        "{}",
+        screen.html
+    );
+    assert!(screen.html.contains("0.50 mm"), "{}", screen.html);
+    server.stop().await.unwrap();
+}

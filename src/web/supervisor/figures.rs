@@ -41,6 +41,8 @@ struct TimesPage {
     operators: Vec<(String, String, String)>,
     trend: Option<String>,
     weeks: Vec<(String, String)>,
+    /// Frame checks beside the calibrations: count, failed, time per check.
+    checks: (usize, usize, String),
 }
 
 pub async fn times(
@@ -121,6 +123,11 @@ pub async fn times(
             .iter()
             .map(|w| (w.week_start.to_string(), spread(&w.total_s)))
             .collect(),
+        checks: (
+            report.checks.count,
+            report.checks.failed,
+            report.checks.duration_s.as_ref().map_or("—".into(), spread),
+        ),
     };
     Ok(Html(page.render()?))
 }
@@ -201,6 +208,8 @@ struct FrameBlock {
     age: String,
     due: Vec<String>,
     versions: Vec<VersionLine>,
+    /// Failed checks: (check id, what it found), each a "moved or bumped" event.
+    failed_checks: Vec<(i64, String)>,
     charts: Vec<String>,
 }
 
@@ -272,6 +281,25 @@ pub async fn drift(
             active: f.versions.last().map(|v| (v.frame_version_id, v.version)),
             age: format!("{:.0} days", f.active_age_days.floor()),
             due: f.due.iter().map(|d| d.text()).collect(),
+            failed_checks: f
+                .failed_checks
+                .iter()
+                .map(|c| {
+                    let [dx, dy, dz] = c.deviation_user_mm;
+                    (
+                        c.check_id,
+                        format!(
+                            "{}: v{} checked at {}, {} mm off (dx {dx:+.2}, dy {dy:+.2}, \
+                             dz {dz:+.2} mm; tolerance {} mm)",
+                            c.checked_at.date_time(),
+                            c.version,
+                            c.marker,
+                            mm(c.deviation_mm),
+                            mm(c.tolerance_mm)
+                        ),
+                    )
+                })
+                .collect(),
             versions: f
                 .versions
                 .iter()

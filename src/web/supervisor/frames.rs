@@ -6,13 +6,13 @@ use axum::extract::{Path, State};
 use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
 
-use super::super::pages::Chrome;
+use super::super::pages::{Chrome, mm};
 use super::verdict::VerdictView;
 use crate::calib::{Evidence, Formats, Vendor};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, FrameFileKind, ReviewError};
-use crate::store::FrameVersion;
+use crate::store::{FrameCheck, FrameVersion};
 
 struct VendorBlock {
     name: String,
@@ -44,6 +44,44 @@ struct FramePage {
     verified: Option<(i64, String, String, String)>,
     /// Why a supervisor accepted this version despite a red verdict.
     red_override_reason: Option<String>,
+    /// The checks of every version of this frame, newest first.
+    checks: Vec<CheckLine>,
+}
+
+/// One check in the frame page's and the history's table.
+pub(super) struct CheckLine {
+    pub id: i64,
+    pub at: String,
+    pub by: String,
+    /// "frame · robot · station".
+    pub frame: String,
+    pub frame_id: i64,
+    pub version: i64,
+    pub marker: String,
+    /// dx, dy, dz in the user axes, mm.
+    pub axes: String,
+    pub deviation: String,
+    pub tolerance: String,
+    pub passed: bool,
+}
+
+impl From<&FrameCheck> for CheckLine {
+    fn from(c: &FrameCheck) -> Self {
+        let [dx, dy, dz] = c.deviation_user_mm;
+        Self {
+            id: c.id,
+            at: c.checked_at.date_time().to_string(),
+            by: c.checked_by_name.clone(),
+            frame: format!("{} · {} · {}", c.frame_name, c.robot, c.station),
+            frame_id: c.frame_version_id,
+            version: c.version,
+            marker: c.marker.clone(),
+            axes: format!("{dx:+.2}, {dy:+.2}, {dz:+.2}"),
+            deviation: mm(c.deviation_mm),
+            tolerance: mm(c.tolerance_mm),
+            passed: c.passed,
+        }
+    }
 }
 
 async fn frame_version(state: &AppState, id: i64) -> WebResult<FrameVersion> {
@@ -66,8 +104,13 @@ pub async fn page(
         .store
         .frame_versions_of(&f.robot, &f.station, &f.frame_name)
         .await?;
+    let checks = state
+        .store
+        .frame_checks_of(&f.robot, &f.station, &f.frame_name)
+        .await?;
     let page = FramePage {
         chrome: Chrome::from(&user),
+        checks: checks.iter().map(CheckLine::from).collect(),
         id,
         robot: f.robot.clone(),
         station: f.station.clone(),

@@ -7,6 +7,7 @@ use axum::response::{Html, IntoResponse, Response};
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
+use super::frames::CheckLine;
 use super::verdict::VerdictView;
 use super::{encode, mm_or_dash, query};
 use crate::calib::Evidence;
@@ -123,7 +124,12 @@ struct HistoryPage {
     query: String,
     next: Option<String>,
     paged: bool,
+    /// The newest frame checks matching the filter (first page only).
+    checks: Vec<CheckLine>,
 }
+
+/// How many checks the history's first page lists.
+const CHECKS_SHOWN: i64 = 50;
 
 pub async fn page(
     State(state): State<AppState>,
@@ -143,6 +149,16 @@ pub async fn page(
         .transpose()?;
     let limit = paging.limit.unwrap_or(DEFAULT_PAGE_SIZE);
     let page = reports::history_page(&state.store, &filter, cursor.as_ref(), limit).await?;
+    let checks = match cursor {
+        Some(_) => Vec::new(),
+        None => state
+            .store
+            .frame_checks_matching(&filter, Some(CHECKS_SHOWN))
+            .await?
+            .iter()
+            .map(CheckLine::from)
+            .collect(),
+    };
     let query = encode(&filter)?;
     let next = page
         .next
@@ -160,6 +176,7 @@ pub async fn page(
             query,
             next,
             paged: cursor.is_some(),
+            checks,
         }
         .render()?,
     ))

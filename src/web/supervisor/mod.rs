@@ -1,15 +1,18 @@
 //! The supervisor pages: history (with CSV and JSON exports), session detail, times, methods
-//! compared, drift and the frame page with its vendor downloads. Each handler takes a
+//! compared, drift, the frame page with its vendor downloads and checks, a robot's page (the
+//! simulator's bumps) and a station's check settings. Each handler takes a
 //! supervisor (`SignedIn<Supervisor>`), parses the query, calls `review` and renders; the
 //! figures all come from `review`.
 
 mod figures;
 mod frames;
 mod history;
+mod robot;
+mod stations;
 mod verdict;
 
 use axum::Router;
-use axum::routing::get;
+use axum::routing::{get, post};
 use serde::de::DeserializeOwned;
 
 use crate::gateway::{AppState, WebError, WebResult};
@@ -25,6 +28,12 @@ pub fn routes() -> Router<AppState> {
         .route("/drift", get(figures::drift))
         .route("/frames/{id}", get(frames::page))
         .route("/frames/{id}/download/{file}", get(frames::download))
+        .route("/robots/{name}", get(robot::page))
+        .route("/robots/{name}/sim/bump", post(robot::bump))
+        .route(
+            "/stations/{station}/checks",
+            get(stations::page).post(stations::save),
+        )
 }
 
 /// Reads the query string; a bad value is a 400 that names it.
