@@ -206,7 +206,7 @@ pub(crate) async fn wait_until_still(client: &Client) {
 }
 
 /// Signs in as the admin from the login page the browser is on.
-async fn sign_in(client: &Client) {
+pub(crate) async fn sign_in(client: &Client) {
     find(client, "login-name")
         .await
         .send_keys("admin")

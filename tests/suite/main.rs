@@ -12,6 +12,7 @@ mod api_routes;
 mod api_verification;
 mod api_webhooks;
 mod architecture;
+mod browser_check;
 mod browser_truth;
 mod browser_wizard;
 mod calib_properties;
