@@ -300,6 +300,59 @@ mod tests {
         ));
     }
 
+    fn check(id: i64, frame_version_id: i64, passed: bool) -> FrameCheck {
+        FrameCheck {
+            id,
+            frame_version_id,
+            robot: "r".into(),
+            station: "s".into(),
+            frame_name: "f".into(),
+            version: frame_version_id,
+            marker: "P2".into(),
+            user_mm: [200.0, 0.0, 0.0],
+            robot_mm: [602.0, 0.0, 0.0],
+            source: crate::kinds::CaptureSource::Backend,
+            deviation_user_mm: [2.0, 0.0, 0.0],
+            deviation_mm: 2.0,
+            tolerance_mm: 0.24,
+            passed,
+            opened_at: None,
+            checked_by: 1,
+            checked_by_name: "anna".into(),
+            checked_at: "2025-01-01T12:00:00.000Z".parse().unwrap(),
+        }
+    }
+
+    #[test]
+    fn a_failed_newest_check_makes_the_active_version_due_until_a_new_version() {
+        let t = Thresholds::default();
+        let at = "2025-01-01T00:00:00.000Z";
+        let now = "2025-01-02T00:00:00.000Z".parse().unwrap();
+        let failed = [check(7, 1, false)];
+        let checks = DriftChecks {
+            failed: &failed,
+            newest: &failed,
+        };
+        let report = drift_report(&[version(1, 0.0, 0.0, at)], &checks, &t, now).unwrap();
+        assert!(matches!(
+            report[0].due[..],
+            [DueReason::CheckFailed { check_id: 7, .. }]
+        ));
+        assert_eq!(report[0].failed_checks.len(), 1);
+        // A passing check since, or a new version: no longer due; the event stays shown.
+        let passed = [check(8, 1, true)];
+        let since = DriftChecks {
+            failed: &failed,
+            newest: &passed,
+        };
+        let report = drift_report(&[version(1, 0.0, 0.0, at)], &since, &t, now).unwrap();
+        assert!(report[0].due.is_empty());
+        let versions = [version(1, 0.0, 0.0, at), version(2, 0.1, 0.0, at)];
+        let report = drift_report(&versions, &checks, &t, now).unwrap();
+        assert!(report[0].due.is_empty());
+        assert_eq!(report[0].failed_checks[0].version, 1);
+    }
+
     #[test]
     fn an_old_active_version_is_due() {
         let t = Thresholds::default();

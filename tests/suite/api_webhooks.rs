@@ -233,3 +233,52 @@ async fn metrics_listen_on_their_own_address_without_credentials() {
     assert_eq!(other.status(), StatusCode::NOT_FOUND);
     server.stop().await.unwrap();
 }
+
+/// A failed check is announced as `frame.check_failed`, with the check, once per version.
+#[tokio::test]
+async fn a_failed_check_is_announced_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let url = format!("http://{}/hook", listener.local_addr().unwrap());
+    let mut received = receiver(listener).await;
+    let (server, base) = start(settings(&common::db_path(&dir), &url)).await;
+    let browser = signed_in(&base).await;
+    let api = Api::new(&base, Some(&create_token(&browser, "ops", "write").await));
+    let frame_id = accept_a_frame(&api).await;
+    // P2 was captured at (600, 100, 20); 3 mm along robot z from there is 3 mm off.
+    for _ in 0..2 {
+        let failed = api
+            .post(
+                &format!("/api/v1/frames/{frame_id}/checks"),
+                json!({"marker": "P2", "robot_mm": [600.0, 100.0, 23.0]}),
+            )
+            .await;
+        assert_eq!(failed.status, StatusCode::CREATED, "{}", failed.json);
+        assert_eq!(failed.json["passed"], false, "{}", failed.json);
+    }
+    let mut check_events = Vec::new();
+    for _ in 0..3 {
+        let (_, body) = tokio::time::timeout(Duration::from_secs(10), received.recv())
+            .await
+            .expect("a delivery arrives")
+            .unwrap();
+        let event: Value = serde_json::from_str(&body).unwrap();
+        if event["type"] == "frame.check_failed" {
+            check_events.push(event);
+        }
+    }
+    assert_eq!(check_events.len(), 1, "{check_events:?}");
+    let check = &check_events[0]["check"];
+    assert_eq!(check["marker"], "P2");
+    assert_eq!(check["frame_id"], frame_id);
+    assert!(
+        (check["deviation_mm"].as_f64().unwrap() - 3.0).abs() < 1e-6,
+        "{check}"
+    );
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert!(
+        received.try_recv().is_err(),
+        "the second failure is not announced again"
+    );
+    server.stop().await.unwrap();
+}
