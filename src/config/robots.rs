@@ -48,6 +48,15 @@ pub struct RobotSettings {
     /// The robot's own positioning repeatability (mm) until a reference run measures it.
     #[serde(default = "default_reference_rp_mm")]
     pub reference_rp_mm: f64,
+    /// Where the robot stops above a predicted marker when it approaches by itself (a
+    /// re-teach, "Move near marker"), along the user +Z axis, mm: the operator makes the last
+    /// millimetres. 5 to 100 mm.
+    #[serde(default = "default_approach_height_mm")]
+    pub approach_height_mm: f64,
+    /// Speed of those approaches, mm/s: above 0 and at most 250 mm/s (ISO 10218-1's reduced
+    /// speed, the cobot limit for motion with a person beside the arm).
+    #[serde(default = "default_approach_speed_mm_s")]
+    pub approach_speed_mm_s: f64,
     /// ROS 1 master (`backend = "ros1"`), e.g. `http://127.0.0.1:11311`.
     pub master_uri: Option<String>,
     /// rosbridge websocket (`backend = "rosbridge"`), e.g. `ws://127.0.0.1:9090`.
@@ -73,6 +82,17 @@ fn default_reference_rp_mm() -> f64 {
     0.08
 }
 
+fn default_approach_height_mm() -> f64 {
+    20.0
+}
+
+fn default_approach_speed_mm_s() -> f64 {
+    100.0
+}
+
+/// The highest approach speed, mm/s (ISO 10218-1's reduced speed).
+pub const MAX_APPROACH_SPEED_MM_S: f64 = 250.0;
+
 impl RobotSettings {
     pub fn default_sim() -> Self {
         Self {
@@ -81,6 +101,8 @@ impl RobotSettings {
             backend: BackendKind::Sim,
             sim: SimConfig::default(),
             reference_rp_mm: default_reference_rp_mm(),
+            approach_height_mm: default_approach_height_mm(),
+            approach_speed_mm_s: default_approach_speed_mm_s(),
             master_uri: None,
             url: None,
             pose_topic: None,
@@ -165,6 +187,25 @@ impl RobotSettings {
                 format!(
                     "robot {}: must be a positive number of mm, not {}",
                     self.name, self.reference_rp_mm
+                ),
+            ));
+        }
+        if !(5.0..=100.0).contains(&self.approach_height_mm) {
+            return Err(invalid(
+                "robots.approach_height_mm",
+                format!(
+                    "robot {}: must be 5 to 100 mm, not {}",
+                    self.name, self.approach_height_mm
+                ),
+            ));
+        }
+        if !(self.approach_speed_mm_s > 0.0 && self.approach_speed_mm_s <= MAX_APPROACH_SPEED_MM_S)
+        {
+            return Err(invalid(
+                "robots.approach_speed_mm_s",
+                format!(
+                    "robot {}: must be above 0 and at most {MAX_APPROACH_SPEED_MM_S} mm/s, not {}",
+                    self.name, self.approach_speed_mm_s
                 ),
             ));
         }

@@ -112,6 +112,12 @@ pub enum SessionError {
     BadCheckSettings(String),
     #[error("the simulator was not bumped: {0}")]
     BadBump(String),
+    /// The robot's own approach to the next marker of a re-teach was refused or cut off.
+    #[error(
+        "the robot stopped on its way to {marker}: {source}. Guide the tip onto {marker} by \
+         hand, then capture"
+    )]
+    ApproachStopped { marker: String, source: RobotError },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -128,7 +134,7 @@ impl Failure for SessionError {
         use SessionError as E;
         match self {
             E::Store(store) => store.failure(),
-            E::Robot(robot) => robot.failure(),
+            E::Robot(robot) | E::ApproachStopped { source: robot, .. } => robot.failure(),
             E::Calib(calib) => calib.failure(),
             E::NotFound(_) => (FailureKind::NotFound, "session_not_found"),
             // The simulator's extra actions (its guide) do not exist for a real robot: as for a

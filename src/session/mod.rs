@@ -5,6 +5,7 @@
 //! tablet and a server restart. The web layer only parses input and renders what this returns.
 
 mod analysis;
+mod approach;
 mod capture_check;
 mod check;
 mod error;
@@ -34,11 +35,6 @@ pub use error::SessionError;
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 
-/// How far above a predicted marker "Move near marker" stops, along the user +Z axis, so the
-/// operator does the last millimetres by hand guiding.
-pub const APPROACH_HEIGHT_MM: f64 = 20.0;
-/// Speed of "Move near marker".
-const APPROACH_SPEED_MM_S: f64 = 100.0;
 /// A start time older than this is not believed (a stale Start form).
 const MAX_START_STEP: chrono::Duration = chrono::Duration::hours(2);
 
@@ -325,7 +321,7 @@ impl<'a> Context<'a> {
         Ok(())
     }
 
-    /// Sends the robot to a point [`APPROACH_HEIGHT_MM`] above the predicted marker position.
+    /// Sends the robot to its approach height above the predicted marker position.
     pub async fn move_near_marker(&self, id: i64, marker: &str) -> Result<(), SessionError> {
         let state = self.state(id).await?;
         if state.session.status != SessionStatus::Open || state.session.step != Step::Capture {
@@ -341,10 +337,11 @@ impl<'a> Context<'a> {
             .fit
             .as_ref()
             .ok_or(SessionError::NeedsPrediction)?;
-        let target = fit.to_robot(&(user + Vector3::new(0.0, 0.0, APPROACH_HEIGHT_MM)));
+        let height = robot.settings.approach_height_mm;
+        let target = fit.to_robot(&(user + Vector3::new(0.0, 0.0, height)));
         robot
             .backend
-            .move_linear(target, APPROACH_SPEED_MM_S)
+            .move_linear(target, robot.settings.approach_speed_mm_s)
             .await?;
         Ok(())
     }

@@ -393,3 +393,86 @@ async fn the_check_pages_from_home_to_reteach() {
     assert!(screen.html.contains("0.50 mm"), "{}", screen.html);
     server.stop().await.unwrap();
 }
+
+/// A re-teach where the robot can move: after placement and after each capture the robot
+/// approaches the next marker by itself, to its approach height above the prediction.
+#[tokio::test]
+async fn in_a_reteach_the_robot_approaches_each_next_marker() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = common::settings(&common::db_path(&dir));
+    settings.robots[0].sim.time_scale = 0.0;
+    let (server, base, fleet) = common::start_with(settings).await;
+    let api = writer(&base).await;
+    accept_guided(&api, "iso5-close", "table-A").await;
+    let robot = fleet.get("sim-1").unwrap().backend.clone();
+    let height = 20.0;
+
+    let browser = signed_in(&base).await;
+    let id = browser.start_session("iso5-close", "table-A").await;
+    let predicted = |session: &Value, marker: &str| {
+        let m = session["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["name"] == marker)
+            .unwrap()
+            .clone();
+        vec3(&m["predicted_robot_mm"])
+    };
+    let capture = browser.action(id, "placement").await;
+    assert!(capture.url.ends_with("/capture"), "{}", capture.url);
+    for (i, marker) in FIVE.iter().enumerate() {
+        let session = api.get(&format!("/api/v1/sessions/{id}")).await.json;
+        let above = predicted(&session, marker);
+        let tcp = robot.tcp().await.unwrap().position_mm;
+        let lift = tcp - above;
+        assert!(
+            (lift.z - height).abs() < 0.5 && lift.xy().norm() < 0.5,
+            "before {marker}: {lift:?} from its prediction"
+        );
+        let page = browser.guide_and_capture(id, marker, marker).await;
+        assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+        let count = format!("{} of 5", i + 1);
+        assert!(page.html.contains(&count), "{}", page.html);
+    }
+    server.stop().await.unwrap();
+}
+
+/// A lost connection stops the approach where it is; the capture screen says what to do.
+#[tokio::test]
+async fn a_lost_connection_stops_the_approach() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut robot_settings = uframe::config::RobotSettings::default_sim();
+    robot_settings.sim.time_scale = 0.0;
+    let sim =
+        std::sync::Arc::new(uframe::robot::sim::SimRobot::new(robot_settings.sim.clone()).unwrap());
+    let fleet = uframe::fleet::Fleet::new([uframe::fleet::FleetRobot {
+        settings: robot_settings,
+        backend: sim.clone(),
+    }]);
+    let server = uframe::server::start(common::settings(&common::db_path(&dir)), fleet)
+        .await
+        .unwrap();
+    let base = format!("http://{}", server.addr);
+    let api = writer(&base).await;
+    accept_guided(&api, "iso5-close", "table-A").await;
+    let browser = signed_in(&base).await;
+    let id = browser.start_session("iso5-close", "table-A").await;
+    sim.set_connected(false);
+    let capture = browser.action(id, "placement").await;
+    assert_eq!(
+        capture.status,
+        StatusCode::SERVICE_UNAVAILABLE,
+        "{}",
+        capture.html
+    );
+    assert!(
+        capture.html.contains("The robot stopped on its way to P1"),
+        "{}",
+        capture.html
+    );
+    assert!(capture.html.contains("Guide the tip onto P1 by hand"));
+    let session = api.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(session.json["step"], "capture", "placement was confirmed");
+    server.stop().await.unwrap();
+}

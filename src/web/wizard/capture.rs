@@ -12,7 +12,7 @@ use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
 use super::{ActionForm, MarkerForm, at_step, chrome, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{APPROACH_HEIGHT_MM, Edit, FarCapture, SessionError, SessionState, Step};
+use crate::session::{Edit, FarCapture, SessionError, SessionState, Step};
 
 /// One row of the marker list.
 struct MarkerRow {
@@ -201,7 +201,7 @@ async fn build(
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
         error: refusal.reason,
         confirm_far: refusal.far,
-        approach_mm: mm(APPROACH_HEIGHT_MM),
+        approach_mm: mm(robot.settings.approach_height_mm),
         revision: session.revision,
         manual_open: refusal.typed.iter().any(|t| !t.trim().is_empty()),
         typed: refusal.typed,
@@ -427,11 +427,24 @@ pub async fn capture(
     match outcome {
         // A failed distance check keeps the screen on the capture just taken, with the pair named.
         Ok(s) if s.analysis.wrong.is_some() => Ok(back_to(id, Some(&form.marker)).into_response()),
-        Ok(_) => Ok(back_to(id, None).into_response()),
+        Ok(_) => approach_next(&state, &user, id).await,
         Err(e) => {
             let marker = Some(form.marker.as_str());
             refused_session(&state, &user, id, (form.revision, marker), e, form.typed()).await
         }
+    }
+}
+
+/// After a capture (or placement) of a re-teach: the robot approaches the next marker by itself,
+/// then the capture screen; a stopped approach is shown on it, with what to do.
+pub(super) async fn approach_next(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+) -> WebResult<Response> {
+    match state.sessions().approach_next(id).await {
+        Ok(_) => Ok(back_to(id, None).into_response()),
+        Err(e) => refused_session(state, user, id, (None, None), e, Default::default()).await,
     }
 }
 

@@ -1,6 +1,6 @@
 use askama::Template;
 use axum::extract::{Path, Query, State};
-use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::response::{Html, IntoResponse, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, step_marks};
@@ -50,7 +50,7 @@ pub async fn confirm(
         .confirm_placement(form.edit(&user), id)
         .await
     {
-        Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/capture")).into_response()),
+        Ok(()) => super::capture::approach_next(&state, &user, id).await,
         Err(e) => refused_change(&state, id, form.revision, e).await,
     }
 }
