@@ -1,7 +1,8 @@
 //! Operator time on the simulator at time_scale 1, by taps in headless Chromium at 800 × 1280:
 //! a full five-point calibration, a frame check in one touch, a bump, the failed check and the
 //! re-teach it offers. Taps beyond guiding are counted and printed with each path's time (the
-//! guide is the simulator's stand-in for the operator's hand guiding).
+//! guide is the simulator's stand-in for the operator's hand guiding; in the re-teach the robot
+//! approaches each marker by itself and the guide is only the final touch).
 
 use std::time::{Duration, Instant};
 
@@ -175,8 +176,10 @@ async fn a_check_and_a_reteach_by_taps_at_tablet_size() {
     finish_and_accept(&client, &mut reteach).await;
     let reteach_s = started.elapsed().as_secs_f64();
     assert_eq!(text_of(&client, "frame-version").await, "2");
+    // The robot approached each marker by itself; the guides are the final touches.
     println!(
-        "re-teach (5 points, from the failed check): {} taps beyond {} guides, {reteach_s:.1} s",
+        "re-teach (5 points, from the failed check, the robot approaching each marker): {} taps \
+         beyond {} final touches, {reteach_s:.1} s",
         reteach.taps, reteach.guides
     );
     assert_no_csp_violation(&client, "the check and the re-teach").await;
