@@ -25,11 +25,10 @@ impl Context<'_> {
         let id = self.store.insert_sim_bump(robot, &bump, user_id).await?;
         sim.bump(&bump);
         tracing::info!(robot, bump = id, ?bump, "simulated table bumped");
-        let bumps = self.store.sim_bumps(robot).await?;
-        bumps
-            .into_iter()
-            .find(|b| b.id == id)
-            .ok_or_else(|| SessionError::UnknownRobot(robot.into()))
+        self.store
+            .sim_bump(id)
+            .await?
+            .ok_or_else(|| StoreError::Corrupt(format!("sim bump {id} vanished")).into())
     }
 
     /// The stored bumps of a simulated robot, oldest first; 404 `not_simulated` otherwise.

@@ -26,6 +26,23 @@ struct BumpDbRow {
     bumped_at: Timestamp,
 }
 
+const BUMP_SELECT: &str = "SELECT b.id, b.robot, b.bump_json, u.name AS bumped_by_name,
+        b.bumped_at
+    FROM sim_bumps b JOIN users u ON u.id = b.bumped_by";
+
+impl TryFrom<BumpDbRow> for SimBumpRow {
+    type Error = super::StoreError;
+    fn try_from(r: BumpDbRow) -> StoreResult<Self> {
+        Ok(SimBumpRow {
+            bump: from_json("sim_bumps.bump_json", &r.bump_json)?,
+            id: r.id,
+            robot: r.robot,
+            bumped_by_name: r.bumped_by_name,
+            bumped_at: r.bumped_at,
+        })
+    }
+}
+
 impl Store {
     pub async fn insert_sim_bump(&self, robot: &str, bump: &SimBump, by: i64) -> StoreResult<i64> {
         let id = sqlx::query(
@@ -43,24 +60,19 @@ impl Store {
 
     /// The bumps of `robot`, oldest first (the order they are replayed in).
     pub async fn sim_bumps(&self, robot: &str) -> StoreResult<Vec<SimBumpRow>> {
-        let rows: Vec<BumpDbRow> = sqlx::query_as(
-            "SELECT b.id, b.robot, b.bump_json, u.name AS bumped_by_name, b.bumped_at
-             FROM sim_bumps b JOIN users u ON u.id = b.bumped_by
-             WHERE b.robot = ? ORDER BY b.id",
-        )
-        .bind(robot)
-        .fetch_all(&self.pool)
-        .await?;
-        rows.into_iter()
-            .map(|r| {
-                Ok(SimBumpRow {
-                    bump: from_json("sim_bumps.bump_json", &r.bump_json)?,
-                    id: r.id,
-                    robot: r.robot,
-                    bumped_by_name: r.bumped_by_name,
-                    bumped_at: r.bumped_at,
-                })
-            })
-            .collect()
+        let rows: Vec<BumpDbRow> =
+            sqlx::query_as(&format!("{BUMP_SELECT} WHERE b.robot = ? ORDER BY b.id"))
+                .bind(robot)
+                .fetch_all(&self.pool)
+                .await?;
+        rows.into_iter().map(SimBumpRow::try_from).collect()
+    }
+
+    pub async fn sim_bump(&self, id: i64) -> StoreResult<Option<SimBumpRow>> {
+        let row: Option<BumpDbRow> = sqlx::query_as(&format!("{BUMP_SELECT} WHERE b.id = ?"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        row.map(SimBumpRow::try_from).transpose()
     }
 }

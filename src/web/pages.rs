@@ -72,3 +72,12 @@ pub fn vendor_value(field: &str, value: f64) -> String {
         format!("{value:.6}")
     }
 }
+
+/// A number typed into a form field, a decimal comma read as a point; `Ok(None)` when empty.
+pub fn typed_number(text: &str) -> Result<Option<f64>, std::num::ParseFloatError> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Ok(None);
+    }
+    text.replace(',', ".").parse().map(Some)
+}

@@ -6,7 +6,7 @@ use axum::extract::{Path, State};
 use axum::response::{Html, Redirect};
 use serde::Deserialize;
 
-use super::super::pages::Chrome;
+use super::super::pages::{Chrome, typed_number};
 use super::super::robots::{RobotStatus, statuses};
 use crate::gateway::{AppState, CsrfForm, CurrentUser, HasCsrf, Supervisor, WebError, WebResult};
 use crate::kinds::Role;
@@ -124,13 +124,10 @@ pub async fn bump(
 
 /// A typed number; empty is 0.
 fn number(what: &str, text: &str) -> WebResult<f64> {
-    let text = text.trim();
-    if text.is_empty() {
-        return Ok(0.0);
-    }
-    text.replace(',', ".").parse().map_err(|_| {
+    typed_number(text).map(|v| v.unwrap_or(0.0)).map_err(|_| {
         WebError::from(SessionError::BadBump(format!(
-            "{what} must be a number, not {text:?}"
+            "{what} must be a number, not {:?}",
+            text.trim()
         )))
     })
 }

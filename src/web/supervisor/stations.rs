@@ -7,7 +7,7 @@ use axum::extract::{Path, State};
 use axum::response::{Html, Redirect};
 use serde::Deserialize;
 
-use super::super::pages::Chrome;
+use super::super::pages::{Chrome, typed_number};
 use crate::gateway::{AppState, CsrfForm, HasCsrf, SignedIn, Supervisor, WebError, WebResult};
 use crate::session::{CHECK_TOLERANCE_X_RP, SessionError};
 use crate::store::{CheckMarker, StationCheckSettings};
@@ -104,13 +104,10 @@ pub async fn save(
 
 /// An optional number of mm typed into a field; empty is `None`.
 fn number(what: &str, text: &str) -> WebResult<Option<f64>> {
-    let text = text.trim();
-    if text.is_empty() {
-        return Ok(None);
-    }
-    text.replace(',', ".").parse().map(Some).map_err(|_| {
+    typed_number(text).map_err(|_| {
         WebError::from(SessionError::BadCheckSettings(format!(
-            "{what} must be a number of mm, not {text:?}"
+            "{what} must be a number of mm, not {:?}",
+            text.trim()
         )))
     })
 }
