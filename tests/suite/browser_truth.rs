@@ -127,7 +127,10 @@ async fn the_tablet_tells_the_truth_at_both_sizes() {
     assert_eq!(count(&second).await, "1 of 5");
     in_view_at_both_sizes(&second, "stale-notice", "stale-screen").await;
 
-    // 4: the robot still rests on P1 and the screen asks for P2.
+    // 4: the robot rests on P1 and the screen asks for P2 (the re-teach's own approach took
+    // it on towards P2: the tip is put back on P1).
+    api_guide(&api, &capture_url, "P1").await;
+    wait_until_still(&first).await;
     tap(&first, "capture").await;
     let refused = text_of(&first, "action-error").await;
     assert!(

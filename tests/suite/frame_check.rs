@@ -256,6 +256,8 @@ async fn the_check_pages_from_home_to_reteach() {
     );
     assert!(!passed.html.contains("data-testid=\"reteach\""));
 
+    let frame_page = browser.get(&format!("/frames/{frame}")).await;
+    assert!(frame_page.html.contains("href=\"/robots/sim-1\""));
     let robot = browser.get("/robots/sim-1").await;
     let bumped = browser
         .post(
