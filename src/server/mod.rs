@@ -115,6 +115,15 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         metrics: Arc::new(Metrics::new()?),
         shutdown: stopping.clone(),
     };
+    // The simulated tables live in memory: put them back where their stored bumps left them.
+    state
+        .sessions()
+        .restore_sim_bumps()
+        .await
+        .map_err(|source| ServeError::Database {
+            path: state.settings.database.clone(),
+            source,
+        })?;
     let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();
     background.push(integrity::spawn_checks(
         store.clone(),

@@ -112,6 +112,18 @@ pub enum SessionError {
         limit_mm: f64,
         predicted_by: String,
     },
+    #[error("frame {0} does not exist")]
+    FrameNotFound(i64),
+    #[error("the station's check settings were not changed: {0}")]
+    BadCheckSettings(String),
+    #[error("the simulator was not bumped: {0}")]
+    BadBump(String),
+    /// The robot's own approach to the next marker of a re-teach was refused or cut off.
+    #[error(
+        "the robot stopped on its way to {marker}: {source}. Guide the tip onto {marker} by \
+         hand, then capture"
+    )]
+    ApproachStopped { marker: String, source: RobotError },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -128,13 +140,16 @@ impl Failure for SessionError {
         use SessionError as E;
         match self {
             E::Store(store) => store.failure(),
-            E::Robot(robot) => robot.failure(),
+            E::Robot(robot) | E::ApproachStopped { source: robot, .. } => robot.failure(),
             E::Calib(calib) => calib.failure(),
             E::NotFound(_) => (FailureKind::NotFound, "session_not_found"),
             // The simulator's extra actions (its guide) do not exist for a real robot: as for a
             // route that is not there, 404, which the API has always answered. A 409 would tell
             // a client to retry once the state changes, and it never will.
             E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
+            E::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
+            E::BadCheckSettings(_) => (FailureKind::Unprocessable, "bad_check_settings"),
+            E::BadBump(_) => (FailureKind::Unprocessable, "bad_bump"),
             E::UnknownRobot(_) => (FailureKind::Unprocessable, "unknown_robot"),
             E::UnknownStation(_) => (FailureKind::Unprocessable, "unknown_station"),
             E::UnknownLayout(_) => (FailureKind::Unprocessable, "unknown_layout"),

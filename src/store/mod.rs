@@ -8,6 +8,7 @@ mod api_tokens;
 mod backup;
 mod calib_sessions;
 mod captures;
+mod frame_checks;
 mod frame_lists;
 mod frames;
 mod history;
@@ -17,6 +18,7 @@ mod logins;
 mod method_column;
 mod open;
 mod revisions;
+mod sim_bumps;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -35,6 +37,7 @@ use crate::failure::{Failure, FailureKind};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
+pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSettings};
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use history::{
@@ -45,6 +48,7 @@ pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
 pub use open::Integrity;
 pub use revisions::{Edit, SessionChange};
+pub use sim_bumps::SimBumpRow;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
