@@ -66,8 +66,8 @@ impl FromRequestParts<AppState> for Caller {
         if parts.headers.contains_key(header::AUTHORIZATION) {
             let token = bearer(&parts.headers).ok_or(AccessError::SignInNeeded)?;
             let owner = state
-                .store
-                .api_token_owner(&token_hash(token))
+                .tokens
+                .owner(&state.store, &token_hash(token))
                 .await?
                 .ok_or(AccessError::SignInNeeded)?;
             return Ok(Caller {

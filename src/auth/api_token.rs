@@ -4,7 +4,7 @@
 use crate::failure::{Failure, FailureKind};
 use crate::store::{Store, StoreError};
 
-use super::{TokenScope, random_token, token_hash};
+use super::{TokenCache, TokenScope, random_token, token_hash};
 
 /// Prefixed so a leaked token is recognisable in logs and secret scanners.
 const PREFIX: &str = "uft_";
@@ -48,4 +48,17 @@ pub async fn issue_api_token(
         .await?;
     tracing::info!(token_id = id, name, %scope, "API token created");
     Ok(IssuedToken { id, token })
+}
+
+/// Revokes a token for good and forgets it in `cache` at once, so its next request is refused;
+/// revoking it twice is a conflict.
+pub async fn revoke_api_token(
+    store: &Store,
+    cache: &TokenCache,
+    id: i64,
+) -> Result<(), TokenError> {
+    store.revoke_api_token(id).await?;
+    cache.forget_token(id);
+    tracing::info!(token_id = id, "API token revoked");
+    Ok(())
 }

@@ -7,8 +7,9 @@ mod bootstrap;
 mod rate_limit;
 
 mod secrets;
+mod token_cache;
 
-pub use api_token::{IssuedToken, TokenError, issue_api_token};
+pub use api_token::{IssuedToken, TokenError, issue_api_token, revoke_api_token};
 pub use bootstrap::ensure_admin;
 
 pub use crate::kinds::{Role, TokenScope};
@@ -17,3 +18,4 @@ pub use secrets::{
     HashError, hash_secret, hash_secret_async, is_valid_pin, random_token, token_hash,
     verify_secret, verify_secret_async,
 };
+pub use token_cache::TokenCache;

@@ -78,12 +78,9 @@ impl FrameView {
 
 /// The document of frame version `id`, or `None` if there is no such version.
 pub async fn frame_document(store: &Store, id: i64) -> StoreResult<Option<FrameView>> {
-    let Some(stored) = store.frame_version(id).await? else {
-        return Ok(None);
-    };
-    let active = store
-        .active_frame(&stored.robot, &stored.station, &stored.frame_name)
+    store
+        .frame_version_and_active(id)
         .await?
-        .is_some_and(|newest| newest.id == id);
-    FrameView::of(stored, active).map(Some)
+        .map(|(stored, active)| FrameView::of(stored, active))
+        .transpose()
 }

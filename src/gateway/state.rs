@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use crate::auth::LoginLimiter;
+use crate::auth::{LoginLimiter, TokenCache};
 use crate::config::Settings;
 use crate::fleet::Fleet;
 use crate::metrics::Metrics;
@@ -18,6 +18,8 @@ pub struct AppState {
     pub settings: Arc<Settings>,
     pub fleet: Arc<Fleet>,
     pub login_limiter: Arc<LoginLimiter>,
+    /// API tokens verified recently; revoking one forgets it here.
+    pub tokens: Arc<TokenCache>,
     pub metrics: Arc<Metrics>,
     pub verifier: Verifier,
 }

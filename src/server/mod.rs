@@ -16,7 +16,7 @@ use tokio::task::JoinHandle;
 pub use app::make_app;
 use app::make_metrics_app;
 
-use crate::auth::{LoginLimiter, ensure_admin};
+use crate::auth::{LoginLimiter, TokenCache, ensure_admin};
 use crate::config::{Secret, Settings};
 use crate::fleet::Fleet;
 use crate::gateway::AppState;
@@ -107,6 +107,7 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         fleet,
         verifier,
         login_limiter: Arc::new(LoginLimiter::default()),
+        tokens: Arc::new(TokenCache::default()),
         metrics: Arc::new(Metrics::new()?),
     };
     let mut background: Vec<JoinHandle<()>> = webhooks::spawn(state.outbox()).into_iter().collect();

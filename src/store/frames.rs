@@ -119,6 +119,32 @@ impl Store {
         row.map(FrameVersion::try_from).transpose()
     }
 
+    /// A version and whether it is active (no newer version of its robot, station and name),
+    /// in one query: the API's frame read is one round trip to SQLite.
+    pub async fn frame_version_and_active(
+        &self,
+        id: i64,
+    ) -> StoreResult<Option<(FrameVersion, bool)>> {
+        #[derive(FromRow)]
+        struct Row {
+            #[sqlx(flatten)]
+            frame: FrameRow,
+            active: bool,
+        }
+        let row: Option<Row> = sqlx::query_as(&format!(
+            "SELECT f.*, NOT EXISTS (
+                 SELECT 1 FROM frame_versions n
+                 WHERE n.robot = f.robot AND n.station = f.station
+                   AND n.frame_name = f.frame_name AND n.version > f.version) AS active
+             FROM ({FRAME_SELECT} WHERE id = ?) f"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|r| Ok((FrameVersion::try_from(r.frame)?, r.active)))
+            .transpose()
+    }
+
     /// The newest accepted frame of `robot` at any station: a reference run goes to the robot
     /// coordinates above its markers.
     pub async fn newest_frame_of_robot(&self, robot: &str) -> StoreResult<Option<FrameVersion>> {

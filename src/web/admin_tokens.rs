@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use super::pages::Chrome;
 use super::wizard::ActionForm;
-use crate::auth::issue_api_token;
+use crate::auth::{issue_api_token, revoke_api_token};
 use crate::gateway::{Admin, CsrfForm, CurrentUser, HasCsrf, SignedIn};
 use crate::gateway::{AppState, WebResult};
 use crate::kinds::TokenScope;
@@ -77,6 +77,6 @@ pub async fn revoke(
     Path(id): Path<i64>,
     CsrfForm { .. }: CsrfForm<ActionForm, Admin>,
 ) -> WebResult<Redirect> {
-    state.store.revoke_api_token(id).await?;
+    revoke_api_token(&state.store, &state.tokens, id).await?;
     Ok(Redirect::to("/admin/tokens"))
 }

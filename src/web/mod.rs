@@ -12,7 +12,7 @@ mod live;
 mod login;
 mod pages;
 mod robots;
-mod static_files;
+pub(crate) mod static_files;
 mod supervisor;
 mod verification;
 mod wizard;
@@ -44,6 +44,7 @@ pub fn routes() -> Router<AppState> {
         )
         .route("/admin/tokens/{id}/revoke", post(admin_tokens::revoke))
         .route("/api/docs", get(api_docs::page))
+        .route("/livez", get(health::livez))
         .route("/healthz", get(health::healthz))
         .route("/static/{*file}", get(static_files::serve))
         .route("/robots/{name}/live", get(live::tcp_events))

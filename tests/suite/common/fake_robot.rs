@@ -39,6 +39,11 @@ impl FakeRobot {
         }
     }
 
+    /// How many receivers the robot's one state channel has: the live streams watching it.
+    pub fn watchers(&self) -> usize {
+        self.state.receiver_count()
+    }
+
     pub fn set_moving(&self, moving: bool) {
         self.moving.store(moving, Ordering::SeqCst);
         self.publish();
