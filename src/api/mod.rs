@@ -53,7 +53,8 @@ pub const BODY_LIMIT_BYTES: usize = 256 * 1024;
             lengths in mm. Errors are RFC 9457 problem documents whose `type` is \
             https://uframe.dev/problems/<code>. Send `Authorization: Bearer <token>`; \
             POSTs accept `Idempotency-Key`; frame reads answer 304 to a matching \
-            `If-None-Match`."
+            `If-None-Match`. Outside this API and open: `/livez` (liveness, 200 `ok`, no \
+            database) and `/healthz` (readiness: the database and each robot's connection)."
     ),
     modifiers(&Security),
     tags(
