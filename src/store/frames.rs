@@ -119,8 +119,8 @@ impl Store {
         row.map(FrameVersion::try_from).transpose()
     }
 
-    /// A version and whether it is active (no newer version of its robot, station and name),
-    /// in one query: the API's frame read is one round trip to SQLite.
+    /// A version and whether it is active (no newer version of its robot, station and name):
+    /// from memory when this process read it already, else in one query.
     pub async fn frame_version_and_active(
         &self,
         id: i64,
@@ -131,6 +131,10 @@ impl Store {
             frame: FrameRow,
             active: bool,
         }
+        let generation = match self.frames.get(id) {
+            Ok(known) => return Ok(Some(known)),
+            Err(generation) => generation,
+        };
         let row: Option<Row> = sqlx::query_as(&format!(
             "SELECT f.*, NOT EXISTS (
                  SELECT 1 FROM frame_versions n
@@ -141,8 +145,12 @@ impl Store {
         .bind(id)
         .fetch_optional(&self.pool)
         .await?;
-        row.map(|r| Ok((FrameVersion::try_from(r.frame)?, r.active)))
-            .transpose()
+        let Some(row) = row else {
+            return Ok(None);
+        };
+        let found = (FrameVersion::try_from(row.frame)?, row.active);
+        self.frames.remember(generation, id, &found);
+        Ok(Some(found))
     }
 
     /// The newest accepted frame of `robot` at any station: a reference run goes to the robot
@@ -203,6 +211,7 @@ impl Store {
         )
         .await?;
         tx.commit().await?;
+        self.frames.forget_all();
         Ok(id)
     }
 }

@@ -8,6 +8,7 @@ mod api_tokens;
 mod calib_sessions;
 mod captures;
 mod frame_lists;
+mod frame_memo;
 mod frames;
 mod history;
 mod idempotency;
@@ -87,6 +88,8 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Clone, Debug)]
 pub struct Store {
     pool: SqlitePool,
+    /// Frame versions read already (see `frame_memo.rs`).
+    frames: std::sync::Arc<frame_memo::FrameMemo>,
 }
 
 impl Store {
@@ -103,7 +106,10 @@ impl Store {
             .connect_with(options)
             .await?;
         sqlx::migrate!().run(&pool).await?;
-        Ok(Self { pool })
+        Ok(Self {
+            pool,
+            frames: Default::default(),
+        })
     }
 
     /// Waits for open connections to finish, so the WAL is checkpointed on shutdown.

@@ -169,7 +169,10 @@ async fn five_point_calibration_through_the_api_on_the_simulator() {
     let p = vec3(&back.json["points"][0]);
     assert!((p[0] - 100.0).abs() < 1e-9 && (p[1] - 50.0).abs() < 1e-9 && p[2].abs() < 1e-9);
 
-    // A second calibration makes version 2 active; version 1 stays readable.
+    // A second calibration makes version 2 active at once, though version 1 was read (and
+    // is kept in memory) as active; version 1 stays readable.
+    let read = api.get(&format!("/api/v1/frames/{id}")).await;
+    assert_eq!(read.json["active"], true);
     let second = calibrate(&api, "table-A", true).await;
     assert_eq!(second["version"], 2);
     let active = api
