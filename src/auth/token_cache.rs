@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use crate::store::{Store, StoreResult, TokenOwner};
 
 /// The live tokens recently verified, bounded in number and in age.
+#[derive(Default)]
 pub struct TokenCache {
     inner: Mutex<Entries>,
 }
@@ -21,14 +22,6 @@ struct Entries {
     /// Raised by every invalidation: a lookup that read the database before one does not
     /// store what it read, which may be stale.
     generation: u64,
-}
-
-impl Default for TokenCache {
-    fn default() -> Self {
-        Self {
-            inner: Mutex::new(Entries::default()),
-        }
-    }
 }
 
 impl TokenCache {
