@@ -9,8 +9,9 @@ mod rate_limit;
 
 mod secrets;
 mod sign_in;
+mod token_cache;
 
-pub use api_token::{IssuedToken, TokenError, issue_api_token};
+pub use api_token::{IssuedToken, TokenError, issue_api_token, revoke_api_token};
 pub use bootstrap::ensure_admin;
 
 pub use crate::kinds::{Role, TokenScope};
@@ -20,3 +21,4 @@ pub use secrets::{
     verify_secret,
 };
 pub use sign_in::check_sign_in;
+pub use token_cache::TokenCache;

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use super::Shutdown;
-use crate::auth::LoginLimiter;
+use crate::auth::{LoginLimiter, TokenCache};
 use crate::config::Settings;
 use crate::fleet::Fleet;
 use crate::metrics::Metrics;
@@ -19,6 +19,8 @@ pub struct AppState {
     pub settings: Arc<Settings>,
     pub fleet: Arc<Fleet>,
     pub login_limiter: Arc<LoginLimiter>,
+    /// API tokens verified recently; revoking one forgets it here.
+    pub tokens: Arc<TokenCache>,
     pub metrics: Arc<Metrics>,
     pub verifier: Verifier,
     /// Ends the live streams when the server stops.

@@ -119,6 +119,40 @@ impl Store {
         row.map(FrameVersion::try_from).transpose()
     }
 
+    /// A version and whether it is active (no newer version of its robot, station and name):
+    /// from memory when this process read it already, else in one query.
+    pub async fn frame_version_and_active(
+        &self,
+        id: i64,
+    ) -> StoreResult<Option<(FrameVersion, bool)>> {
+        #[derive(FromRow)]
+        struct Row {
+            #[sqlx(flatten)]
+            frame: FrameRow,
+            active: bool,
+        }
+        let generation = match self.frames.get(id) {
+            Ok(known) => return Ok(Some(known)),
+            Err(generation) => generation,
+        };
+        let row: Option<Row> = sqlx::query_as(&format!(
+            "SELECT f.*, NOT EXISTS (
+                 SELECT 1 FROM frame_versions n
+                 WHERE n.robot = f.robot AND n.station = f.station
+                   AND n.frame_name = f.frame_name AND n.version > f.version) AS active
+             FROM ({FRAME_SELECT} WHERE id = ?) f"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?;
+        let Some(row) = row else {
+            return Ok(None);
+        };
+        let found = (FrameVersion::try_from(row.frame)?, row.active);
+        self.frames.remember(generation, id, &found);
+        Ok(Some(found))
+    }
+
     /// The newest accepted frame of `robot` at any station: a reference run goes to the robot
     /// coordinates above its markers.
     pub async fn newest_frame_of_robot(&self, robot: &str) -> StoreResult<Option<FrameVersion>> {
@@ -177,6 +211,7 @@ impl Store {
         )
         .await?;
         tx.commit().await?;
+        self.frames.forget_all();
         Ok(id)
     }
 }

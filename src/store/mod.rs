@@ -10,6 +10,7 @@ mod calib_sessions;
 mod captures;
 mod frame_checks;
 mod frame_lists;
+mod frame_memo;
 mod frames;
 mod history;
 mod idempotency;
@@ -109,6 +110,8 @@ pub struct Store {
     options: SqliteConnectOptions,
     /// What the last integrity check found (the one at open, then [`Store::check_integrity`]).
     integrity: Arc<Mutex<Integrity>>,
+    /// Frame versions read already (see `frame_memo.rs`).
+    frames: std::sync::Arc<frame_memo::FrameMemo>,
 }
 
 impl Store {
@@ -137,6 +140,7 @@ impl Store {
             pool,
             options,
             integrity: Arc::new(Mutex::new(Integrity::Ok)),
+            frames: Default::default(),
         })
     }
 
