@@ -12,6 +12,7 @@ use crate::config::{BackendKind, Brand, StationSettings};
 use crate::gateway::AppState;
 use crate::layouts::Layout;
 use crate::robot::{Capabilities, ConnectionState};
+use crate::session::LayoutForecast;
 
 #[derive(Serialize, ToSchema)]
 pub struct RobotView {
@@ -133,4 +134,33 @@ pub async fn layouts(
     _caller: Reader,
 ) -> ApiResult<Json<Vec<Layout>>> {
     Ok(Json(state.sessions().layouts().await?))
+}
+
+/// The robot a forecast is for.
+#[derive(serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ForecastQuery {
+    /// A configured robot; its repeatability (newest reference run, or configured value) and
+    /// touch noise are what the forecast starts from.
+    pub robot: String,
+}
+
+/// What a layout is expected to give on a robot before the first capture: the expected RP at
+/// each marker of a frame re-taught every cycle (ISO 9283, probe along z), their RP_all and
+/// its ratio to the robot's own repeatability (first-order propagation of the touch noise).
+#[utoipa::path(get, path = "/layouts/{name}/forecast", tag = "catalog", params(("name" = String, Path, description = "Layout name"), ForecastQuery),
+    responses(
+        (status = 200, description = "The forecast, mm", body = LayoutForecast),
+        (status = 400, description = "No robot given", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Unknown robot or layout", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn forecast(
+    State(state): State<AppState>,
+    _caller: Reader,
+    axum::extract::Path(name): axum::extract::Path<String>,
+    super::query::ApiQuery(query): super::query::ApiQuery<ForecastQuery>,
+) -> ApiResult<Json<LayoutForecast>> {
+    Ok(Json(state.sessions().forecast(&query.robot, &name).await?))
 }

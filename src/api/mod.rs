@@ -94,6 +94,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(catalog::robots))
         .routes(routes!(catalog::stations))
         .routes(routes!(catalog::layouts))
+        .routes(routes!(catalog::forecast))
         .routes(routes!(sessions::create, sessions::list))
         .routes(routes!(sessions::get))
         .routes(routes!(sessions::capture))

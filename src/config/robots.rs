@@ -48,6 +48,10 @@ pub struct RobotSettings {
     /// The robot's own positioning repeatability (mm) until a reference run measures it.
     #[serde(default = "default_reference_rp_mm")]
     pub reference_rp_mm: f64,
+    /// σ of a touch's height on a marker (contact, centering tool), mm, beside the arm's own
+    /// scatter while guided: what the forecast before the first capture assumes. 0 to 5 mm.
+    #[serde(default = "default_touch_sigma_mm")]
+    pub touch_sigma_mm: f64,
     /// Where the robot stops above a predicted marker when it approaches by itself (a
     /// re-teach, "Move near marker"), along the user +Z axis, mm: the operator makes the last
     /// millimetres. 5 to 100 mm.
@@ -78,6 +82,11 @@ fn default_brand() -> Brand {
 }
 
 /// The study's reference repeatability of its cobot.
+/// The simulator's contact σ, with which the forecast matches the study on the simulator.
+fn default_touch_sigma_mm() -> f64 {
+    0.03
+}
+
 fn default_reference_rp_mm() -> f64 {
     0.08
 }
@@ -101,6 +110,7 @@ impl RobotSettings {
             backend: BackendKind::Sim,
             sim: SimConfig::default(),
             reference_rp_mm: default_reference_rp_mm(),
+            touch_sigma_mm: default_touch_sigma_mm(),
             approach_height_mm: default_approach_height_mm(),
             approach_speed_mm_s: default_approach_speed_mm_s(),
             master_uri: None,
@@ -181,6 +191,15 @@ impl RobotSettings {
     }
 
     pub(super) fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.touch_sigma_mm.is_finite() && (0.0..=5.0).contains(&self.touch_sigma_mm)) {
+            return Err(invalid(
+                "robots.touch_sigma_mm",
+                format!(
+                    "robot {}: must be a number of mm from 0 to 5, not {}",
+                    self.name, self.touch_sigma_mm
+                ),
+            ));
+        }
         if !(self.reference_rp_mm.is_finite() && self.reference_rp_mm > 0.0) {
             return Err(invalid(
                 "robots.reference_rp_mm",

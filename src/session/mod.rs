@@ -9,6 +9,7 @@ mod approach;
 mod capture_check;
 mod check;
 mod error;
+mod forecast;
 mod judgement;
 mod sim_bump;
 mod timing;
@@ -32,6 +33,7 @@ pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, Wron
 pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};
 pub use error::SessionError;
+pub use forecast::LayoutForecast;
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 

@@ -23,6 +23,7 @@ mod cli_compute;
 mod cli_simulate;
 mod consistent_screens;
 mod database_faults;
+mod forecast;
 mod frame_check;
 mod hot_path;
 mod idempotency_release;

@@ -7,7 +7,7 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 
 use serde::Deserialize;
 
-use super::super::pages::{Chrome, StepMark, step_marks};
+use super::super::pages::{Chrome, StepMark, mm, step_marks};
 use super::super::robots::{RobotStatus, statuses};
 use crate::failure::Failure;
 use crate::gateway::{AppState, WebResult, status_of};
@@ -32,6 +32,9 @@ struct StartPage {
     robot_status: Vec<RobotStatus>,
     stations: Vec<String>,
     layouts: Vec<Layout>,
+    /// Per layout, in the same order: the expected RP_all of a re-taught frame on the chosen
+    /// robot, mm, and its ratio to the robot's repeatability, as text.
+    expected: Vec<Option<(String, String)>>,
     recommended: &'static str,
     opened_at: Timestamp,
     chosen: Chosen,
@@ -46,8 +49,17 @@ async fn render(
     chosen: Chosen,
     refusal: Option<String>,
 ) -> WebResult<String> {
+    let sessions = state.sessions();
+    let layouts = sessions.layouts().await?;
+    let mut expected = Vec::with_capacity(layouts.len());
+    for layout in &layouts {
+        // A layout the forecast cannot judge (no spread) simply has no figure here.
+        let forecast = sessions.forecast(&chosen.robot, &layout.name).await.ok();
+        expected.push(forecast.map(|f| (mm(f.rp_all_mm), format!("{:.1}", f.ratio_to_reference))));
+    }
     let page = StartPage {
         chrome: Chrome::from(user),
+        expected,
         steps: step_marks(Step::Start),
         robot_status: statuses(&state.fleet),
         stations: state
@@ -56,7 +68,7 @@ async fn render(
             .iter()
             .map(|s| s.name.clone())
             .collect(),
-        layouts: state.sessions().layouts().await?,
+        layouts,
         recommended: RECOMMENDED,
         opened_at: Timestamp::now(),
         chosen,

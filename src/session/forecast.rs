@@ -1,0 +1,72 @@
+//! The error before the first capture, for the start screen and the API: the calibration
+//! core's first-order forecast ([`prediction`]) with this robot's repeatability (its newest
+//! reference run, or its configured value, as the verdict uses) and its touch noise, over the
+//! layout's own markers as the check poses of an ISO 9283 run of the re-taught frame.
+
+use serde::Serialize;
+
+use super::{Context, SessionError, method_for};
+use crate::calib::{Method, prediction};
+
+/// What a layout is expected to give on a robot, before any capture.
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
+pub struct LayoutForecast {
+    pub robot: String,
+    pub layout: String,
+    pub method: Method,
+    /// The robot's repeatability the forecast starts from, mm, and where it comes from.
+    pub reference_rp_mm: f64,
+    pub reference_source: String,
+    /// σ of a touch's height the forecast assumes, mm (the robot's `touch_sigma_mm`).
+    pub touch_sigma_mm: f64,
+    /// Expected RP at each marker of a frame re-taught every cycle, mm, in layout order.
+    pub rp_mm: Vec<f64>,
+    /// Their RMS, mm.
+    pub rp_all_mm: f64,
+    /// `rp_all_mm` over the robot's own repeatability: 1.0 is the physical limit.
+    pub ratio_to_reference: f64,
+}
+
+impl Context<'_> {
+    /// The forecast of `layout` on `robot`.
+    pub async fn forecast(
+        &self,
+        robot: &str,
+        layout: &str,
+    ) -> Result<LayoutForecast, SessionError> {
+        let settings = &self.robot(robot)?.settings;
+        let layout = self.layout(layout).await?;
+        let (reference_rp_mm, reference_source) = self.reference(robot).await?;
+        let robot_sigma = reference_rp_mm / prediction::RP_PER_SIGMA;
+        let touch = (settings.touch_sigma_mm.powi(2) + robot_sigma.powi(2)).sqrt();
+        let markers: Vec<prediction::NoisyMarker> = layout
+            .markers
+            .iter()
+            .map(|m| prediction::NoisyMarker {
+                user: m.user_mm(),
+                sigma_mm: touch,
+            })
+            .collect();
+        let checks: Vec<prediction::CheckPose> = layout
+            .markers
+            .iter()
+            .map(|m| prediction::CheckPose {
+                user: m.user_mm(),
+                robot_sigma_mm: robot_sigma,
+            })
+            .collect();
+        let method = method_for(&layout);
+        let forecast = prediction::forecast(method, &markers, &checks, 0.0)?;
+        Ok(LayoutForecast {
+            robot: robot.to_owned(),
+            layout: layout.name,
+            method,
+            reference_rp_mm,
+            reference_source,
+            touch_sigma_mm: settings.touch_sigma_mm,
+            rp_mm: forecast.poses.iter().map(|p| p.rp_mm).collect(),
+            rp_all_mm: forecast.rp_all_mm,
+            ratio_to_reference: forecast.ratio_to_reference,
+        })
+    }
+}
