@@ -108,10 +108,6 @@ pub async fn sim_guide(
 ) -> ApiResult<Json<GuideResponse>> {
     let ctx = state.sessions();
     ctx.guide_for_check(id, &request.marker).await?;
-    let subject = ctx.check_subject(id).await?;
-    let tcp = ctx.robot(&subject.frame.robot)?.backend.tcp().await?;
-    Ok(Json(GuideResponse {
-        marker: request.marker,
-        tcp_mm: tcp.position_mm.into(),
-    }))
+    let robot = ctx.check_subject(id).await?.frame.robot;
+    GuideResponse::after_guide(&state, &robot, request.marker).await
 }

@@ -54,6 +54,21 @@ pub struct GuideResponse {
     pub tcp_mm: [f64; 3],
 }
 
+impl GuideResponse {
+    /// Where `robot`'s tip is after it was guided onto `marker`.
+    pub async fn after_guide(
+        state: &AppState,
+        robot: &str,
+        marker: String,
+    ) -> ApiResult<Json<Self>> {
+        let tcp = state.sessions().robot(robot)?.backend.tcp().await?;
+        Ok(Json(Self {
+            marker,
+            tcp_mm: tcp.position_mm.into(),
+        }))
+    }
+}
+
 /// The fit of a session and what it means.
 #[derive(Serialize, ToSchema)]
 pub struct SessionSolution {
@@ -270,12 +285,8 @@ pub async fn sim_guide(
 ) -> ApiResult<Json<GuideResponse>> {
     let ctx = state.sessions();
     ctx.guide_to_marker(id, &request.marker).await?;
-    let robot = ctx.robot(&ctx.session(id).await?.robot)?;
-    let tcp = robot.backend.tcp().await?;
-    Ok(Json(GuideResponse {
-        marker: request.marker,
-        tcp_mm: tcp.position_mm.into(),
-    }))
+    let robot = ctx.session(id).await?.robot;
+    GuideResponse::after_guide(&state, &robot, request.marker).await
 }
 
 /// Fits the captured markers: the frame, its quality, the verdict. Moves the session to its

@@ -8,7 +8,7 @@ use axum::response::{Html, IntoResponse, Redirect, Response};
 use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
-use super::super::pages::{Chrome, StepMark, duration, mm, step_marks};
+use super::super::pages::{Chrome, StepMark, duration, mm, step_marks, typed_number};
 use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
@@ -366,24 +366,22 @@ impl CaptureForm {
     }
 }
 
-/// A typed coordinate, mm. A decimal comma is read as a decimal point (tablets set to a
-/// European locale type "499,4"); a text with both is refused rather than guessed.
+/// A typed coordinate, mm, read as every typed number is ([`typed_number`]: a decimal comma
+/// is a decimal point, as tablets in a European locale type "499,4").
 fn parse_mm(axis: &str, text: &str) -> Result<f64, WebError> {
-    let text = text.trim();
     let refuse = |why: &str| {
         WebError::bad_request(format!(
-            "{axis} = {text:?} is not a number of mm{why}: type it like 499.4 (or 499,4)"
+            "{axis} = {:?} is not a number of mm{why}: type it like 499.4 (or 499,4)",
+            text.trim()
         ))
     };
-    if text.is_empty() {
-        return Err(refuse(
+    match typed_number(text) {
+        Ok(Some(mm)) => Ok(mm),
+        Ok(None) => Err(refuse(
             ": it is empty, and all three coordinates are needed",
-        ));
+        )),
+        Err(_) => Err(refuse("")),
     }
-    if text.contains(',') && text.contains('.') {
-        return Err(refuse(" (it has both a comma and a point)"));
-    }
-    text.replacen(',', ".", 1).parse().map_err(|_| refuse(""))
 }
 
 pub async fn capture(
