@@ -1,16 +1,10 @@
 //! The whole five-point calibration driven through the REST API on the real simulator, then
 //! the frame read in every format, points transformed, ETags, and Idempotency-Key replays.
 
-use crate::common::api::{Api, create_token};
+use crate::common::api::{Api, create_token, writer};
 use crate::common::{self, FIVE, signed_in};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
-
-async fn writer(base: &str) -> Api {
-    let browser = signed_in(base).await;
-    let token = create_token(&browser, "mes", "write").await;
-    Api::new(base, Some(&token))
-}
 
 fn vec3(v: &Value) -> [f64; 3] {
     let a = v.as_array().expect("an [x, y, z] array");

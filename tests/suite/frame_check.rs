@@ -7,14 +7,8 @@ use nalgebra::Vector3;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use crate::common::api::{Api, accept_guided, assert_problem, create_session, create_token};
+use crate::common::api::{Api, accept_guided, assert_problem, create_session, writer};
 use crate::common::{self, FIVE, signed_in};
-
-async fn writer(base: &str) -> Api {
-    let browser = signed_in(base).await;
-    let token = create_token(&browser, "mes", "write").await;
-    Api::new(base, Some(&token))
-}
 
 fn vec3(v: &Value) -> Vector3<f64> {
     Vector3::from_fn(|i, _| v[i].as_f64().expect("a number of mm"))

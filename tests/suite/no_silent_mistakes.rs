@@ -7,17 +7,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use crate::common::api::{Api, assert_problem, create_token, guide_and_capture, until_stopped};
+use crate::common::api::{Api, assert_problem, guide_and_capture, until_stopped, writer};
 use crate::common::{self, FIVE, signed_in};
 use nalgebra::Vector3;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-
-async fn writer(base: &str) -> Api {
-    let browser = signed_in(base).await;
-    let token = create_token(&browser, "mes", "write").await;
-    Api::new(base, Some(&token))
-}
 
 fn start_body(frame_name: &str) -> Value {
     json!({"robot": "sim-1", "station": "station-1", "frame_name": frame_name, "layout": "iso5-close"})

@@ -121,6 +121,13 @@ impl Api {
     }
 }
 
+/// The API as a machine with a write token (created by the signed-in admin) calls it.
+pub async fn writer(base: &str) -> Api {
+    let browser = super::signed_in(base).await;
+    let token = create_token(&browser, "mes", "write").await;
+    Api::new(base, Some(&token))
+}
+
 /// Opens a session on `robot` at `station-1`; returns its id and the session document.
 pub async fn create_session(
     api: &Api,
