@@ -22,6 +22,8 @@ pub struct CheckSubject {
     pub layout_name: Option<String>,
     /// The layout's markers, then the station's check marker if one is set.
     pub markers: Vec<Marker>,
+    /// The station's check marker, when one is set (it is not one of the layout's).
+    pub check_marker: Option<String>,
     pub tolerance_mm: f64,
     /// Where the tolerance comes from, in words for the check screen.
     pub tolerance_source: String,
@@ -30,6 +32,13 @@ pub struct CheckSubject {
 }
 
 impl CheckSubject {
+    /// A check at this marker touched one of the layout's markers, so they are on the table.
+    pub fn touched_layout_marker(&self, name: &str) -> bool {
+        self.layout_name.is_some()
+            && self.check_marker.as_deref() != Some(name)
+            && self.markers.iter().any(|m| m.name == name)
+    }
+
     fn marker(&self, name: &str) -> Result<&Marker, SessionError> {
         self.markers
             .iter()
@@ -98,6 +107,7 @@ impl Context<'_> {
         let simulated = self.robot(&frame.robot)?.backend.sim().is_some();
         Ok(CheckSubject {
             layout_name: session.map(|s| s.layout_name),
+            check_marker: station.marker.map(|m| m.name),
             frame,
             markers,
             tolerance_mm,

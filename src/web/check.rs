@@ -174,6 +174,8 @@ struct ResultPage {
     duration: Option<String>,
     /// The layout of the frame's session, for "Re-teach now".
     layout: Option<String>,
+    /// The check touched one of that layout's markers: the re-teach skips placement.
+    markers_in_place: bool,
 }
 
 async fn result(
@@ -198,6 +200,7 @@ async fn result(
         axes: vec![("dx", signed(dx)), ("dy", signed(dy)), ("dz", signed(dz))],
         tolerance: mm(check.tolerance_mm),
         duration: check.duration_s.map(super::pages::duration),
+        markers_in_place: subject.touched_layout_marker(&check.marker),
         layout: subject.layout_name,
         check,
     };

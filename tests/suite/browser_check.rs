@@ -33,22 +33,24 @@ impl Taps {
     }
 }
 
-/// Captures every marker of the capture screen in order: guide (hand guiding), capture.
+/// Captures every marker of the capture screen in order: guide (hand guiding), capture. The
+/// last capture computes the frame.
 async fn capture_all(client: &Client, taps: &mut Taps) {
     for (i, _) in FIVE.iter().enumerate() {
         taps.guide(client, "guide").await;
         wait_until_still(client).await;
         taps.tap(client, "capture").await;
-        assert_eq!(
-            text_of(client, "capture-count").await,
-            format!("{} of 5", i + 1)
-        );
+        if i + 1 < FIVE.len() {
+            assert_eq!(
+                text_of(client, "capture-count").await,
+                format!("{} of 5", i + 1)
+            );
+        }
     }
 }
 
-/// Finishes the capture step and accepts the result (a red one as the admin, with a reason).
-async fn finish_and_accept(client: &Client, taps: &mut Taps) {
-    taps.tap(client, "finish").await;
+/// Accepts the result (a red one as the admin, with a reason).
+async fn accept(client: &Client, taps: &mut Taps) {
     let level = find(client, "verdict")
         .await
         .attr("data-level")
@@ -85,7 +87,7 @@ async fn a_check_and_a_reteach_by_taps_at_tablet_size() {
     full.tap(&client, "start").await;
     full.tap(&client, "confirm-placement").await;
     capture_all(&client, &mut full).await;
-    finish_and_accept(&client, &mut full).await;
+    accept(&client, &mut full).await;
     let full_s = started.elapsed().as_secs_f64();
     let verify = find(&client, "verify-frame")
         .await
@@ -100,6 +102,8 @@ async fn a_check_and_a_reteach_by_taps_at_tablet_size() {
         "full calibration (5 points): {} taps beyond {} guides, {full_s:.1} s",
         full.taps, full.guides
     );
+    // Start, placement, five captures (the last computes), accept.
+    assert!(full.taps <= 9, "{} taps", full.taps);
 
     // A check in one touch, from the home screen.
     client.goto(&format!("{base}/")).await.unwrap();
@@ -168,12 +172,14 @@ async fn a_check_and_a_reteach_by_taps_at_tablet_size() {
 
     let started = Instant::now();
     let mut reteach = Taps::default();
+    // The check has just touched one of the layout's markers, so they are on the table: the
+    // re-teach starts at the first capture.
+    assert!(text_of(&client, "markers-in-place").await.contains("P2"));
     reteach.tap(&client, "reteach").await;
-    reteach.tap(&client, "confirm-placement").await;
     // The old frame predicts every marker from the first capture on.
     assert!(text_of(&client, "predicted").await.contains("mm"));
     capture_all(&client, &mut reteach).await;
-    finish_and_accept(&client, &mut reteach).await;
+    accept(&client, &mut reteach).await;
     let reteach_s = started.elapsed().as_secs_f64();
     assert_eq!(text_of(&client, "frame-version").await, "2");
     // The robot approached each marker by itself; the guides are the final touches.
@@ -182,6 +188,8 @@ async fn a_check_and_a_reteach_by_taps_at_tablet_size() {
          beyond {} final touches, {reteach_s:.1} s",
         reteach.taps, reteach.guides
     );
+    // The issue's target: a five-point re-teach in at most 7 taps beyond the final touches.
+    assert!(reteach.taps <= 7, "{} taps", reteach.taps);
     assert_no_csp_violation(&client, "the check and the re-teach").await;
     client.close().await.unwrap();
     server.stop().await.unwrap();

@@ -260,14 +260,15 @@ async fn five_point_calibration_by_taps_at_tablet_size() {
             screenshot(&client, "3-capture-with-prediction").await;
         }
         tap(&client, "capture").await;
-        let count = text_of(&client, "capture-count").await;
-        assert_eq!(count, format!("{} of 5", i + 1));
+        if i + 1 < FIVE.len() {
+            let count = text_of(&client, "capture-count").await;
+            assert_eq!(count, format!("{} of 5", i + 1));
+        }
         if i == 0 {
             screenshot(&client, "3-capture").await;
         }
     }
-    screenshot(&client, "3-capture-done").await;
-    tap(&client, "finish").await;
+    // The last capture computes the frame: the result screen follows without a tap.
 
     let verdict = client
         .wait()
@@ -580,9 +581,8 @@ async fn legible_at_arms_length_in_portrait_and_landscape() {
         }
         tap(&client, "capture").await;
     }
-    tap(&client, "finish").await;
 
-    // Result: the residual drawing and the key figures.
+    // Result (the last capture computed it): the residual drawing and the key figures.
     for (width, height) in TABLET {
         client.set_window_size(width, height).await.unwrap();
         find(&client, "verdict").await;

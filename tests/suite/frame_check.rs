@@ -346,23 +346,6 @@ async fn the_check_pages_from_home_to_reteach() {
         times.html
     );
 
-    // Re-teach at once: the same robot, station, frame name and layout.
-    let reteach = browser
-        .post(
-            "/wizard",
-            &[
-                ("csrf", csrf.as_str()),
-                ("robot", "sim-1"),
-                ("station", "station-1"),
-                ("frame_name", "table-A"),
-                ("layout", "iso5-close"),
-                ("opened_at", ""),
-            ],
-        )
-        .await;
-    assert!(reteach.url.ends_with("/placement"), "{}", reteach.url);
-    assert!(failed.html.contains("name=\"layout\" value=\"iso5-close\""));
-
     // A station's own check marker, with its tolerance.
     let settings = browser.get("/stations/station-1/checks").await;
     assert_eq!(settings.status, StatusCode::OK, "{}", settings.html);
@@ -387,6 +370,43 @@ async fn the_check_pages_from_home_to_reteach() {
         screen.html
     );
     assert!(screen.html.contains("0.50 mm"), "{}", screen.html);
+    // A check at the station's own marker says nothing of where the layout's markers are, so
+    // its re-teach starts at placement.
+    let at_c1 = [("csrf", csrf.as_str()), ("marker", "C1"), ("opened_at", "")];
+    browser
+        .post(&format!("/frames/{frame}/check/guide"), &at_c1)
+        .await;
+    let c1 = browser
+        .post(&format!("/frames/{frame}/check"), &at_c1)
+        .await;
+    assert!(c1.html.contains("data-passed=\"false\""), "{}", c1.html);
+    assert!(c1.html.contains("data-testid=\"reteach\""), "{}", c1.html);
+    assert!(!c1.html.contains("name=\"placed\""), "{}", c1.html);
+
+    // Re-teach at once from the check at P3: the same robot, station, frame name and layout,
+    // and the markers where the check found them, so it starts at the first capture.
+    assert!(failed.html.contains("name=\"layout\" value=\"iso5-close\""));
+    assert!(failed.html.contains("name=\"placed\" value=\"true\""));
+    let reteach = browser
+        .post(
+            "/wizard",
+            &[
+                ("csrf", csrf.as_str()),
+                ("robot", "sim-1"),
+                ("station", "station-1"),
+                ("frame_name", "table-A"),
+                ("layout", "iso5-close"),
+                ("opened_at", ""),
+                ("placed", "true"),
+            ],
+        )
+        .await;
+    assert!(reteach.url.ends_with("/capture"), "{}", reteach.url);
+    assert!(
+        reteach.html.contains("data-testid=\"predicted\""),
+        "{}",
+        reteach.html
+    );
     server.stop().await.unwrap();
 }
 
@@ -428,8 +448,12 @@ async fn in_a_reteach_the_robot_approaches_each_next_marker() {
         );
         let page = browser.guide_and_capture(id, marker, marker).await;
         assert_eq!(page.status, StatusCode::OK, "{}", page.html);
-        let count = format!("{} of 5", i + 1);
-        assert!(page.html.contains(&count), "{}", page.html);
+        if i + 1 < FIVE.len() {
+            let count = format!("{} of 5", i + 1);
+            assert!(page.html.contains(&count), "{}", page.html);
+        } else {
+            assert!(page.url.ends_with("/result"), "{}", page.url);
+        }
     }
     server.stop().await.unwrap();
 }

@@ -13,6 +13,11 @@ async fn calibrate(browser: &Browser, layout: &str, markers: &[&str]) -> (i64, S
     for (i, marker) in markers.iter().enumerate() {
         let page = browser.guide_and_capture(id, marker, marker).await;
         assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+        if i + 1 == markers.len() {
+            // The last capture computes the frame.
+            assert!(page.url.ends_with("/result"), "{}", page.url);
+            break;
+        }
         assert!(
             page.html
                 .contains(&format!("{} of {}", i + 1, markers.len())),
@@ -32,6 +37,7 @@ async fn calibrate(browser: &Browser, layout: &str, markers: &[&str]) -> (i64, S
             assert!(page.html.contains("data-testid=\"move-near\""));
         }
     }
+    // "Compute the frame" from a screen that still shows it (a second tablet) shows the result.
     let result = browser.action(id, "finish").await;
     assert_eq!(result.status, StatusCode::OK, "{}", result.html);
     assert!(result.url.ends_with("/result"), "{}", result.url);

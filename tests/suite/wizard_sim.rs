@@ -9,9 +9,16 @@ async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {
     let browser = signed_in(&base).await;
     let id = browser.start_session(layout, "table-A").await;
     browser.action(id, "placement").await;
+    let mut result = None;
     for (i, marker) in markers.iter().enumerate() {
         let page = browser.guide_and_capture(id, marker, marker).await;
         assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+        if i + 1 == markers.len() {
+            // The last capture computes the frame.
+            assert!(page.url.ends_with("/result"), "{}", page.url);
+            result = Some(page);
+            break;
+        }
         assert!(
             page.html
                 .contains(&format!("{} of {}", i + 1, markers.len()))
@@ -22,8 +29,7 @@ async fn calibrate_on_simulator(layout: &str, markers: &[&str]) {
             page.html
         );
     }
-    let result = browser.action(id, "finish").await;
-    assert_eq!(result.status, StatusCode::OK, "{}", result.html);
+    let result = result.expect("the last capture shows the result");
     assert!(
         result.html.contains("data-testid=\"verdict\""),
         "{}",

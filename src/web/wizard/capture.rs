@@ -12,7 +12,7 @@ use super::super::pages::{Chrome, StepMark, duration, mm, step_marks, typed_numb
 use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{FarCapture, SessionError, SessionState, Step};
+use crate::session::{FarCapture, SessionError, SessionState, SessionStatus, Step};
 
 /// One row of the marker list.
 struct MarkerRow {
@@ -418,6 +418,11 @@ pub async fn capture(
     match outcome {
         // A failed distance check keeps the screen on the capture just taken, with the pair named.
         Ok(s) if s.analysis.wrong.is_some() => Ok(back_to(id, Some(&form.marker)).into_response()),
+        // The last marker: compute at once (one tap less). The result screen recaptures any
+        // point, so nothing is lost by not stopping on "every marker is captured".
+        Ok(s) if s.next_marker().is_none() => {
+            compute(&state, &user, id, Some(s.session.revision)).await
+        }
         Ok(_) => approach_next(&state, &user, id).await,
         Err(e) => {
             let marker = Some(form.marker.as_str());
@@ -467,20 +472,33 @@ pub async fn move_near(
     }
 }
 
+/// "Compute the frame" on the capture screen. When the frame was computed already (after the
+/// last capture, or from another tablet), the result is what the operator asked for.
 pub async fn finish(
     State(state): State<AppState>,
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
 ) -> WebResult<Response> {
+    let session = state.sessions().session(id).await?;
+    if session.status == SessionStatus::Open && session.step == Step::Result {
+        return Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response());
+    }
+    compute(&state, &user, id, form.revision).await
+}
+
+/// Fits the frame from the captures a screen at revision `seen` showed, then its result.
+async fn compute(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    seen: Option<i64>,
+) -> WebResult<Response> {
     match state
         .sessions()
-        .finish_capture(edit_by(&user, form.revision), id)
+        .finish_capture(edit_by(user, seen), id)
         .await
     {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response()),
-        Err(e) => {
-            let at = (form.revision, None);
-            refused_session(&state, &user, id, at, e, Default::default()).await
-        }
+        Err(e) => refused_session(state, user, id, (seen, None), e, Default::default()).await,
     }
 }

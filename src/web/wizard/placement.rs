@@ -45,12 +45,22 @@ pub async fn confirm(
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<ActionForm>,
 ) -> WebResult<Response> {
+    placed(&state, &user, id, form.revision).await
+}
+
+/// The markers are placed (confirmed on a screen at revision `seen`): on to the first capture.
+pub(super) async fn placed(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    seen: Option<i64>,
+) -> WebResult<Response> {
     match state
         .sessions()
-        .confirm_placement(edit_by(&user, form.revision), id)
+        .confirm_placement(edit_by(user, seen), id)
         .await
     {
-        Ok(()) => super::capture::approach_next(&state, &user, id).await,
-        Err(e) => refused_change(&state, id, form.revision, e).await,
+        Ok(()) => super::capture::approach_next(state, user, id).await,
+        Err(e) => refused_change(state, id, seen, e).await,
     }
 }

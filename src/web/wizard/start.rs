@@ -106,6 +106,11 @@ pub struct StartForm {
     /// When the Start screen was rendered, for the Start step's time.
     #[serde(default)]
     opened_at: String,
+    /// The markers are on the table where the layout puts them already: a re-teach offered by
+    /// a failed check, which has just touched one of them. Placement is then confirmed with
+    /// the start, and the screen goes straight to capturing.
+    #[serde(default)]
+    placed: bool,
 }
 
 impl HasCsrf for StartForm {
@@ -132,6 +137,7 @@ pub async fn submit(
         )
         .await;
     match started {
+        Ok(id) if form.placed => super::placement::placed(&state, &user, id, None).await,
         Ok(id) => Ok(Redirect::to(&format!("/wizard/{id}/placement")).into_response()),
         Err(refused @ SessionError::BadFrameName(_)) => {
             let chosen = Chosen {
