@@ -1,6 +1,6 @@
 //! The user frame M: p_robot = R · p_user + t (docs/calibration-math.md), and the difference of two frames.
 
-use nalgebra::{Matrix3, Matrix4, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix4, Vector3};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use super::CalibError;
@@ -99,12 +99,19 @@ impl Frame {
 
     /// The difference from `self` to `other`: origin distance and rotation angle.
     pub fn difference(&self, other: &Frame) -> FrameDelta {
-        let relative = Rotation3::from_matrix_unchecked(self.rotation.transpose() * other.rotation);
         FrameDelta {
             translation_mm: (other.translation - self.translation).norm(),
-            rotation_deg: relative.angle().to_degrees(),
+            rotation_deg: angle_between_deg(&self.rotation, &other.rotation),
         }
     }
+}
+
+/// The angle of the rotation that takes `a` to `b`, degrees. Clamped: for nearly equal
+/// rotations rounding can put the cosine a hair above 1, where `acos` (and nalgebra's
+/// `Rotation3::angle`) gives NaN.
+pub(crate) fn angle_between_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    let cos = (((a.transpose() * b).trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    cos.acos().to_degrees()
 }
 
 /// JSON shape: `{"matrix": [[4 × 4, row-major]]}`.
@@ -148,6 +155,7 @@ impl<'de> Deserialize<'de> for Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Rotation3;
 
     #[test]
     fn difference_of_a_shifted_and_turned_frame() {

@@ -11,6 +11,7 @@ mod evidence;
 mod formats;
 mod frame;
 pub mod geometry;
+pub mod landmark;
 mod point;
 pub mod prediction;
 mod quality;

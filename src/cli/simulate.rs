@@ -32,6 +32,8 @@ pub fn run(args: SimulateArgs) -> ExitCode {
     let config = SimConfig {
         seed: args.seed,
         time_scale: args.time_scale,
+        // The per-axis tables (the study's 1–3) are measured with the 3-D sensor.
+        external_3d: true,
         ..SimConfig::default()
     };
     let result = tokio::runtime::Builder::new_current_thread()

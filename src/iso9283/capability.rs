@@ -83,7 +83,14 @@ pub fn check(robot: &dyn RobotBackend, spec: &RunSpec) -> Result<(), VerifyError
             .join(" or ");
         return Err(unable(format!("{why}; measure with the {instead} instead")));
     }
-    if matches!(spec.kind, RunKind::ReteachPerCycle { .. }) && !offer.reteach_per_cycle {
+    if matches!(spec.kind, RunKind::LandmarksPerCycle { .. }) && !robot.capabilities().landmarks {
+        return Err(unable(
+            "a landmark method needs a wrist camera that detects landmarks; use a touched \
+             method instead"
+                .into(),
+        ));
+    }
+    if spec.kind.reteaches() && !offer.reteach_per_cycle {
         return Err(unable(
             "re-teach per cycle needs the markers re-captured unattended every cycle, which \
              only the simulator can do; verify the frame as accepted (frame fixed) instead"

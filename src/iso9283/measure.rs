@@ -7,7 +7,10 @@ use nalgebra::Vector3;
 use tokio::time::Instant;
 
 use super::{Marker, Measurement, Reading, VerifyError};
-use crate::calib::{self, Limits, Method, Point, Solution};
+use crate::calib::landmark::{
+    DetectionSigma, LandmarkMethod, PlacedLandmark, Sighting, solve_landmarks,
+};
+use crate::calib::{self, Frame, Limits, Method, Point, Solution};
 use crate::robot::{BurstSpec, RobotBackend, RobotError};
 
 /// Every pose is approached from this far straight above, mm, so backlash is taken up in the
@@ -117,6 +120,35 @@ pub async fn teach(
     calib::solve(method, &points, limits).map_err(|source| VerifyError::Teach {
         method: method.name(),
         points: markers.len(),
+        source: Box::new(source),
+    })
+}
+
+/// Re-teaching with landmarks, unattended: the camera is guided over each landmark (which the
+/// simulator lays on its table first) and the frame computed from what it saw.
+pub async fn teach_landmarks(
+    robot: &dyn RobotBackend,
+    method: LandmarkMethod,
+    landmarks: &[PlacedLandmark],
+    limits: &Limits,
+) -> Result<Frame, VerifyError> {
+    let sim = robot.sim().ok_or_else(|| VerifyError::Unable {
+        robot: robot.name().to_string(),
+        why: "it cannot guide its camera over landmarks unattended (only the simulator can)".into(),
+    })?;
+    let mut sightings = Vec::with_capacity(landmarks.len());
+    for placed in landmarks {
+        sim.place_landmark(placed);
+        sim.guide_camera_above(placed.user_mm).await?;
+        sightings.push(Sighting {
+            placed: placed.clone(),
+            detected: robot.detect_landmark().await?,
+            sigma: DetectionSigma::default(),
+        });
+    }
+    solve_landmarks(method, &sightings, limits).map_err(|source| VerifyError::Teach {
+        method: method.name(),
+        points: landmarks.len(),
         source: Box::new(source),
     })
 }

@@ -24,7 +24,7 @@ mod spec;
 
 pub use capability::{Offer, check, offer};
 pub use error::VerifyError;
-pub use measure::teach;
+pub use measure::{teach, teach_landmarks};
 pub use result::{PoseResult, RunResult};
 pub use runner::{Progress, RunControl, RunOutcome, RunStatus, SampleSink, SinkError, run};
 pub use spec::{Marker, Measurement, Pose, Reading, RunKind, RunSpec, Sample, Target};

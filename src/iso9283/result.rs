@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use super::{Measurement, PROBE_STANDOFF_MM, Reading, RunKind, RunSpec, Sample, VerifyError};
+use super::{Measurement, PROBE_STANDOFF_MM, Reading, RunSpec, Sample, VerifyError};
 use crate::calib::repeatability::{PoseRepeatability, rp_1d, rp_3d, rp_all};
 
 /// One pose's figures: n, mean, RP, AP and the box plot, mm.
@@ -41,7 +41,7 @@ impl RunResult {
         reference_rp_all_mm: Option<f64>,
     ) -> Result<RunResult, VerifyError> {
         spec.check_taken(samples)?;
-        let fixed_target = !matches!(spec.kind, RunKind::ReteachPerCycle { .. });
+        let fixed_target = !spec.kind.reteaches();
         let poses = spec
             .poses
             .iter()

@@ -13,9 +13,9 @@ use serde::Serialize;
 use tokio::sync::watch;
 use tokio::time::Instant;
 
-use super::measure::{measure_at, teach};
+use super::measure::{measure_at, teach, teach_landmarks};
 use super::{PROBE_STANDOFF_MM, RunKind, RunSpec, Sample, Target, VerifyError, check};
-use crate::calib::Solution;
+use crate::calib::{Frame, Solution};
 use crate::robot::RobotBackend;
 
 /// What a sink's failure carries; the runner stops on it.
@@ -99,7 +99,7 @@ pub async fn run(
     let mut samples = taken;
     let mut active = Duration::ZERO;
     // Re-teach mode: the frame of the current cycle (taught again after a resume mid-cycle).
-    let mut taught: Option<Solution> = None;
+    let mut taught: Option<Taught> = None;
     while samples.len() < total {
         if !obey(&mut control).await {
             return Ok(RunOutcome {
@@ -136,9 +136,27 @@ pub async fn run(
             ) => {
                 let solution = match &mut taught {
                     Some(s) if pose_index != 0 => s,
-                    slot => slot.insert(teach(robot, *method, markers, limits).await?),
+                    slot => slot.insert(Taught::Touched(Box::new(
+                        teach(robot, *method, markers, limits).await?,
+                    ))),
                 };
                 solution.to_robot(&at_standoff(u))
+            }
+            (
+                RunKind::LandmarksPerCycle {
+                    method,
+                    landmarks,
+                    limits,
+                },
+                Target::UserMm(u),
+            ) => {
+                let frame = match &mut taught {
+                    Some(s) if pose_index != 0 => s,
+                    slot => slot.insert(Taught::Seen(
+                        teach_landmarks(robot, *method, landmarks, limits).await?,
+                    )),
+                };
+                frame.to_robot(&at_standoff(u))
             }
             // `check` refused these mixes before the first move.
             (_, target) => {
@@ -162,6 +180,21 @@ pub async fn run(
         status: RunStatus::Completed,
         samples,
     })
+}
+
+/// The frame of a re-teaching cycle: from touched markers or from seen landmarks.
+enum Taught {
+    Touched(Box<Solution>),
+    Seen(Frame),
+}
+
+impl Taught {
+    fn to_robot(&self, user: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Taught::Touched(solution) => solution.to_robot(user),
+            Taught::Seen(frame) => frame.to_robot(user),
+        }
+    }
 }
 
 /// The user point at the probe standoff above a marker (user z up).

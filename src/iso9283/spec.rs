@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::{ISO_CYCLES, VerifyError};
+use crate::calib::landmark::{LandmarkMethod, PlacedLandmark};
 use crate::calib::{Frame, Limits, Method, check_vector};
 
 /// A named marker at user coordinates, mm (z = 0 is the nominal marker-top plane).
@@ -31,6 +32,24 @@ pub enum RunKind {
         #[serde(default)]
         limits: Limits,
     },
+    /// The same with a vision method: the camera is guided over each landmark and the frame
+    /// computed from the detected poses at the start of every cycle.
+    LandmarksPerCycle {
+        method: LandmarkMethod,
+        landmarks: Vec<PlacedLandmark>,
+        #[serde(default)]
+        limits: Limits,
+    },
+}
+
+impl RunKind {
+    /// The frame is taught again at the start of every cycle (no single frame exists).
+    pub fn reteaches(&self) -> bool {
+        matches!(
+            self,
+            RunKind::ReteachPerCycle { .. } | RunKind::LandmarksPerCycle { .. }
+        )
+    }
 }
 
 /// Where a pose is: user coordinates of its marker (verification) or robot coordinates at the

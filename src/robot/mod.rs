@@ -14,6 +14,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 use tokio::sync::watch;
 
+use crate::calib::landmark::{DetectedLandmark, PlacedLandmark};
 use crate::failure::{Failure, FailureKind};
 pub use sim::SimBump;
 
@@ -28,6 +29,8 @@ pub struct Capabilities {
     pub external_3d: bool,
     /// This is the simulator: "guide to marker" and the sim truth view exist.
     pub simulated: bool,
+    /// A wrist camera finds printed landmarks and estimates their pose.
+    pub landmarks: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
@@ -227,6 +230,15 @@ pub trait RobotBackend: Send + Sync {
             why: "no external 3-D sensor is configured for it".into(),
         })
     }
+    /// The pose of the landmark the wrist camera sees now, robot frame. Only backends whose
+    /// [`Capabilities::landmarks`] is true override this.
+    async fn detect_landmark(&self) -> Result<DetectedLandmark, RobotError> {
+        Err(RobotError::Unsupported {
+            robot: self.name().to_string(),
+            action: "detect a landmark".into(),
+            why: "no landmark camera is configured for it".into(),
+        })
+    }
     /// The simulator's extra controls; `None` on real robots.
     fn sim(&self) -> Option<&dyn SimControls> {
         None
@@ -248,6 +260,12 @@ pub trait SimControls: Send + Sync {
     fn place_marker(&self, marker_user_mm: Vector3<f64>);
     /// Shifts and turns the simulated table (see [`SimBump`]); the markers move with it.
     fn bump(&self, bump: &SimBump);
+    /// Lays a printed landmark on the table where `landmark` says (a landmark of that id
+    /// moves there).
+    fn place_landmark(&self, landmark: &PlacedLandmark);
+    /// Stands in for hand guiding the wrist camera over a landmark at user coordinates
+    /// `landmark_user_mm`: the camera ends up at its standoff above it, roughly centred.
+    async fn guide_camera_above(&self, landmark_user_mm: Vector3<f64>) -> Result<(), RobotError>;
 }
 
 /// The simulator's hidden truth.

@@ -50,7 +50,9 @@ impl StoredRunKind {
         match kind {
             RunKind::Reference => StoredRunKind::Reference,
             RunKind::FrameFixed { .. } => StoredRunKind::FrameFixed,
-            RunKind::ReteachPerCycle { .. } => StoredRunKind::Reteach,
+            RunKind::ReteachPerCycle { .. } | RunKind::LandmarksPerCycle { .. } => {
+                StoredRunKind::Reteach
+            }
         }
     }
 

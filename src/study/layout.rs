@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::calib::landmark::PlacedLandmark;
 use crate::iso9283::Marker;
 
 /// Which of the study's two set-ups to run.
@@ -73,6 +74,29 @@ impl Layout {
                 user: self.at(f64::from(i % 3) / 2.0, f64::from(i / 3) / 2.0),
             })
             .collect()
+    }
+
+    /// The study's RPS set-up: one landmark between P3 and P4 (paper Figure 1).
+    pub fn one_landmark(self) -> Vec<PlacedLandmark> {
+        vec![self.landmark("L1", 0.5, 1.0)]
+    }
+
+    /// One landmark at each corner of the rectangle, L1..L4 counter-clockwise from the origin
+    /// corner: the global fit the study's authors call for.
+    pub fn four_landmarks(self) -> Vec<PlacedLandmark> {
+        [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(fx, fy))| self.landmark(&format!("L{}", i + 1), fx, fy))
+            .collect()
+    }
+
+    fn landmark(self, id: &str, fx: f64, fy: f64) -> PlacedLandmark {
+        PlacedLandmark {
+            id: id.into(),
+            user_mm: self.at(fx, fy),
+            yaw_deg: 0.0,
+        }
     }
 
     /// User points of an 11 × 11 grid over the rectangle, where accuracy is judged.

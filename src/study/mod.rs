@@ -19,18 +19,20 @@
 mod layout;
 mod report;
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 use tokio::sync::watch;
 
 pub use crate::iso9283::{Marker, PROBE_STANDOFF_MM};
 pub use layout::Layout;
-pub use report::{MethodReport, ReferenceReport, StudyReport};
+pub use report::{AxisReport, MethodReport, ReferenceReport, StudyMethod, StudyReport};
 
-use crate::calib::{CalibError, Limits, Method, Solution, prediction};
+use crate::calib::landmark::LandmarkMethod;
+use crate::calib::{CalibError, Limits, Method, prediction, repeatability};
 use crate::iso9283::{
     self, Measurement, Pose, RunControl, RunKind, RunResult, RunSpec, Target, VerifyError,
 };
 use crate::robot::sim::SimRobot;
+use crate::robot::{RobotBackend, RobotError, SimControls};
 
 /// Why the study could not run: the verification runner's reasons.
 pub type StudyError = VerifyError;
@@ -84,6 +86,17 @@ pub async fn run(
             .await?,
         );
     }
+    for (method, landmarks) in [
+        (LandmarkMethod::SingleLandmark, layout.one_landmark()),
+        (LandmarkMethod::MultiLandmark, layout.four_landmarks()),
+    ] {
+        let kind = RunKind::LandmarksPerCycle {
+            method,
+            landmarks,
+            limits: limits.clone(),
+        };
+        methods.push(evaluate_landmarks(robot, kind, &checks, layout, cycles, &reference).await?);
+    }
     Ok(StudyReport {
         layout,
         cycles,
@@ -102,18 +115,135 @@ async fn reference(
     cycles: usize,
 ) -> Result<ReferenceReport, StudyError> {
     // Known robot coordinates, as the study wrote them next to its markers.
-    let poses = checks
+    let poses: Vec<Pose> = checks
         .iter()
         .map(|c| Pose {
             name: c.name.clone(),
             target: Target::RobotMm(robot.truth_above_marker(&c.user, PROBE_STANDOFF_MM)),
         })
         .collect();
-    let result = run_to_end(robot, RunKind::Reference, poses, cycles, None).await?;
+    let result = run_to_end(robot, RunKind::Reference, poses.clone(), cycles, None).await?;
     Ok(ReferenceReport {
         rp_all_mm: result.rp_all_mm,
         rp_mm: rp_per_pose(&result),
+        axes: per_axis(robot, RunKind::Reference, poses, cycles).await?,
     })
+}
+
+/// The study's Tables 1–3: RP along each user axis, from a second run measured by the
+/// simulator's external 3-D sensor (the study moved its probe to face each axis in turn).
+/// `None` when the robot has no such sensor.
+async fn per_axis(
+    robot: &SimRobot,
+    kind: RunKind,
+    poses: Vec<Pose>,
+    cycles: usize,
+) -> Result<Option<AxisReport>, StudyError> {
+    if !robot.capabilities().external_3d {
+        return Ok(None);
+    }
+    let spec = RunSpec {
+        kind,
+        poses,
+        cycles,
+        measurement: Measurement::External3d,
+    };
+    let (_control, watch) = watch::channel(RunControl::Run);
+    let outcome = iso9283::run(robot, &spec, Vec::new(), &(), watch).await?;
+    let user_axes = robot.truth().rotation;
+    let mut rp_mm: [Vec<f64>; 3] = Default::default();
+    for pose in &spec.poses {
+        let along: Vec<nalgebra::Vector3<f64>> = outcome
+            .samples
+            .iter()
+            .filter(|s| s.pose == pose.name)
+            .filter_map(|s| match s.reading {
+                iso9283::Reading::Position { position_mm } => {
+                    Some(user_axes.transpose() * position_mm)
+                }
+                iso9283::Reading::Probe { .. } => None,
+            })
+            .collect();
+        for (axis, rp) in rp_mm.iter_mut().enumerate() {
+            let values: Vec<f64> = along.iter().map(|p| p[axis]).collect();
+            rp.push(
+                repeatability::rp_1d(&pose.name, &values, None)
+                    .map_err(VerifyError::calib)?
+                    .rp_mm,
+            );
+        }
+    }
+    let rp_all_mm = [0, 1, 2].map(|axis| repeatability::rp_all(&rp_mm[axis]));
+    Ok(Some(AxisReport { rp_mm, rp_all_mm }))
+}
+
+/// A vision method: the camera guided over the landmarks and the frame computed from what
+/// it saw, every cycle; its accuracy from one such teaching.
+async fn evaluate_landmarks(
+    robot: &SimRobot,
+    kind: RunKind,
+    checks: &[Marker],
+    layout: Layout,
+    cycles: usize,
+    reference: &ReferenceReport,
+) -> Result<MethodReport, StudyError> {
+    let RunKind::LandmarksPerCycle {
+        method,
+        landmarks,
+        limits,
+    } = &kind
+    else {
+        return Err(VerifyError::InvalidSpec {
+            why: "a landmark procedure needs a landmark run".into(),
+        });
+    };
+    let taught_once = iso9283::teach_landmarks(robot, *method, landmarks, limits).await?;
+    let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &|u| taught_once.to_robot(u), layout);
+    let poses = user_poses(checks);
+    let run = run_to_end(
+        robot,
+        kind.clone(),
+        poses.clone(),
+        cycles,
+        Some(reference.rp_all_mm),
+    )
+    .await;
+    let result = match run {
+        // Far from one landmark the frame errs by more than the probe can read, even with
+        // the study's offset FF: the study ran its landmark method on the close set-up only.
+        Err(VerifyError::Robot(e @ RobotError::ProbeOutOfRange { .. })) => {
+            return Ok(MethodReport::unavailable(
+                StudyMethod::Seen(*method),
+                landmarks.len(),
+                format!("its frame errs beyond what the probe can measure on this layout: {e}"),
+            ));
+        }
+        other => other?,
+    };
+    Ok(MethodReport {
+        method: StudyMethod::Seen(*method),
+        points: landmarks.len(),
+        rp_mm: Some(rp_per_pose(&result)),
+        rp_all_mm: Some(result.rp_all_mm),
+        ratio_to_reference: result.ratio_to_reference,
+        accuracy_mean_mm: Some(accuracy_mean_mm),
+        accuracy_max_mm: Some(accuracy_max_mm),
+        predicted_ratio: None,
+        floor_ratio: None,
+        axes: per_axis(robot, kind, poses, cycles).await?,
+        unavailable: None,
+    })
+}
+
+/// The check poses in user coordinates, as a verification commands them.
+fn user_poses(checks: &[Marker]) -> Vec<Pose> {
+    checks
+        .iter()
+        .map(|c| Pose {
+            name: c.name.clone(),
+            target: Target::UserMm(c.user),
+        })
+        .collect()
 }
 
 async fn evaluate(
@@ -134,14 +264,14 @@ async fn evaluate(
         {
             // Markers on a table do not span 3-D; the reason is the core's own message.
             return Ok(MethodReport::unavailable(
-                method,
+                StudyMethod::Touched(method),
                 points,
                 source.to_string(),
             ));
         }
         Err(e) => return Err(e),
     };
-    let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &taught_once, layout);
+    let (accuracy_mean_mm, accuracy_max_mm) = accuracy(robot, &|u| taught_once.to_robot(u), layout);
     let predicted = forecast(robot, procedure, checks, Touch::AsConfigured)?;
     let floor = forecast(robot, procedure, checks, Touch::Perfect)?;
 
@@ -150,16 +280,17 @@ async fn evaluate(
         markers: procedure.markers.clone(),
         limits: limits.clone(),
     };
-    let poses = checks
-        .iter()
-        .map(|c| Pose {
-            name: c.name.clone(),
-            target: Target::UserMm(c.user),
-        })
-        .collect();
-    let result = run_to_end(robot, kind, poses, cycles, Some(reference_rp_all)).await?;
+    let poses = user_poses(checks);
+    let result = run_to_end(
+        robot,
+        kind.clone(),
+        poses.clone(),
+        cycles,
+        Some(reference_rp_all),
+    )
+    .await?;
     Ok(MethodReport {
-        method,
+        method: StudyMethod::Touched(method),
         points,
         rp_mm: Some(rp_per_pose(&result)),
         rp_all_mm: Some(result.rp_all_mm),
@@ -168,6 +299,7 @@ async fn evaluate(
         accuracy_max_mm: Some(accuracy_max_mm),
         predicted_ratio: Some(predicted.ratio_to_reference),
         floor_ratio: Some(floor.ratio_to_reference),
+        axes: per_axis(robot, kind, poses, cycles).await?,
         unavailable: None,
     })
 }
@@ -247,12 +379,16 @@ fn rp_per_pose(result: &RunResult) -> Vec<f64> {
 /// Mean and largest distance, over a grid covering the layout, between where the tip goes when
 /// the frame sends it to a user point on the table and where that point really is on the
 /// (bowed) table: the error an operator lives with after one teaching.
-fn accuracy(robot: &SimRobot, solution: &Solution, layout: Layout) -> (f64, f64) {
+fn accuracy(
+    robot: &SimRobot,
+    to_robot: &dyn Fn(&Vector3<f64>) -> Vector3<f64>,
+    layout: Layout,
+) -> (f64, f64) {
     let errors: Vec<f64> = layout
         .accuracy_grid()
         .iter()
         .map(|u| {
-            let reached = robot.truth_reached(&solution.to_robot(u));
+            let reached = robot.truth_reached(&to_robot(u));
             let wanted = robot.truth_surface_point(&Vector2::new(u.x, u.y), u.z);
             (reached - wanted).norm()
         })

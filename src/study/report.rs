@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::Layout;
 use crate::calib::Method;
+use crate::calib::landmark::LandmarkMethod;
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StudyReport {
@@ -26,12 +27,31 @@ pub struct ReferenceReport {
     pub rp_mm: Vec<f64>,
     /// RMS of the per-pose RP, mm.
     pub rp_all_mm: f64,
+    /// RP along each user axis (the study's Tables 1–3); null without a 3-D sensor.
+    pub axes: Option<AxisReport>,
+}
+
+/// RP along user x, y and z, from a run measured in 3-D (the study's Tables 1–3).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisReport {
+    /// Per axis (x, y, z), the 1-D RP of each check pose along it, mm.
+    pub rp_mm: [Vec<f64>; 3],
+    /// Per axis, the RMS of those, mm.
+    pub rp_all_mm: [f64; 3],
+}
+
+/// A procedure of the study: touched markers or seen landmarks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(untagged)]
+pub enum StudyMethod {
+    Touched(Method),
+    Seen(LandmarkMethod),
 }
 
 /// One calibration method's figures; all `None` (JSON null) when the method is unavailable.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodReport {
-    pub method: Method,
+    pub method: StudyMethod,
     /// Number of markers taught.
     pub points: usize,
     /// 1-D RP per check pose with the frame re-taught every cycle, mm.
@@ -49,13 +69,15 @@ pub struct MethodReport {
     /// The model's ratio with perfect touches (only the arm's own scatter while guided): the
     /// physical floor for this many touches.
     pub floor_ratio: Option<f64>,
+    /// RP along each user axis (the study's Tables 1–3); null without a 3-D sensor.
+    pub axes: Option<AxisReport>,
     /// Why the method could not be used with this layout.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unavailable: Option<String>,
 }
 
 impl MethodReport {
-    pub fn unavailable(method: Method, points: usize, why: String) -> Self {
+    pub fn unavailable(method: StudyMethod, points: usize, why: String) -> Self {
         Self {
             method,
             points,
@@ -66,15 +88,20 @@ impl MethodReport {
             accuracy_max_mm: None,
             predicted_ratio: None,
             floor_ratio: None,
+            axes: None,
             unavailable: Some(why),
         }
     }
 
     fn label(&self) -> String {
         match self.method {
-            Method::ThreePoint => "three-point".to_string(),
-            Method::BestFit => format!("{}-point best fit", self.points),
-            Method::Affine => format!("{}-point affine", self.points),
+            StudyMethod::Touched(Method::ThreePoint) => "three-point".to_string(),
+            StudyMethod::Touched(Method::BestFit) => format!("{}-point best fit", self.points),
+            StudyMethod::Touched(Method::Affine) => format!("{}-point affine", self.points),
+            StudyMethod::Seen(LandmarkMethod::SingleLandmark) => "single landmark (RPS)".into(),
+            StudyMethod::Seen(LandmarkMethod::MultiLandmark) => {
+                format!("{} landmarks, one fit", self.points)
+            }
         }
     }
 }
@@ -132,6 +159,7 @@ impl fmt::Display for StudyReport {
             write!(f, " {v:>6.2}")?;
         }
         writeln!(f, " {:>7.2} {:>6.2}", self.reference.rp_all_mm, 1.0)?;
+        self.fmt_axes(f)?;
         writeln!(
             f,
             "ratio = RP_all / reference RP_all (1.0 is the robot's physical limit); predicted: the \
@@ -139,5 +167,30 @@ impl fmt::Display for StudyReport {
              touches; accuracy: frame \
              taught once, tip vs the real table over an 11 × 11 grid, against the simulator's truth."
         )
+    }
+}
+
+impl StudyReport {
+    /// The study's Tables 1–3: RP per pose along each user axis, when measured.
+    fn fmt_axes(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Some(reference) = &self.reference.axes else {
+            return Ok(());
+        };
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            writeln!(f, "RP along user {name} (3-D sensor), mm")?;
+            let rows = self
+                .methods
+                .iter()
+                .filter_map(|m| m.axes.as_ref().map(|a| (m.label(), a)))
+                .chain([("reference repeatability".to_string(), reference)]);
+            for (label, figures) in rows {
+                write!(f, "{label:<24}")?;
+                for v in &figures.rp_mm[axis] {
+                    write!(f, " {v:>6.2}")?;
+                }
+                writeln!(f, " {:>7.2}", figures.rp_all_mm[axis])?;
+            }
+        }
+        Ok(())
     }
 }

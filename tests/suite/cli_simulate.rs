@@ -37,12 +37,26 @@ fn simulate_json_has_the_documented_shape() {
             ("three_point", 3),
             ("best_fit", 5),
             ("affine", 5),
-            ("best_fit", 9)
+            ("best_fit", 9),
+            ("single_landmark", 1),
+            ("multi_landmark", 4)
         ]
     );
     for m in methods {
         let available = m["unavailable"].is_null();
+        // On the wide layout one landmark's frame may err beyond the probe's range.
+        if m["method"] == "single_landmark" && !available {
+            let why = m["unavailable"].as_str().unwrap();
+            assert!(why.contains("beyond what the probe can measure"), "{m}");
+            continue;
+        }
         assert_eq!(available, m["method"] != "affine", "{m}");
+        // The per-axis tables (the study's 1–3), x, y and z, five poses each.
+        assert_eq!(
+            m["axes"]["rp_mm"].as_array().map(|a| a.len()),
+            available.then_some(3),
+            "{m}"
+        );
         for key in [
             "rp_all_mm",
             "ratio_to_reference",
@@ -72,7 +86,9 @@ fn simulate_prints_the_table_and_refuses_too_few_cycles() {
     assert!(
         text.contains("\"close\" layout")
             && text.contains("RP_all")
-            && text.contains("three-point"),
+            && text.contains("three-point")
+            && text.contains("single landmark (RPS)")
+            && text.contains("RP along user z"),
         "{text}"
     );
     uframe()

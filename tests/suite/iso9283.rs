@@ -15,7 +15,7 @@ use uframe::robot::{
     BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
     TcpReading,
 };
-use uframe::study::{self, Layout};
+use uframe::study::{self, Layout, StudyMethod};
 
 use crate::common::simulator::{complete, reference_spec, seeded, sim};
 
@@ -102,7 +102,7 @@ async fn re_teaching_a_five_point_frame_per_cycle_matches_the_study() {
             report
                 .methods
                 .iter()
-                .find(|m| m.method == Method::BestFit && m.points == 5)
+                .find(|m| m.method == StudyMethod::Touched(Method::BestFit) && m.points == 5)
                 .and_then(|m| m.ratio_to_reference)
                 .unwrap(),
         );
@@ -359,6 +359,7 @@ async fn a_robot_that_cannot_move_or_re_capture_is_told_so_up_front() {
         has_probe: true,
         external_3d: false,
         simulated: false,
+        landmarks: false,
     };
     let e = iso9283::check(&Bare(fixed_caps), &reteach).unwrap_err();
     assert!(e.to_string().contains("cannot be moved by uframe"), "{e}");
@@ -373,6 +374,16 @@ async fn a_robot_that_cannot_move_or_re_capture_is_told_so_up_front() {
             .contains("only the simulator can do; verify the frame as accepted"),
         "{e}"
     );
+    let seen = RunSpec {
+        kind: RunKind::LandmarksPerCycle {
+            method: uframe::calib::landmark::LandmarkMethod::SingleLandmark,
+            landmarks: Layout::Close.one_landmark(),
+            limits: Limits::default(),
+        },
+        ..reteach.clone()
+    };
+    let e = iso9283::check(&real, &seen).unwrap_err();
+    assert!(e.to_string().contains("needs a wrist camera"), "{e}");
     let offer = iso9283::offer(&real);
     assert_eq!(offer.measurements, [Measurement::Probe1d]);
     assert!(!offer.reteach_per_cycle);

@@ -1,8 +1,9 @@
 //! `uframe simulate`'s procedure: the study's ordering must come out for several seeds.
 
 use uframe::calib::Method;
+use uframe::calib::landmark::LandmarkMethod;
 use uframe::robot::sim::{SimConfig, SimRobot};
-use uframe::study::{self, Layout, MethodReport, StudyReport};
+use uframe::study::{self, Layout, MethodReport, StudyMethod, StudyReport};
 
 use crate::common::simulator::seeded;
 
@@ -11,10 +12,39 @@ async fn run(layout: Layout, seed: u64, cycles: usize) -> StudyReport {
 }
 
 fn method(r: &StudyReport, m: Method, points: usize) -> &MethodReport {
+    by(r, StudyMethod::Touched(m), points)
+}
+
+fn by(r: &StudyReport, m: StudyMethod, points: usize) -> &MethodReport {
     r.methods
         .iter()
         .find(|x| x.method == m && x.points == points)
         .unwrap()
+}
+
+/// The study's first row: one landmark is clearly worst, worst far from it (P1, P2) and best
+/// next to it (P3, P4); four landmarks fitted together do at least as well as three touched
+/// points, with no hand guiding.
+#[tokio::test]
+async fn landmarks_take_the_studys_place_in_the_ordering() {
+    for seed in 1..=4 {
+        let r = run(Layout::Close, seed, 30).await;
+        let three = method(&r, Method::ThreePoint, 3).rp_all_mm.unwrap();
+        let five = method(&r, Method::BestFit, 5).rp_all_mm.unwrap();
+        let single = by(&r, StudyMethod::Seen(LandmarkMethod::SingleLandmark), 1);
+        let four = by(&r, StudyMethod::Seen(LandmarkMethod::MultiLandmark), 4)
+            .rp_all_mm
+            .unwrap();
+        let one = single.rp_all_mm.unwrap();
+        let rp = single.rp_mm.as_ref().unwrap();
+        let ctx = format!(
+            "seed {seed}: 1 landmark {one:.3} {rp:.2?}, 4 landmarks {four:.3}, 3-pt {three:.3}, \
+             5-pt {five:.3}"
+        );
+        assert!(one >= 3.0 * three && three > five, "{ctx}");
+        assert!(rp[0].max(rp[1]) > rp[2].max(rp[3]), "{ctx}");
+        assert!(four <= three, "{ctx}");
+    }
 }
 
 #[tokio::test]
@@ -123,7 +153,12 @@ async fn out_of_range_check_poses_are_offset_as_in_eq_15() {
 async fn the_forecast_is_within_15_percent_of_the_measured_ratio() {
     for layout in [Layout::Close, Layout::Wide] {
         let report = run(layout, 1, 300).await;
-        for m in report.methods.iter().filter(|m| m.unavailable.is_none()) {
+        // The model is of touched fits; the landmark methods have no forecast.
+        for m in report
+            .methods
+            .iter()
+            .filter(|m| m.predicted_ratio.is_some())
+        {
             let measured = m.ratio_to_reference.unwrap();
             let predicted = m.predicted_ratio.unwrap();
             let off = predicted / measured - 1.0;

@@ -188,6 +188,7 @@ impl RobotBackend for RosRobot {
             has_probe: self.config().probe_topic.is_some(),
             external_3d: false,
             simulated: false,
+            landmarks: false,
         }
     }
 

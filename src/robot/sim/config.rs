@@ -92,6 +92,26 @@ pub struct SimConfig {
     /// Whether an external 3-D sensor (a laser tracker) watches the tip: it reports the
     /// physical tip position with `reading_noise_mm` per axis, for 3-D repeatability runs.
     pub external_3d: bool,
+
+    /// Whether a wrist camera is fitted that finds printed landmarks (the Sawyer's RPS).
+    pub has_camera: bool,
+    /// Height of the camera above a landmark when it is guided over one, mm.
+    pub camera_standoff_mm: f64,
+    /// Half-angle of the camera's view cone about the tool axis, degrees; a landmark outside
+    /// it, nearer than half the standoff or farther than three times it, is not seen.
+    pub camera_half_fov_deg: f64,
+    /// σ of a detection's position error within the landmark's plane, mm, at the standoff;
+    /// it grows in proportion to the viewing distance.
+    pub landmark_position_sigma_mm: f64,
+    /// σ of its error along the landmark's normal (depth from apparent size), mm, at the
+    /// standoff; it grows with the square of the viewing distance.
+    pub landmark_depth_sigma_mm: f64,
+    /// σ of its tilt error about each in-plane axis, degrees, seen square-on at the standoff;
+    /// it grows with the viewing distance and with 1 / cos of the viewing angle. A monocular
+    /// pose estimate judges tilt from the grid's perspective distortion, which is weak.
+    pub landmark_tilt_sigma_deg: f64,
+    /// σ of its turn error about the normal, degrees (the grid's edges fix it well).
+    pub landmark_yaw_sigma_deg: f64,
 }
 
 impl Default for SimConfig {
@@ -127,6 +147,15 @@ impl Default for SimConfig {
             probe_noise_mm: 0.005,
             has_probe: true,
             external_3d: false,
+            // Chosen so that `uframe simulate` shows the study's RPS figures (Tables 1–3:
+            // RP_all 0.70 / 0.39 / 1.42 mm in x / y / z, worst far from the landmark).
+            has_camera: true,
+            camera_standoff_mm: 200.0,
+            camera_half_fov_deg: 30.0,
+            landmark_position_sigma_mm: 0.03,
+            landmark_depth_sigma_mm: 0.02,
+            landmark_tilt_sigma_deg: 0.15,
+            landmark_yaw_sigma_deg: 0.05,
         }
     }
 }
@@ -159,6 +188,13 @@ impl SimConfig {
             ("contact_sigma_mm", self.contact_sigma_mm),
             ("reading_noise_mm", self.reading_noise_mm),
             ("probe_noise_mm", self.probe_noise_mm),
+            (
+                "landmark_position_sigma_mm",
+                self.landmark_position_sigma_mm,
+            ),
+            ("landmark_depth_sigma_mm", self.landmark_depth_sigma_mm),
+            ("landmark_tilt_sigma_deg", self.landmark_tilt_sigma_deg),
+            ("landmark_yaw_sigma_deg", self.landmark_yaw_sigma_deg),
         ];
         for (key, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
@@ -171,6 +207,8 @@ impl SimConfig {
             ("state_interval_s", self.state_interval_s),
             ("table_size_mm[0]", self.table_size_mm[0]),
             ("table_size_mm[1]", self.table_size_mm[1]),
+            ("camera_standoff_mm", self.camera_standoff_mm),
+            ("camera_half_fov_deg", self.camera_half_fov_deg),
         ];
         for (key, value) in positive {
             if !(value.is_finite() && value > 0.0) {

@@ -8,6 +8,7 @@
 //! kinematic errors and hand-guiding errors are the differences between them.
 
 mod bump;
+mod camera;
 mod config;
 mod noise;
 mod world;
@@ -27,6 +28,7 @@ use super::{
     BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
     SimControls, SimTruth, TcpReading, saturating_duration,
 };
+use crate::calib::landmark::{DetectedLandmark, PlacedLandmark};
 use noise::Noise;
 use world::World;
 
@@ -324,6 +326,7 @@ impl RobotBackend for SimRobot {
             has_probe: self.config.has_probe,
             external_3d: self.config.external_3d,
             simulated: true,
+            landmarks: self.config.has_camera,
         }
     }
 
@@ -461,6 +464,35 @@ impl RobotBackend for SimRobot {
         Ok(inner.live_physical(now) + inner.noise.normal3(&sigma))
     }
 
+    async fn detect_landmark(&self) -> Result<DetectedLandmark, RobotError> {
+        if !self.config.has_camera {
+            return Err(RobotError::Unsupported {
+                robot: self.config.name.clone(),
+                action: "detect a landmark".into(),
+                why: "no wrist camera is fitted (sim config has_camera = false)".into(),
+            });
+        }
+        let mut inner = self.lock();
+        self.check_connected(&inner)?;
+        let now = Instant::now();
+        inner.settle(now);
+        if inner.motion.is_some() {
+            return Err(self.invalid(
+                "the camera is moving: wait until the robot stands still, then detect again".into(),
+            ));
+        }
+        let inner = &mut *inner;
+        let offset = inner.reported - inner.physical;
+        camera::detect(
+            &self.config,
+            &inner.physical,
+            &offset,
+            inner.world.landmarks(),
+            &mut inner.noise,
+        )
+        .map_err(|unseen| self.invalid(unseen.to_string()))
+    }
+
     fn sim(&self) -> Option<&dyn SimControls> {
         Some(self)
     }
@@ -501,6 +533,36 @@ impl SimControls for SimRobot {
 
     fn bump(&self, bump: &SimBump) {
         self.lock().world.bump(bump);
+    }
+
+    fn place_landmark(&self, landmark: &PlacedLandmark) {
+        if landmark.user_mm.iter().all(|v| v.is_finite()) && landmark.yaw_deg.is_finite() {
+            self.lock()
+                .world
+                .place_landmark(&landmark.id, landmark.user_mm, landmark.yaw_deg);
+        }
+    }
+
+    async fn guide_camera_above(&self, landmark_user_mm: Vector3<f64>) -> Result<(), RobotError> {
+        if !landmark_user_mm.iter().all(|v| v.is_finite()) {
+            return Err(self.invalid("the landmark position is not a finite position".into()));
+        }
+        let duration = {
+            let mut inner = self.lock();
+            self.check_connected(&inner)?;
+            let inner = &mut *inner;
+            // Guided by eye over a printed landmark: centred within a few millimetres.
+            let error = inner.noise.normal3(&Vector3::new(2.0, 2.0, 2.0));
+            let above =
+                landmark_user_mm + Vector3::new(0.0, 0.0, self.config.camera_standoff_mm) + error;
+            let physical = inner.world.user_to_robot(&above);
+            let sigma = inner.world.repeatability_sigma(&physical);
+            let reported =
+                inner.world.reported(&physical) + inner.noise.normal3(&Vector3::repeat(sigma));
+            self.start_motion(inner, reported, physical, self.config.guide_time_s)?
+        };
+        self.run_motion(duration).await;
+        Ok(())
     }
 
     fn truth(&self) -> SimTruth {

@@ -17,6 +17,21 @@ struct Marker {
     top_z: f64,
 }
 
+/// A printed landmark lying on the table, on a plate of the markers' height.
+#[derive(Clone, Debug, PartialEq)]
+struct Landmark {
+    id: String,
+    centre_user: Vector3<f64>,
+    yaw_deg: f64,
+}
+
+/// Where a landmark truly is, robot frame: its centre, mm, and its axes (columns x, y, normal).
+pub struct LandmarkTruth<'a> {
+    pub id: &'a str,
+    pub position: Vector3<f64>,
+    pub rotation: Matrix3<f64>,
+}
+
 /// The hidden truth of the set-up.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -26,6 +41,7 @@ pub struct World {
     kinematics: Matrix3<f64>,
     kinematics_inv: Matrix3<f64>,
     markers: Vec<Marker>,
+    landmarks: Vec<Landmark>,
     seed: u64,
     bow_mm: f64,
     table_centre: Vector2<f64>,
@@ -64,6 +80,7 @@ impl World {
             kinematics,
             kinematics_inv,
             markers: Vec::new(),
+            landmarks: Vec::new(),
             seed: config.seed,
             bow_mm: config.table_bow_mm,
             table_centre: Vector2::from(config.table_centre_user_mm),
@@ -118,6 +135,37 @@ impl World {
     pub fn table_bow(&self, user_xy: &Vector2<f64>) -> f64 {
         let n = (user_xy - self.table_centre).component_div(&self.table_half);
         self.bow_mm * (1.0 - n.norm_squared())
+    }
+
+    /// Lays landmark `id` on the table at `centre_user` (its user z above the marker-top
+    /// plane), its grid turned `yaw_deg` about user z; a landmark of that id moves there.
+    pub fn place_landmark(&mut self, id: &str, centre_user: Vector3<f64>, yaw_deg: f64) {
+        self.landmarks.retain(|l| l.id != id);
+        self.landmarks.push(Landmark {
+            id: id.to_string(),
+            centre_user,
+            yaw_deg,
+        });
+    }
+
+    /// Every landmark on the table, where it truly is: on the bowed surface, its normal
+    /// following the surface's slope there (a landmark sees only its local plane).
+    pub fn landmarks(&self) -> impl Iterator<Item = LandmarkTruth<'_>> {
+        self.landmarks.iter().map(|l| {
+            let xy = l.centre_user.xy();
+            let n = (xy - self.table_centre).component_div(&self.table_half);
+            let slope = -2.0 * self.bow_mm * n.component_div(&self.table_half);
+            let normal = Vector3::new(-slope.x, -slope.y, 1.0).normalize();
+            let tilt = Rotation3::rotation_between(&Vector3::z(), &normal)
+                .unwrap_or_else(Rotation3::identity);
+            let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), l.yaw_deg.to_radians());
+            let on_table = Vector3::new(xy.x, xy.y, self.table_bow(&xy) + l.centre_user.z);
+            LandmarkTruth {
+                id: &l.id,
+                position: self.user_to_robot(&on_table),
+                rotation: self.rotation * (tilt * turn).matrix(),
+            }
+        })
     }
 
     /// The marker whose centre is at `user_xy`, placing it there on first use. Its height

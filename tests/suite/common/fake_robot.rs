@@ -77,6 +77,7 @@ impl RobotBackend for FakeRobot {
             has_probe: false,
             external_3d: false,
             simulated: true,
+            landmarks: false,
         }
     }
     fn watch(&self) -> watch::Receiver<RobotState> {
@@ -147,4 +148,13 @@ impl SimControls for FakeRobot {
     fn place_marker(&self, _marker_user_mm: Vector3<f64>) {}
     /// The fake robot's frame is fixed; bumps are the simulator's.
     fn bump(&self, _bump: &uframe::robot::SimBump) {}
+    /// The fake robot has no camera, so no landmarks either.
+    fn place_landmark(&self, _landmark: &uframe::calib::landmark::PlacedLandmark) {}
+    async fn guide_camera_above(&self, _landmark_user_mm: Vector3<f64>) -> Result<(), RobotError> {
+        Err(RobotError::Unsupported {
+            robot: "sim-1".into(),
+            action: "guide a camera".into(),
+            why: "the fake robot has no camera".into(),
+        })
+    }
 }
