@@ -48,7 +48,9 @@ impl PlacedLandmark {
 /// (a proper rotation matrix whose columns are the landmark's x, y and normal).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DetectedLandmark {
-    pub id: String,
+    /// The id the detector read off the landmark; `None` from a detector that does not say
+    /// (a single-marker node publishing one `PoseStamped`, such as aruco_ros's).
+    pub id: Option<String>,
     pub position_mm: Vector3<f64>,
     pub rotation: Matrix3<f64>,
 }
@@ -227,11 +229,10 @@ fn residual(frame: &Frame, s: &Sighting) -> LandmarkResidual {
 /// Finite numbers within reach, a proper rotation, the ids matching and sigmas that can weigh.
 fn check_sighting(s: &Sighting) -> Result<(), CalibError> {
     let id = &s.placed.id;
-    if s.detected.id != *id {
+    if let Some(seen) = s.detected.id.as_ref().filter(|seen| *seen != id) {
         return Err(CalibError::InvalidFrame {
             why: format!(
-                "the camera saw landmark {} where the layout puts {id}; move the camera above {id}",
-                s.detected.id
+                "the camera saw landmark {seen} where the layout puts {id}; move the camera above {id}"
             ),
         });
     }
@@ -308,7 +309,7 @@ mod tests {
         let turn = Rotation3::from_axis_angle(&Vector3::x_axis(), tilt);
         Sighting {
             detected: DetectedLandmark {
-                id: placed.id.clone(),
+                id: Some(placed.id.clone()),
                 position_mm: frame.to_robot(&placed.user_mm),
                 rotation: frame.rotation * placed.orientation() * turn.matrix(),
             },
@@ -434,7 +435,7 @@ mod tests {
         ));
         close[1].detected.rotation[(0, 0)] = f64::NAN;
         let mut wrong = one.clone();
-        wrong.detected.id = "L9".into();
+        wrong.detected.id = Some("L9".into());
         let message = single_landmark(&wrong).unwrap_err().to_string();
         assert!(
             message.contains("saw landmark L9 where the layout puts L1"),

@@ -72,6 +72,9 @@ pub struct RobotSettings {
     pub goal_topic: Option<String>,
     /// ROS backends: `std_msgs/Float64`, the probe reading along the tool axis (metres).
     pub probe_topic: Option<String>,
+    /// ROS backends: `geometry_msgs/PoseStamped`, the pose of the landmark the wrist camera
+    /// sees, in the robot base frame (metres), as ArUco/AprilTag detector nodes publish it.
+    pub landmark_topic: Option<String>,
     /// ROS timings and tolerances (`[robots.ros]`); their defaults when absent.
     #[serde(default)]
     pub ros: RosTuning,
@@ -118,6 +121,7 @@ impl RobotSettings {
             pose_topic: None,
             goal_topic: None,
             probe_topic: None,
+            landmark_topic: None,
             ros: RosTuning::default(),
         }
     }
@@ -171,6 +175,7 @@ impl RobotSettings {
             ("pose_topic", Some(&pose_topic)),
             ("goal_topic", self.goal_topic.as_ref()),
             ("probe_topic", self.probe_topic.as_ref()),
+            ("landmark_topic", self.landmark_topic.as_ref()),
         ];
         for (key, topic) in topics {
             if let Some(topic) = topic {
@@ -186,6 +191,7 @@ impl RobotSettings {
             pose_topic,
             goal_topic: self.goal_topic.clone(),
             probe_topic: self.probe_topic.clone(),
+            landmark_topic: self.landmark_topic.clone(),
             tuning: self.ros.clone(),
         }))
     }

@@ -65,6 +65,7 @@ fn ros_config(url: String) -> RosConfig {
         pose_topic: POSE.into(),
         goal_topic: Some(GOAL.into()),
         probe_topic: Some(PROBE.into()),
+        landmark_topic: None,
         tuning: tuning(),
     }
 }

@@ -265,3 +265,45 @@ async fn a_session_survives_the_robot_driver_restarting() {
     }
     solve_and_accept(&api, id).await;
 }
+
+/// The landmark topic on the real graph: the driver's detector publishes the landmark's pose
+/// while the camera is above it, and nothing otherwise; uframe reads it in mm and refuses a
+/// stale one with what to do.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_landmark_is_detected_through_the_landmark_topic() {
+    let Some(master) = graph("a_landmark_is_detected_through_the_landmark_topic") else {
+        return;
+    };
+    let ns = format!("/uframe_test_{}_l", std::process::id());
+    let _node = RobotNode::start(&master, &ns);
+    let dir = tempfile::tempdir().unwrap();
+    let settings = RobotSettings {
+        landmark_topic: Some(format!("{ns}/landmark_pose")),
+        ..ros_robot("cobot-3", &master, &ns)
+    };
+    let (_server, _api, fleet) = server_with(&dir, settings).await;
+    let robot = fleet.get("cobot-3").unwrap().backend.clone();
+    wait_connected(robot.as_ref(), Duration::from_secs(20)).await;
+    assert!(robot.capabilities().landmarks);
+
+    // The driver's landmark: (500, 100, 0) mm, turned 0.3 rad about z.
+    let landmark_mm = Vector3::new(500.0, 100.0, 0.0);
+    robot
+        .move_linear(landmark_mm + Vector3::new(0.0, 0.0, 200.0), 250.0)
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let seen = robot.detect_landmark().await.unwrap();
+    assert!((seen.position_mm - landmark_mm).norm() < 0.1, "{seen:?}");
+    let turned = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3);
+    assert!((seen.rotation - turned.matrix()).norm() < 1e-4, "{seen:?}");
+
+    // Away from it the detector falls silent, and the detection is refused as stale.
+    robot
+        .move_linear(landmark_mm + Vector3::new(300.0, 0.0, 200.0), 250.0)
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    let stale = robot.detect_landmark().await.unwrap_err().to_string();
+    assert!(stale.contains("has not seen a landmark for"), "{stale}");
+}

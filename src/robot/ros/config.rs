@@ -38,6 +38,9 @@ pub struct RosConfig {
     pub goal_topic: Option<String>,
     /// `std_msgs/Float64`: the proximity probe's reading along the tool axis, metres.
     pub probe_topic: Option<String>,
+    /// `geometry_msgs/PoseStamped`: the pose of the landmark the wrist camera sees, in the
+    /// robot base frame, metres, as ArUco/AprilTag detector nodes publish it.
+    pub landmark_topic: Option<String>,
     pub tuning: RosTuning,
 }
 

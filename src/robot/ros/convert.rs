@@ -6,6 +6,7 @@ use std::time::SystemTime;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::msgs::{geometry_msgs, std_msgs};
+use crate::calib::landmark::DetectedLandmark;
 
 const MM_PER_M: f64 = 1000.0;
 
@@ -16,6 +17,14 @@ pub enum PoseError {
     NonFinite { position_m: Vector3<f64> },
     #[error("the pose's orientation is not a unit quaternion (norm {norm:.4})")]
     NotUnit { norm: f64 },
+    #[error(
+        "the pose is in frame {frame_id:?}, not the robot's base frame {base_frame:?}; set the \
+         detector's reference frame to {base_frame}"
+    )]
+    NotInBase {
+        frame_id: String,
+        base_frame: String,
+    },
 }
 
 /// A pose message as uframe uses it: the TCP position in mm and its orientation, or why the
@@ -71,6 +80,27 @@ pub fn goal_msg(
             },
         },
     }
+}
+
+/// A detected landmark from its pose message: centre in mm, axes as a rotation matrix. The
+/// pose must be in the robot's base frame: detector nodes publish in the camera's frame unless
+/// told otherwise, and such a pose taken as the base frame's would be silently wrong.
+pub fn landmark_from_msg(
+    msg: &geometry_msgs::PoseStamped,
+    base_frame: &str,
+) -> Result<DetectedLandmark, PoseError> {
+    if msg.header.frame_id != base_frame {
+        return Err(PoseError::NotInBase {
+            frame_id: msg.header.frame_id.clone(),
+            base_frame: base_frame.to_string(),
+        });
+    }
+    let (position_mm, orientation) = pose_from_msg(msg)?;
+    Ok(DetectedLandmark {
+        id: None,
+        position_mm,
+        rotation: *orientation.to_rotation_matrix().matrix(),
+    })
 }
 
 /// A probe reading in mm, from metres.

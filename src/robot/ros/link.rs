@@ -19,6 +19,7 @@ use super::config::RosConfig;
 use super::convert;
 use super::msgs::{geometry_msgs, std_msgs};
 use super::transport::Transport;
+use crate::calib::landmark::DetectedLandmark;
 use crate::robot::{ConnectionState, RobotState, TcpReading};
 
 /// How far back the pose history reaches when deciding whether the robot moves.
@@ -46,6 +47,14 @@ pub struct ProbeSample {
     pub received: Instant,
 }
 
+/// The latest landmark the camera saw, with when it arrived.
+#[derive(Clone, Debug)]
+pub struct LandmarkSample {
+    /// The detection, or why it cannot be used (so the operator hears why, not "nothing").
+    pub landmark: Result<DetectedLandmark, String>,
+    pub received: Instant,
+}
+
 /// The motion goal in force, if any.
 #[derive(Clone, Debug)]
 pub struct Goal {
@@ -62,6 +71,7 @@ pub struct Shared {
     pub state: watch::Sender<RobotState>,
     pub pose: watch::Sender<Option<PoseSample>>,
     pub probe: watch::Sender<Option<ProbeSample>>,
+    pub landmark: watch::Sender<Option<LandmarkSample>>,
     pub goal: watch::Sender<Option<Goal>>,
 }
 
@@ -77,6 +87,7 @@ impl Shared {
             }),
             pose: watch::Sender::new(None),
             probe: watch::Sender::new(None),
+            landmark: watch::Sender::new(None),
             goal: watch::Sender::new(None),
         }
     }
@@ -154,6 +165,27 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
             }));
             Ok(())
         }));
+    }
+
+    if let Some(topic) = &config.landmark_topic {
+        let landmarks = match subscribe::<R, geometry_msgs::PoseStamped>(ros, shared, topic).await {
+            Ok(subscriber) => subscriber,
+            Err(reason) => return (reason, false),
+        };
+        let landmark_shared = shared.clone();
+        drains.spawn(drain(
+            landmarks,
+            shared.clone(),
+            topic.clone(),
+            move |msg| {
+                let base = &landmark_shared.config.tuning.base_frame;
+                landmark_shared.landmark.send_replace(Some(LandmarkSample {
+                    landmark: convert::landmark_from_msg(&msg, base).map_err(|e| e.to_string()),
+                    received: Instant::now(),
+                }));
+                Ok(())
+            },
+        ));
     }
 
     let goals = match &config.goal_topic {

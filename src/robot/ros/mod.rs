@@ -3,8 +3,9 @@
 //! it through [`RobotBackend`] exactly as they use the simulator.
 //!
 //! Topics: `pose_topic` (`geometry_msgs/PoseStamped`, the TCP in the robot base frame),
-//! optional `goal_topic` (`geometry_msgs/PoseStamped`, a motion target) and `probe_topic`
-//! (`std_msgs/Float64`). ROS is in metres (REP 103); `convert.rs` turns them into the mm
+//! optional `goal_topic` (`geometry_msgs/PoseStamped`, a motion target), `probe_topic`
+//! (`std_msgs/Float64`) and `landmark_topic` (`geometry_msgs/PoseStamped`, the landmark the
+//! wrist camera sees, in the base frame). ROS is in metres (REP 103); `convert.rs` turns them into the mm
 //! used everywhere else.
 
 pub mod config;
@@ -29,6 +30,7 @@ use super::{
     BurstSpec, Capabilities, Capture, ConnectionState, RobotBackend, RobotError, RobotState,
     TcpReading,
 };
+use crate::calib::landmark::DetectedLandmark;
 
 /// Speed of a jog step, mm/s. ROS goals carry no speed: the robot's controller sets it.
 const JOG_SPEED_MM_S: f64 = 20.0;
@@ -188,7 +190,7 @@ impl RobotBackend for RosRobot {
             has_probe: self.config().probe_topic.is_some(),
             external_3d: false,
             simulated: false,
-            landmarks: false,
+            landmarks: self.config().landmark_topic.is_some(),
         }
     }
 
@@ -337,6 +339,41 @@ impl RobotBackend for RosRobot {
             });
         }
         Ok(sample.mm)
+    }
+
+    /// The latest detection on `landmark_topic`, taken with the robot standing still: a
+    /// detection older than `max_pose_age_s` means the camera does not see the landmark now
+    /// (detector nodes publish only while a marker is in view).
+    async fn detect_landmark(&self) -> Result<DetectedLandmark, RobotError> {
+        let Some(topic) = &self.config().landmark_topic else {
+            return Err(self.unsupported(
+                "detect a landmark",
+                "no landmark_topic is configured for it".into(),
+            ));
+        };
+        if self.fresh_pose()?.moving {
+            return Err(self.invalid(
+                "the camera is moving: wait until the robot stands still, then detect again".into(),
+            ));
+        }
+        let latest = self.shared.landmark.borrow().clone();
+        let tuning = &self.config().tuning;
+        match latest {
+            Some(sample) if sample.received.elapsed() <= tuning.max_pose_age() => {
+                sample.landmark.map_err(|why| {
+                    self.invalid(format!("the detection on {topic} is unusable: {why}"))
+                })
+            }
+            Some(sample) => Err(self.invalid(format!(
+                "the camera has not seen a landmark for {:.1} s (latest on {topic}): move it \
+                 above the landmark, about where it can see the whole grid",
+                sample.received.elapsed().as_secs_f64()
+            ))),
+            None => Err(self.invalid(format!(
+                "no landmark has been seen on {topic} yet: move the camera above the landmark, \
+                 and check that the detector node publishes there"
+            ))),
+        }
     }
 }
 

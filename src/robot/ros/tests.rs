@@ -16,6 +16,7 @@ use super::*;
 const POSE: &str = "/arm/tcp_pose";
 const GOAL: &str = "/arm/goal";
 const PROBE: &str = "/arm/probe";
+const LANDMARK: &str = "/arm/landmark_pose";
 
 struct Mock(MockRos);
 
@@ -59,6 +60,7 @@ fn config(goal: bool, probe: bool) -> RosConfig {
         pose_topic: POSE.into(),
         goal_topic: goal.then(|| GOAL.into()),
         probe_topic: probe.then(|| PROBE.into()),
+        landmark_topic: None,
         tuning: RosTuning {
             max_pose_age_s: 0.2,
             connect_timeout_s: 0.3,
@@ -306,6 +308,69 @@ async fn a_lagging_subscription_warns_and_reads_on() {
             .is_some_and(|t| (t.position_mm.x - 300.0).abs() < 1e-9)
     })
     .await;
+}
+
+#[tokio::test]
+async fn a_landmark_pose_in_the_base_frame_is_detected_in_millimetres() {
+    let ros = MockRos::new();
+    let with_camera = RosConfig {
+        landmark_topic: Some(LANDMARK.into()),
+        ..config(false, false)
+    };
+    let robot = RosRobot::with_transport(with_camera, Mock(ros.clone()));
+    let _driver = FakeDriver::start(&ros, Vector3::new(0.4, 0.0, 0.2)).await;
+    let detector = ros
+        .advertise::<geometry_msgs::PoseStamped>(LANDMARK)
+        .await
+        .unwrap();
+    wait_until("the robot connects", || connected(&robot)).await;
+    assert!(robot.capabilities().landmarks);
+    let none = robot.detect_landmark().await.unwrap_err();
+    assert!(
+        none.to_string().contains("no landmark has been seen"),
+        "{none}"
+    );
+
+    let turned = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.5);
+    let seen = convert::goal_msg(&Vector3::new(420.0, 15.0, 1.5), &turned, "base", 0);
+    detector.publish(&seen).await.unwrap();
+    wait_until("the landmark is seen", || {
+        robot.shared.landmark.borrow().is_some()
+    })
+    .await;
+    let landmark = robot.detect_landmark().await.unwrap();
+    assert!((landmark.position_mm - Vector3::new(420.0, 15.0, 1.5)).norm() < 1e-9);
+    assert!((landmark.rotation - turned.to_rotation_matrix().matrix()).norm() < 1e-12);
+    assert_eq!(landmark.id, None);
+
+    // A detection in the camera's frame would be silently wrong as the base frame's.
+    let in_camera = convert::goal_msg(&Vector3::new(0.0, 0.0, 200.0), &turned, "camera", 0);
+    detector.publish(&in_camera).await.unwrap();
+    wait_until("the camera-frame pose arrives", || {
+        robot
+            .shared
+            .landmark
+            .borrow()
+            .as_ref()
+            .is_some_and(|l| l.landmark.is_err())
+    })
+    .await;
+    let wrong = robot.detect_landmark().await.unwrap_err().to_string();
+    assert!(
+        wrong.contains("not the robot's base frame \"base\""),
+        "{wrong}"
+    );
+
+    // The detector stops publishing when the landmark leaves the view.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let stale = robot.detect_landmark().await.unwrap_err().to_string();
+    assert!(stale.contains("has not seen a landmark for"), "{stale}");
+
+    let without = RosRobot::with_transport(config(false, false), Mock(MockRos::new()));
+    assert!(matches!(
+        without.detect_landmark().await.unwrap_err(),
+        RobotError::Unsupported { .. }
+    ));
 }
 
 #[tokio::test]

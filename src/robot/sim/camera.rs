@@ -91,7 +91,7 @@ pub fn detect<'a>(
     ));
     let error: Matrix3<f64> = *Rotation3::new(turn).matrix();
     Ok(DetectedLandmark {
-        id: landmark.id.to_string(),
+        id: Some(landmark.id.to_string()),
         position_mm: landmark.position + landmark.rotation * local_position + reported_offset,
         rotation: landmark.rotation * error,
     })
