@@ -159,7 +159,7 @@ pub struct ForecastQuery {
 pub async fn forecast(
     State(state): State<AppState>,
     _caller: Reader,
-    axum::extract::Path(name): axum::extract::Path<String>,
+    super::path::ApiPath(name): super::path::ApiPath<String>,
     super::query::ApiQuery(query): super::query::ApiQuery<ForecastQuery>,
 ) -> ApiResult<Json<LayoutForecast>> {
     Ok(Json(state.sessions().forecast(&query.robot, &name).await?))

@@ -2,7 +2,7 @@
 //! the robot like a session or a run does, so it is refused while either uses the robot.
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::Deserialize;
 use utoipa::ToSchema;
@@ -10,6 +10,7 @@ use utoipa::ToSchema;
 use super::auth::{Supervisor, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::json::ApiJson;
+use super::path::ApiPath;
 use super::sessions::{GuideRequest, GuideResponse};
 use crate::contract::CheckView;
 use crate::gateway::AppState;
@@ -43,7 +44,7 @@ pub struct NewCheck {
 pub async fn create(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<NewCheck>,
 ) -> ApiResult<(StatusCode, Json<CheckView>)> {
     let check = state
@@ -74,7 +75,7 @@ pub async fn create(
 pub async fn list(
     State(state): State<AppState>,
     _caller: Supervisor,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<Vec<CheckView>>> {
     let frame = state
         .store
@@ -103,7 +104,7 @@ pub async fn list(
 pub async fn sim_guide(
     State(state): State<AppState>,
     _caller: Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<GuideRequest>,
 ) -> ApiResult<Json<GuideResponse>> {
     let ctx = state.sessions();

@@ -1,12 +1,13 @@
 //! The webhook outbox as an admin sees it: every delivery with each attempt.
 
 use axum::Json;
-use axum::extract::{Query, State};
+use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::auth::Admin;
 use super::error::{ApiError, ApiResult, Problem};
+use super::query::ApiQuery;
 use crate::gateway::AppState;
 use crate::kinds::Timestamp;
 use crate::store::{DeliveryStatus, EventKind};
@@ -63,7 +64,7 @@ pub struct DeliveryQuery {
 pub async fn list(
     State(state): State<AppState>,
     _admin: Admin,
-    Query(q): Query<DeliveryQuery>,
+    ApiQuery(q): ApiQuery<DeliveryQuery>,
 ) -> ApiResult<Json<Vec<DeliveryView>>> {
     let limit = q.limit.unwrap_or(100);
     if !(1..=500).contains(&limit) {

@@ -4,7 +4,7 @@
 //! newest of its robot, station and name. Reads carry an ETag for cheap polling.
 
 use axum::Json;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::Response;
 use nalgebra::Vector3;
@@ -15,6 +15,8 @@ use super::auth::Supervisor;
 use super::error::{ApiError, ApiResult, Problem};
 use super::etag::conditional_json;
 use super::json::ApiJson;
+use super::path::ApiPath;
+use super::query::ApiQuery;
 use crate::calib::{Frame, Vendor, check_vector};
 use crate::contract::{CONVENTION, FrameView, frame_document};
 
@@ -133,7 +135,7 @@ pub async fn list(
     State(state): State<AppState>,
     _caller: Supervisor,
     headers: HeaderMap,
-    Query(q): Query<FrameListQuery>,
+    ApiQuery(q): ApiQuery<FrameListQuery>,
 ) -> ApiResult<Response> {
     let frames = state
         .store
@@ -166,8 +168,8 @@ pub async fn get(
     State(state): State<AppState>,
     _caller: Supervisor,
     headers: HeaderMap,
-    Path(id): Path<i64>,
-    Query(q): Query<FormatQuery>,
+    ApiPath(id): ApiPath<i64>,
+    ApiQuery(q): ApiQuery<FormatQuery>,
 ) -> ApiResult<Response> {
     let full = frame_view(&state, id).await?;
     let response = match q.format {
@@ -216,7 +218,7 @@ pub async fn versions(
     State(state): State<AppState>,
     _caller: Supervisor,
     headers: HeaderMap,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Response> {
     let versions = state.store.sibling_versions(id).await?;
     if versions.is_empty() {
@@ -246,7 +248,7 @@ pub async fn versions(
 pub async fn transform(
     State(state): State<AppState>,
     _caller: Supervisor,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<TransformRequest>,
 ) -> ApiResult<Json<TransformResponse>> {
     if request.points.len() > MAX_TRANSFORM_POINTS {

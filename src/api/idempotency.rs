@@ -25,7 +25,9 @@ use crate::store::{IdempotencyClaim, Store, StoreResult, StoredResponse};
 pub const HEADER: &str = "idempotency-key";
 const REPLAYED: &str = "idempotent-replayed";
 /// Longer keys are refused; a UUID is 36 characters.
-const MAX_KEY_LEN: usize = 255;
+pub const MAX_KEY_LEN: usize = 255;
+/// A key is visible ASCII, no spaces: what the OpenAPI document says and [`valid_key`] checks.
+pub const KEY_PATTERN: &str = "^[!-~]+$";
 
 /// How long a claim without an answer holds its key: twice the request timeout, so a
 /// request still running is never taken over.
@@ -83,16 +85,13 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
         // No key, or no credential (the handler answers 401): nothing to remember.
         return Ok(next.run(request).await);
     };
-    let key = key
-        .ok()
-        .filter(|k| !k.is_empty() && k.len() <= MAX_KEY_LEN)
-        .ok_or_else(|| {
-            ApiError::bad_request(
-                "invalid_idempotency_key",
-                format!("Idempotency-Key must be 1 to {MAX_KEY_LEN} visible ASCII characters"),
-            )
-            .into_response()
-        })?;
+    let key = key.ok().filter(|k| valid_key(k)).ok_or_else(|| {
+        ApiError::bad_request(
+            "invalid_idempotency_key",
+            format!("Idempotency-Key must be 1 to {MAX_KEY_LEN} visible ASCII characters"),
+        )
+        .into_response()
+    })?;
     let route = format!("POST {}", request.uri().path());
     let (mut parts, body) = request.into_parts();
     let caller = Caller::from_request_parts(&mut parts, state)
@@ -156,6 +155,11 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
         tracing::error!(error = %e, "could not keep the idempotent response");
     }
     Ok(Response::from_parts(parts, Body::from(body)))
+}
+
+/// 1 to [`MAX_KEY_LEN`] visible ASCII characters, as [`KEY_PATTERN`] says.
+fn valid_key(key: &str) -> bool {
+    (1..=MAX_KEY_LEN).contains(&key.len()) && key.bytes().all(|b| b.is_ascii_graphic())
 }
 
 fn replay(stored: StoredResponse) -> Response {

@@ -19,9 +19,11 @@ mod frames;
 mod idempotency;
 mod json;
 mod metrics;
+mod path;
 mod query;
 mod session_view;
 mod sessions;
+mod shared_contract;
 mod sim_bumps;
 mod stats;
 mod verifications;
@@ -120,14 +122,21 @@ fn routes() -> OpenApiRouter<AppState> {
 
 /// The OpenAPI 3.1 document of every route, with full paths.
 pub fn openapi() -> OpenApiDoc {
-    let (_, doc) = routes().split_for_parts();
-    ApiDoc::openapi().nest(PREFIX, doc)
+    let (_, doc) = routes_and_document();
+    doc
+}
+
+/// The routes and their document, completed with what every operation can answer.
+fn routes_and_document() -> (Router<AppState>, OpenApiDoc) {
+    let (api, doc) = routes().split_for_parts();
+    let mut doc = ApiDoc::openapi().nest(PREFIX, doc);
+    shared_contract::complete(&mut doc);
+    (api, doc)
 }
 
 /// The API router, nested under [`PREFIX`]; unknown paths and methods answer problem+json.
 pub fn router(state: &AppState) -> Router<AppState> {
-    let (api, doc) = routes().split_for_parts();
-    let doc = ApiDoc::openapi().nest(PREFIX, doc);
+    let (api, doc) = routes_and_document();
     let json = doc.to_pretty_json().unwrap_or_default();
     let api = api
         .fallback(|| async { ApiError::not_found("there is no such API route") })

@@ -2,7 +2,7 @@
 //! A session started here stands at Capture at once (the caller has placed the markers).
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -11,6 +11,7 @@ use super::auth::{Reader, Supervisor, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::frames::frame_view;
 use super::json::ApiJson;
+use super::path::ApiPath;
 use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
 use crate::calib::Evidence;
@@ -125,7 +126,6 @@ const MAX_PAGE: i64 = 200;
 
 /// Starts a calibration session; it stands at Capture, with its markers.
 #[utoipa::path(post, path = "/sessions", tag = "sessions", request_body = NewSession,
-    params(("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
     responses(
         (status = 201, description = "The new session with its markers", body = SessionView),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -219,7 +219,7 @@ fn decode_cursor(text: &str) -> ApiResult<Cursor> {
 pub async fn get(
     State(state): State<AppState>,
     Reader(caller): Reader,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionView>> {
     let s = state.sessions().state(id).await?;
     check_owner(&s.session, caller.edit())?;
@@ -229,8 +229,7 @@ pub async fn get(
 /// Captures a marker: from the robot (`{"marker"}`), or a position measured elsewhere
 /// (`{"marker", "robot": [x, y, z]}`, mm). A recapture replaces the marker's capture.
 #[utoipa::path(post, path = "/sessions/{id}/captures", tag = "sessions", request_body = CaptureRequest,
-    params(("id" = i64, Path, description = "Session id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not capture twice")),
+    params(("id" = i64, Path, description = "Session id")),
     responses(
         (status = 201, description = "The session after the capture: distance check, and from three captures on the predictions", body = SessionView),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -245,7 +244,7 @@ pub async fn get(
 pub async fn capture(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<CaptureRequest>,
 ) -> ApiResult<(StatusCode, Json<SessionView>)> {
     let ctx = state.sessions();
@@ -280,7 +279,7 @@ pub async fn capture(
 pub async fn sim_guide(
     State(state): State<AppState>,
     _caller: Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<GuideRequest>,
 ) -> ApiResult<Json<GuideResponse>> {
     let ctx = state.sessions();
@@ -305,7 +304,7 @@ pub async fn sim_guide(
 pub async fn solve(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionSolution>> {
     let ctx = state.sessions();
     if ctx.session(id).await?.step == crate::session::Step::Capture {
@@ -347,8 +346,7 @@ pub struct AcceptRequest {
 /// (409 `red_verdict`) to an operator; a supervisor, an admin or a token (which acts for the
 /// admin who created it) accepts it only with a `reason` (else 422 `reason_needed`).
 #[utoipa::path(post, path = "/sessions/{id}/accept", tag = "sessions",
-    params(("id" = i64, Path, description = "Session id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
+    params(("id" = i64, Path, description = "Session id")),
     request_body(content = Option<AcceptRequest>, description = "Optional; `reason` to accept a red result"),
     responses(
         (status = 201, description = "The new frame version", body = FrameView),
@@ -362,7 +360,7 @@ pub struct AcceptRequest {
 pub async fn accept(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     request: Option<ApiJson<AcceptRequest>>,
 ) -> ApiResult<(StatusCode, Json<FrameView>)> {
     let request = request.map(|ApiJson(r)| r).unwrap_or_default();
@@ -393,7 +391,7 @@ pub async fn accept(
 pub async fn discard(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionView>> {
     let ctx = state.sessions();
     ctx.session(id).await?;

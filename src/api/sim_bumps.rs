@@ -2,7 +2,7 @@
 //! stored as an event of the robot, not as a calibration.
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -10,6 +10,7 @@ use utoipa::ToSchema;
 use super::auth::{Reader, Writer};
 use super::error::{ApiResult, Problem};
 use super::json::ApiJson;
+use super::path::ApiPath;
 use crate::gateway::{AppState, require_role};
 use crate::kinds::{Role, Timestamp};
 use crate::robot::SimBump;
@@ -52,7 +53,7 @@ impl From<SimBumpRow> for BumpView {
 pub async fn create(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(name): Path<String>,
+    ApiPath(name): ApiPath<String>,
     ApiJson(bump): ApiJson<SimBump>,
 ) -> ApiResult<(StatusCode, Json<BumpView>)> {
     require_role(&caller.name, caller.role, Role::Supervisor)?;
@@ -76,7 +77,7 @@ pub async fn create(
 pub async fn list(
     State(state): State<AppState>,
     _caller: Reader,
-    Path(name): Path<String>,
+    ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Json<Vec<BumpView>>> {
     let bumps = state.sessions().sim_bumps(&name).await?;
     Ok(Json(bumps.into_iter().map(BumpView::from).collect()))

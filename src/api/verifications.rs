@@ -4,7 +4,7 @@
 //! and the other way round; the figures are the domain's, never computed here.
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -13,6 +13,7 @@ use super::PREFIX;
 use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::json::ApiJson;
+use super::path::ApiPath;
 use crate::calib::repeatability::PoseRepeatability;
 use crate::gateway::AppState;
 use crate::iso9283::{ISO_CYCLES, Measurement};
@@ -233,8 +234,7 @@ async fn started(
 /// background; poll the answer's `Location`.
 #[utoipa::path(post, path = "/frames/{id}/verifications", tag = "verification",
     request_body = NewVerification,
-    params(("id" = i64, Path, description = "Frame version id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not start a second run")),
+    params(("id" = i64, Path, description = "Frame version id")),
     responses(
         (status = 202, description = "The run, started", body = VerificationView, headers(("Location" = String, description = "/api/v1/verifications/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -247,7 +247,7 @@ async fn started(
 pub async fn start_frame(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<NewVerification>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<VerificationView>)> {
     let run = state
@@ -267,8 +267,7 @@ pub async fn start_frame(
 /// every later verdict of the robot compares with.
 #[utoipa::path(post, path = "/robots/{name}/reference-runs", tag = "verification",
     request_body = NewReferenceRun,
-    params(("name" = String, Path, description = "Robot name"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not start a second run")),
+    params(("name" = String, Path, description = "Robot name")),
     responses(
         (status = 202, description = "The run, started", body = VerificationView, headers(("Location" = String, description = "/api/v1/verifications/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -281,7 +280,7 @@ pub async fn start_frame(
 pub async fn start_reference(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(name): Path<String>,
+    ApiPath(name): ApiPath<String>,
     ApiJson(request): ApiJson<NewReferenceRun>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<VerificationView>)> {
     // The robot is the resource here: unknown, it is a 404 rather than a bad body's 422.
@@ -310,7 +309,7 @@ pub async fn start_reference(
 pub async fn get(
     State(state): State<AppState>,
     _caller: Reader,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<VerificationView>> {
     let view = state.verifier.view(id).await?;
     Ok(Json(VerificationView::new(&state, view)))
