@@ -23,6 +23,7 @@ pub struct NewCheck {
     pub marker: String,
     /// The robot position measured at the marker, mm; absent: read from the robot (a burst).
     #[serde(default)]
+    #[schema(min_items = 3, max_items = 3)]
     pub robot_mm: Option<[f64; 3]>,
 }
 

@@ -49,6 +49,7 @@ pub struct AttemptView {
 #[into_params(parameter_in = Query)]
 pub struct DeliveryQuery {
     /// How many of the newest deliveries, 1–500 (default 100).
+    #[param(minimum = 1, maximum = 500)]
     pub limit: Option<i64>,
 }
 

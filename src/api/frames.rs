@@ -101,6 +101,7 @@ pub enum Space {
 #[serde(deny_unknown_fields)]
 pub struct TransformRequest {
     /// Points in the `from` frame, mm.
+    #[schema(schema_with = crate::contract::schema::points)]
     pub points: Vec<[f64; 3]>,
     pub from: Space,
 }

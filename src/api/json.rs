@@ -5,7 +5,8 @@
 use axum::extract::rejection::JsonRejection;
 use axum::extract::{FromRequest, OptionalFromRequest, Request};
 use axum::http::StatusCode;
-use serde::de::DeserializeOwned;
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer};
 
 use super::error::ApiError;
 
@@ -78,4 +79,20 @@ fn source_text(e: &dyn std::error::Error) -> String {
         source = inner.source();
     }
     message
+}
+
+/// An integer field read as JSON Schema reads `"type": "integer"`: `30` and `30.0` are the
+/// same number, `30.5` is not a whole number.
+pub fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
+    let number = serde_json::Number::deserialize(d)?;
+    if let Some(whole) = number.as_i64() {
+        return Ok(whole);
+    }
+    match number.as_f64() {
+        // Below 2^63 in magnitude, so the cast is exact.
+        Some(f) if f.fract() == 0.0 && f.abs() < 9.223_372_036_854_775e18 => Ok(f as i64),
+        _ => Err(D::Error::custom(format!(
+            "{number} is not a whole number within 64 bits"
+        ))),
+    }
 }

@@ -111,6 +111,7 @@ pub struct PageQuery {
     /// The previous page's `next_cursor`.
     pub cursor: Option<String>,
     /// Page size, 1–200 (default 50).
+    #[param(minimum = 1, maximum = 200)]
     pub limit: Option<i64>,
 }
 
@@ -161,7 +162,8 @@ pub async fn create(
 #[utoipa::path(get, path = "/sessions", tag = "sessions", params(HistoryFilter, PageQuery),
     responses(
         (status = 200, description = "One page of sessions", body = SessionPage),
-        (status = 400, description = "A bad filter or cursor", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "A bad filter or limit", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A cursor this server did not give", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "An operator: the history is the supervisor's, as on the pages", body = Problem, content_type = "application/problem+json"),
     ),
@@ -198,10 +200,13 @@ fn decode_cursor(text: &str) -> ApiResult<Cursor> {
         .ok()
         .and_then(|bytes| String::from_utf8(bytes).ok())
         .and_then(|plain| Cursor::decode(&plain))
+        // Any text is a well-formed cursor to the schema (it is opaque): one this server did
+        // not give is refused as unusable, a 422, like an unknown robot.
         .ok_or_else(|| {
-            ApiError::bad_request(
+            ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
                 "invalid_cursor",
-                format!("cursor {text:?} is not one this server gave"),
+                format!("cursor {text:?} is not one this server gave; start from the first page"),
             )
         })
 }
@@ -361,9 +366,10 @@ pub async fn accept(
     State(state): State<AppState>,
     Writer(caller): Writer,
     ApiPath(id): ApiPath<i64>,
-    request: Option<ApiJson<AcceptRequest>>,
+    request: Option<ApiJson<Option<AcceptRequest>>>,
 ) -> ApiResult<(StatusCode, Json<FrameView>)> {
-    let request = request.map(|ApiJson(r)| r).unwrap_or_default();
+    // No body and a JSON `null` both mean no reason.
+    let request = request.and_then(|ApiJson(r)| r).unwrap_or_default();
     let by = Acceptor {
         user_id: caller.user_id,
         role: caller.role,

@@ -12,6 +12,7 @@ use utoipa::openapi::{
 
 use super::error::PROBLEM_JSON;
 use super::idempotency::{HEADER, KEY_PATTERN, MAX_KEY_LEN};
+use super::query::NOT_BLANK;
 
 /// Adds the shared parameters and answers to every operation of `doc`.
 pub fn complete(doc: &mut OpenApiDoc) {
@@ -51,6 +52,7 @@ fn complete_operation(operation: &mut Operation, is_post: bool) {
     let parameters = operation.parameters.get_or_insert_with(Vec::new);
     for parameter in parameters.iter_mut() {
         bound_id(parameter);
+        refuse_blank(parameter);
     }
     if !parameters.is_empty() {
         add(
@@ -120,6 +122,20 @@ fn bound_id(parameter: &mut Parameter) {
     {
         schema.minimum = Some(1.into());
         schema.maximum = Some(i64::MAX.into());
+    }
+}
+
+/// A free-text query parameter is refused blank (`ApiQuery`): left out means "any".
+fn refuse_blank(parameter: &mut Parameter) {
+    if parameter.parameter_in != ParameterIn::Query {
+        return;
+    }
+    if let Some(RefOr::T(utoipa::openapi::Schema::Object(schema))) = parameter.schema.as_mut()
+        && schema.schema_type == Type::String.into()
+        && schema.format.is_none()
+        && schema.enum_values.is_none()
+    {
+        schema.pattern = Some(NOT_BLANK.to_owned());
     }
 }
 

@@ -12,7 +12,7 @@ use utoipa::ToSchema;
 use super::PREFIX;
 use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
-use super::json::ApiJson;
+use super::json::{ApiJson, whole_number};
 use super::path::ApiPath;
 use crate::calib::repeatability::PoseRepeatability;
 use crate::gateway::AppState;
@@ -50,7 +50,8 @@ fn iso_cycles() -> i64 {
 #[serde(deny_unknown_fields)]
 pub struct NewVerification {
     /// Cycles over every marker of the frame's session, 2 to 1000 (default: ISO 9283's 30).
-    #[serde(default = "iso_cycles")]
+    #[serde(default = "iso_cycles", deserialize_with = "whole_number")]
+    #[schema(minimum = 2, maximum = 1000)]
     pub cycles: i64,
     /// Default `fixed`.
     #[serde(default)]
@@ -61,7 +62,8 @@ pub struct NewVerification {
 #[serde(deny_unknown_fields)]
 pub struct NewReferenceRun {
     /// Cycles over the markers of the robot's newest frame, 2 to 1000 (default: 30).
-    #[serde(default = "iso_cycles")]
+    #[serde(default = "iso_cycles", deserialize_with = "whole_number")]
+    #[schema(minimum = 2, maximum = 1000)]
     pub cycles: i64,
 }
 

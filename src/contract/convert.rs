@@ -7,6 +7,8 @@ use crate::calib::{CalibError, Formats, Frame, Vendor, frame_from_vendor};
 #[serde(deny_unknown_fields)]
 pub struct ConvertRequest {
     pub from: Vendor,
+    /// Six values (UR, KUKA, FANUC) or seven (ABB, ROS: a quaternion), as `from` has them.
+    #[schema(min_items = 6, max_items = 7)]
     pub pose: Vec<f64>,
 }
 

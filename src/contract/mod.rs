@@ -8,6 +8,7 @@ mod convert;
 mod error;
 mod frame;
 mod repeatability;
+pub mod schema;
 mod solve;
 
 pub use check::CheckView;

@@ -11,6 +11,7 @@ use crate::calib::{
 #[serde(deny_unknown_fields)]
 pub struct RepeatabilityRequest {
     pub kind: Kind,
+    #[schema(min_items = 1)]
     pub poses: Vec<PoseInput>,
 }
 
@@ -28,8 +29,10 @@ pub enum Kind {
 #[serde(deny_unknown_fields)]
 pub struct PoseInput {
     pub name: String,
+    #[schema(schema_with = super::schema::samples)]
     pub samples: Vec<Sample>,
     #[serde(default)]
+    #[schema(schema_with = super::schema::optional_sample)]
     pub commanded: Option<Sample>,
 }
 

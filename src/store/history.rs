@@ -62,15 +62,31 @@ pub struct HistoryFilter {
         deserialize_with = "blank_is_none",
         skip_serializing_if = "Option::is_none"
     )]
-    #[param(value_type = Option<String>)]
+    #[param(schema_with = time_bound_schema)]
     pub from: Option<TimeBound>,
     /// Created before: an RFC 3339 time, or a date (that day included, UTC).
     #[serde(
         deserialize_with = "blank_is_none",
         skip_serializing_if = "Option::is_none"
     )]
-    #[param(value_type = Option<String>)]
+    #[param(schema_with = time_bound_schema)]
     pub to: Option<TimeBound>,
+}
+
+/// A [`TimeBound`] in the OpenAPI document: a date or an RFC 3339 time.
+fn time_bound_schema() -> utoipa::openapi::Schema {
+    use utoipa::openapi::schema::{AnyOfBuilder, KnownFormat, ObjectBuilder, SchemaFormat, Type};
+    let text = |format| {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .format(Some(SchemaFormat::KnownFormat(format)))
+    };
+    utoipa::openapi::Schema::AnyOf(
+        AnyOfBuilder::new()
+            .item(text(KnownFormat::Date))
+            .item(text(KnownFormat::DateTime))
+            .build(),
+    )
 }
 
 /// One end of the history's time range: a whole day (UTC), as the filter form's date fields

@@ -681,7 +681,7 @@ async fn the_session_list_filters_and_pages_with_a_cursor() {
     );
     assert_problem(
         &f.read.get("/api/v1/sessions?cursor=abc").await,
-        StatusCode::BAD_REQUEST,
+        StatusCode::UNPROCESSABLE_ENTITY,
         "invalid_cursor",
     );
     assert_problem(
