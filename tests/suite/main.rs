@@ -9,6 +9,7 @@ mod common;
 mod api_calibration;
 mod api_openapi;
 mod api_routes;
+mod api_schemathesis;
 mod api_verification;
 mod api_webhooks;
 mod architecture;
