@@ -7,6 +7,7 @@
 mod common;
 
 mod api_calibration;
+mod api_contract;
 mod api_openapi;
 mod api_routes;
 mod api_schemathesis;
