@@ -132,6 +132,7 @@ const MAX_PAGE: i64 = 200;
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a verification run (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Unknown robot, station or layout; bad frame name", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]

@@ -243,6 +243,7 @@ async fn started(
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a run already (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Cycles out of range; the robot cannot do this run (no probe, cannot re-teach); the frame's markers are unknown", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
@@ -276,6 +277,7 @@ pub async fn start_frame(
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such robot", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a run already (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Cycles out of range; the robot cannot do this run (no probe); it has no accepted frame yet", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
