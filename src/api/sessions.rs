@@ -24,17 +24,29 @@ use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict, che
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NewSession {
+    /// A robot name from `GET /robots`.
+    #[schema(example = "sim-1")]
     pub robot: String,
+    /// A station name from `GET /stations`.
+    #[schema(example = "station-1")]
     pub station: String,
-    /// 1–40 letters, digits, `-`, `_`, `.`, e.g. `table-A`.
+    /// 1–40 letters, digits, `-`, `_`, `.`, beginning with a letter or a digit.
+    #[schema(
+        example = "table-A",
+        max_length = 40,
+        pattern = "^[A-Za-z0-9][A-Za-z0-9._-]*$"
+    )]
     pub frame_name: String,
-    /// A layout name from `GET /layouts`, e.g. `iso5-close`.
+    /// A layout name from `GET /layouts`.
+    #[schema(example = "iso5-close")]
     pub layout: String,
 }
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaptureRequest {
+    /// A marker of the session's layout.
+    #[schema(example = "P1")]
     pub marker: String,
     /// A robot position measured elsewhere, robot frame, mm. Absent: capture from the robot.
     #[serde(default)]
@@ -45,6 +57,7 @@ pub struct CaptureRequest {
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GuideRequest {
+    #[schema(example = "P1")]
     pub marker: String,
 }
 
