@@ -88,7 +88,10 @@ async fn run(state: &AppState, request: Request, next: Next) -> Result<Response,
     let key = key.ok().filter(|k| valid_key(k)).ok_or_else(|| {
         ApiError::bad_request(
             "invalid_idempotency_key",
-            format!("Idempotency-Key must be 1 to {MAX_KEY_LEN} visible ASCII characters"),
+            format!(
+                "Idempotency-Key must be 1 to {MAX_KEY_LEN} visible ASCII characters, \
+                 without spaces (a UUID will do)"
+            ),
         )
         .into_response()
     })?;

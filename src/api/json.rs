@@ -88,9 +88,10 @@ pub fn whole_number<'de, D: Deserializer<'de>>(d: D) -> Result<i64, D::Error> {
     if let Some(whole) = number.as_i64() {
         return Ok(whole);
     }
+    // 2^63: below it in magnitude, a whole f64 casts to i64 exactly.
+    const I64_BOUND: f64 = 9_223_372_036_854_775_808.0;
     match number.as_f64() {
-        // Below 2^63 in magnitude, so the cast is exact.
-        Some(f) if f.fract() == 0.0 && f.abs() < 9.223_372_036_854_775e18 => Ok(f as i64),
+        Some(f) if f.fract() == 0.0 && f.abs() < I64_BOUND => Ok(f as i64),
         _ => Err(D::Error::custom(format!(
             "{number} is not a whole number within 64 bits"
         ))),

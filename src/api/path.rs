@@ -25,11 +25,9 @@ where
     }
 }
 
+/// axum's reason (e.g. "Cannot parse `x` to a `i64`"), without its "Invalid URL" prefix.
 fn rejection_to_problem(rejection: &PathRejection) -> ApiError {
-    let reason = match rejection {
-        PathRejection::FailedToDeserializePathParams(e) => e.body_text(),
-        other => other.body_text(),
-    };
+    let reason = rejection.body_text();
     ApiError::bad_request(
         "invalid_path",
         format!(
