@@ -2,7 +2,7 @@
 //! A session started here stands at Capture at once (the caller has placed the markers).
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -11,6 +11,7 @@ use super::auth::{Reader, Supervisor, Writer};
 use super::error::{ApiError, ApiResult, Problem};
 use super::frames::frame_view;
 use super::json::ApiJson;
+use super::path::ApiPath;
 use super::query::ApiQuery;
 use super::session_view::{SessionSummary, SessionView};
 use crate::calib::Evidence;
@@ -23,17 +24,29 @@ use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict, che
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NewSession {
+    /// A robot name from `GET /robots`.
+    #[schema(example = "sim-1")]
     pub robot: String,
+    /// A station name from `GET /stations`.
+    #[schema(example = "station-1")]
     pub station: String,
-    /// 1–40 letters, digits, `-`, `_`, `.`, e.g. `table-A`.
+    /// 1–40 letters, digits, `-`, `_`, `.`, beginning with a letter or a digit.
+    #[schema(
+        example = "table-A",
+        max_length = 40,
+        pattern = "^[A-Za-z0-9][A-Za-z0-9._-]*$"
+    )]
     pub frame_name: String,
-    /// A layout name from `GET /layouts`, e.g. `iso5-close`.
+    /// A layout name from `GET /layouts`.
+    #[schema(example = "iso5-close")]
     pub layout: String,
 }
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaptureRequest {
+    /// A marker of the session's layout.
+    #[schema(example = "P1")]
     pub marker: String,
     /// A robot position measured elsewhere, robot frame, mm. Absent: capture from the robot.
     #[serde(default)]
@@ -44,6 +57,7 @@ pub struct CaptureRequest {
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GuideRequest {
+    #[schema(example = "P1")]
     pub marker: String,
 }
 
@@ -110,6 +124,7 @@ pub struct PageQuery {
     /// The previous page's `next_cursor`.
     pub cursor: Option<String>,
     /// Page size, 1–200 (default 50).
+    #[param(minimum = 1, maximum = 200)]
     pub limit: Option<i64>,
 }
 
@@ -125,12 +140,12 @@ const MAX_PAGE: i64 = 200;
 
 /// Starts a calibration session; it stands at Capture, with its markers.
 #[utoipa::path(post, path = "/sessions", tag = "sessions", request_body = NewSession,
-    params(("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
     responses(
         (status = 201, description = "The new session with its markers", body = SessionView),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a verification run (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Unknown robot, station or layout; bad frame name", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
@@ -161,7 +176,8 @@ pub async fn create(
 #[utoipa::path(get, path = "/sessions", tag = "sessions", params(HistoryFilter, PageQuery),
     responses(
         (status = 200, description = "One page of sessions", body = SessionPage),
-        (status = 400, description = "A bad filter or cursor", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "A bad filter or limit", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A cursor this server did not give", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "An operator: the history is the supervisor's, as on the pages", body = Problem, content_type = "application/problem+json"),
     ),
@@ -198,10 +214,13 @@ fn decode_cursor(text: &str) -> ApiResult<Cursor> {
         .ok()
         .and_then(|bytes| String::from_utf8(bytes).ok())
         .and_then(|plain| Cursor::decode(&plain))
+        // Any text is a well-formed cursor to the schema (it is opaque): one this server did
+        // not give is refused as unusable, a 422, like an unknown robot.
         .ok_or_else(|| {
-            ApiError::bad_request(
+            ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
                 "invalid_cursor",
-                format!("cursor {text:?} is not one this server gave"),
+                format!("cursor {text:?} is not one this server gave; start from the first page"),
             )
         })
 }
@@ -219,7 +238,7 @@ fn decode_cursor(text: &str) -> ApiResult<Cursor> {
 pub async fn get(
     State(state): State<AppState>,
     Reader(caller): Reader,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionView>> {
     let s = state.sessions().state(id).await?;
     check_owner(&s.session, caller.edit())?;
@@ -229,8 +248,7 @@ pub async fn get(
 /// Captures a marker: from the robot (`{"marker"}`), or a position measured elsewhere
 /// (`{"marker", "robot": [x, y, z]}`, mm). A recapture replaces the marker's capture.
 #[utoipa::path(post, path = "/sessions/{id}/captures", tag = "sessions", request_body = CaptureRequest,
-    params(("id" = i64, Path, description = "Session id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not capture twice")),
+    params(("id" = i64, Path, description = "Session id")),
     responses(
         (status = 201, description = "The session after the capture: distance check, and from three captures on the predictions", body = SessionView),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -245,7 +263,7 @@ pub async fn get(
 pub async fn capture(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<CaptureRequest>,
 ) -> ApiResult<(StatusCode, Json<SessionView>)> {
     let ctx = state.sessions();
@@ -280,7 +298,7 @@ pub async fn capture(
 pub async fn sim_guide(
     State(state): State<AppState>,
     _caller: Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<GuideRequest>,
 ) -> ApiResult<Json<GuideResponse>> {
     let ctx = state.sessions();
@@ -305,7 +323,7 @@ pub async fn sim_guide(
 pub async fn solve(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionSolution>> {
     let ctx = state.sessions();
     if ctx.session(id).await?.step == crate::session::Step::Capture {
@@ -347,8 +365,7 @@ pub struct AcceptRequest {
 /// (409 `red_verdict`) to an operator; a supervisor, an admin or a token (which acts for the
 /// admin who created it) accepts it only with a `reason` (else 422 `reason_needed`).
 #[utoipa::path(post, path = "/sessions/{id}/accept", tag = "sessions",
-    params(("id" = i64, Path, description = "Session id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "Replays the first answer for a retried call")),
+    params(("id" = i64, Path, description = "Session id")),
     request_body(content = Option<AcceptRequest>, description = "Optional; `reason` to accept a red result"),
     responses(
         (status = 201, description = "The new frame version", body = FrameView),
@@ -362,10 +379,11 @@ pub struct AcceptRequest {
 pub async fn accept(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
-    request: Option<ApiJson<AcceptRequest>>,
+    ApiPath(id): ApiPath<i64>,
+    request: Option<ApiJson<Option<AcceptRequest>>>,
 ) -> ApiResult<(StatusCode, Json<FrameView>)> {
-    let request = request.map(|ApiJson(r)| r).unwrap_or_default();
+    // No body and a JSON `null` both mean no reason.
+    let request = request.and_then(|ApiJson(r)| r).unwrap_or_default();
     let by = Acceptor {
         user_id: caller.user_id,
         role: caller.role,
@@ -393,7 +411,7 @@ pub async fn accept(
 pub async fn discard(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<SessionView>> {
     let ctx = state.sessions();
     ctx.session(id).await?;

@@ -4,7 +4,7 @@
 //! and the other way round; the figures are the domain's, never computed here.
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -12,7 +12,8 @@ use utoipa::ToSchema;
 use super::PREFIX;
 use super::auth::{Reader, Writer};
 use super::error::{ApiError, ApiResult, Problem};
-use super::json::ApiJson;
+use super::json::{ApiJson, whole_number};
+use super::path::ApiPath;
 use crate::calib::repeatability::PoseRepeatability;
 use crate::gateway::AppState;
 use crate::iso9283::{ISO_CYCLES, Measurement};
@@ -49,7 +50,8 @@ fn iso_cycles() -> i64 {
 #[serde(deny_unknown_fields)]
 pub struct NewVerification {
     /// Cycles over every marker of the frame's session, 2 to 1000 (default: ISO 9283's 30).
-    #[serde(default = "iso_cycles")]
+    #[serde(default = "iso_cycles", deserialize_with = "whole_number")]
+    #[schema(minimum = 2, maximum = 1000)]
     pub cycles: i64,
     /// Default `fixed`.
     #[serde(default)]
@@ -60,7 +62,8 @@ pub struct NewVerification {
 #[serde(deny_unknown_fields)]
 pub struct NewReferenceRun {
     /// Cycles over the markers of the robot's newest frame, 2 to 1000 (default: 30).
-    #[serde(default = "iso_cycles")]
+    #[serde(default = "iso_cycles", deserialize_with = "whole_number")]
+    #[schema(minimum = 2, maximum = 1000)]
     pub cycles: i64,
 }
 
@@ -233,21 +236,21 @@ async fn started(
 /// background; poll the answer's `Location`.
 #[utoipa::path(post, path = "/frames/{id}/verifications", tag = "verification",
     request_body = NewVerification,
-    params(("id" = i64, Path, description = "Frame version id"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not start a second run")),
+    params(("id" = i64, Path, description = "Frame version id")),
     responses(
         (status = 202, description = "The run, started", body = VerificationView, headers(("Location" = String, description = "/api/v1/verifications/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a run already (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Cycles out of range; the robot cannot do this run (no probe, cannot re-teach); the frame's markers are unknown", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn start_frame(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
     ApiJson(request): ApiJson<NewVerification>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<VerificationView>)> {
     let run = state
@@ -267,21 +270,21 @@ pub async fn start_frame(
 /// every later verdict of the robot compares with.
 #[utoipa::path(post, path = "/robots/{name}/reference-runs", tag = "verification",
     request_body = NewReferenceRun,
-    params(("name" = String, Path, description = "Robot name"),
-           ("Idempotency-Key" = Option<String>, Header, description = "A retry with the same key does not start a second run")),
+    params(("name" = String, Path, description = "Robot name")),
     responses(
         (status = 202, description = "The run, started", body = VerificationView, headers(("Location" = String, description = "/api/v1/verifications/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such robot", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The robot has an open session (`robot_in_use`) or a run already (`robot_busy`)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Cycles out of range; the robot cannot do this run (no probe); it has no accepted frame yet", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn start_reference(
     State(state): State<AppState>,
     Writer(caller): Writer,
-    Path(name): Path<String>,
+    ApiPath(name): ApiPath<String>,
     ApiJson(request): ApiJson<NewReferenceRun>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<VerificationView>)> {
     // The robot is the resource here: unknown, it is a 404 rather than a bad body's 422.
@@ -310,7 +313,7 @@ pub async fn start_reference(
 pub async fn get(
     State(state): State<AppState>,
     _caller: Reader,
-    Path(id): Path<i64>,
+    ApiPath(id): ApiPath<i64>,
 ) -> ApiResult<Json<VerificationView>> {
     let view = state.verifier.view(id).await?;
     Ok(Json(VerificationView::new(&state, view)))
