@@ -8,8 +8,8 @@ use super::auth::Reader;
 use super::error::{ApiResult, Problem};
 use super::json::ApiJson;
 use crate::contract::{
-    self, ConvertRequest, FrameFormats, RepeatabilityRequest, RepeatabilityResponse, SolveRequest,
-    SolveResponse,
+    self, ConvertRequest, FrameFormats, LandmarkSolveRequest, LandmarkSolveResponse,
+    RepeatabilityRequest, RepeatabilityResponse, SolveRequest, SolveResponse,
 };
 use crate::gateway::AppState;
 
@@ -30,6 +30,26 @@ pub async fn solve(
 ) -> ApiResult<Json<SolveResponse>> {
     let limits = state.sessions().limits();
     Ok(Json(contract::solve(&request, &limits)?))
+}
+
+/// Computes a frame from detected vision landmarks: a single landmark's pose (the Sawyer's RPS)
+/// or a weighted fit of two or more, for a line whose own camera detects them.
+#[utoipa::path(post, path = "/solve/landmarks", tag = "compute", request_body = LandmarkSolveRequest,
+    responses(
+        (status = 200, description = "The frame (P_robot = M · P_user, mm), each landmark's residual (mm, degrees) and every vendor format", body = LandmarkSolveResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid landmarks (too few, one id twice, too close, not a unit quaternion, ...)", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn solve_landmarks(
+    State(state): State<AppState>,
+    _caller: Reader,
+    ApiJson(request): ApiJson<LandmarkSolveRequest>,
+) -> ApiResult<Json<LandmarkSolveResponse>> {
+    let limits = state.sessions().limits();
+    Ok(Json(contract::landmarks(&request, &limits)?))
 }
 
 /// Converts a vendor pose to the frame matrix and every vendor format (`uframe convert`).

@@ -91,6 +91,7 @@ impl Modify for Security {
 fn routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(compute::solve))
+        .routes(routes!(compute::solve_landmarks))
         .routes(routes!(compute::convert))
         .routes(routes!(compute::repeatability))
         .routes(routes!(catalog::robots))

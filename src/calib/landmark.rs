@@ -92,13 +92,13 @@ pub struct LandmarkResidual {
     pub rotation_deg: f64,
 }
 
-/// The multi-landmark fit: the frame, each landmark's residual and, for each landmark, how
-/// far the frame fitted without it predicts its position (leave-one-out, mm).
+/// A landmark frame: the frame, each landmark's residual and, for a fit, how far the frame
+/// fitted without each landmark predicts its position (leave-one-out, mm).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LandmarkFit {
     pub frame: Frame,
     pub residuals: Vec<LandmarkResidual>,
-    pub leave_one_out_mm: Vec<f64>,
+    pub leave_one_out_mm: Option<Vec<f64>>,
 }
 
 /// How a frame is computed from landmarks.
@@ -120,20 +120,28 @@ impl LandmarkMethod {
     }
 }
 
-/// The frame by `method` from `sightings`.
+/// The frame by `method` from `sightings`, with each landmark's residual (a single landmark
+/// agrees with its own frame exactly, and has no leave-one-out).
 pub fn solve_landmarks(
     method: LandmarkMethod,
     sightings: &[Sighting],
     limits: &Limits,
-) -> Result<Frame, CalibError> {
+) -> Result<LandmarkFit, CalibError> {
     match (method, sightings) {
-        (LandmarkMethod::SingleLandmark, [one]) => single_landmark(one),
+        (LandmarkMethod::SingleLandmark, [one]) => {
+            let frame = single_landmark(one)?;
+            Ok(LandmarkFit {
+                residuals: vec![residual(&frame, one)],
+                frame,
+                leave_one_out_mm: None,
+            })
+        }
         (LandmarkMethod::SingleLandmark, _) => Err(CalibError::PointCount {
             method: method.name(),
             expected: "exactly 1 landmark".into(),
             got: sightings.len(),
         }),
-        (LandmarkMethod::MultiLandmark, _) => Ok(landmark_fit(sightings, limits)?.frame),
+        (LandmarkMethod::MultiLandmark, _) => landmark_fit(sightings, limits),
     }
 }
 
@@ -180,7 +188,7 @@ pub fn landmark_fit(sightings: &[Sighting], limits: &Limits) -> Result<LandmarkF
     Ok(LandmarkFit {
         frame,
         residuals,
-        leave_one_out_mm,
+        leave_one_out_mm: Some(leave_one_out_mm),
     })
 }
 
@@ -373,11 +381,8 @@ mod tests {
         assert!(fit.residuals.iter().all(|r| r.position_mm < 0.05));
         assert!((fit.residuals[3].rotation_deg - 0.35).abs() < 0.02);
         // Each one left out is predicted from the other three within its weighted tilt's pull.
-        assert!(
-            fit.leave_one_out_mm.iter().all(|&d| d < 0.1),
-            "{:?}",
-            fit.leave_one_out_mm
-        );
+        let loo = fit.leave_one_out_mm.unwrap();
+        assert!(loo.iter().all(|&d| d < 0.1), "{loo:?}");
         let single = single_landmark(&sightings[0]).unwrap();
         assert!(single.difference(&truth).rotation_deg > 0.25);
     }
@@ -403,13 +408,13 @@ mod tests {
         let mut sightings: Vec<Sighting> = corners().iter().map(|p| seen(&truth, p, 0.0)).collect();
         sightings[2].detected.position_mm += Vector3::new(0.0, 0.0, 3.0);
         let fit = landmark_fit(&sightings, &Limits::default()).unwrap();
-        let worst = fit
-            .leave_one_out_mm
+        let loo = fit.leave_one_out_mm.unwrap();
+        let worst = loo
             .iter()
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))
             .unwrap();
-        assert_eq!(worst.0, 2, "{:?}", fit.leave_one_out_mm);
+        assert_eq!(worst.0, 2, "{loo:?}");
         assert!(*worst.1 > 2.5);
     }
 

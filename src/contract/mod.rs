@@ -7,6 +7,7 @@ mod check;
 mod convert;
 mod error;
 mod frame;
+mod landmarks;
 mod repeatability;
 pub mod schema;
 mod solve;
@@ -15,6 +16,7 @@ pub use check::CheckView;
 pub use convert::{ConvertRequest, FrameFormats, convert};
 pub use error::{ErrorBody, ErrorDetail};
 pub use frame::{CONVENTION, FrameView, frame_document};
+pub use landmarks::{LandmarkInput, LandmarkSolveRequest, LandmarkSolveResponse, landmarks};
 pub use repeatability::{
     Kind, PoseInput, PoseResult, RepeatabilityRequest, RepeatabilityResponse, Sample, repeatability,
 };

@@ -146,9 +146,11 @@ pub async fn teach_landmarks(
             sigma: DetectionSigma::default(),
         });
     }
-    solve_landmarks(method, &sightings, limits).map_err(|source| VerifyError::Teach {
-        method: method.name(),
-        points: landmarks.len(),
-        source: Box::new(source),
-    })
+    solve_landmarks(method, &sightings, limits)
+        .map(|fit| fit.frame)
+        .map_err(|source| VerifyError::Teach {
+            method: method.name(),
+            points: landmarks.len(),
+            source: Box::new(source),
+        })
 }
