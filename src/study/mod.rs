@@ -142,14 +142,7 @@ async fn per_axis(
     if !robot.capabilities().external_3d {
         return Ok(None);
     }
-    let spec = RunSpec {
-        kind,
-        poses,
-        cycles,
-        measurement: Measurement::External3d,
-    };
-    let (_control, watch) = watch::channel(RunControl::Run);
-    let outcome = iso9283::run(robot, &spec, Vec::new(), &(), watch).await?;
+    let (spec, outcome) = unattended(robot, kind, poses, cycles, Measurement::External3d).await?;
     let user_axes = robot.truth().rotation;
     let mut rp_mm: [Vec<f64>; 3] = Default::default();
     for pose in &spec.poses {
@@ -361,15 +354,27 @@ async fn run_to_end(
     cycles: usize,
     reference_rp_all: Option<f64>,
 ) -> Result<RunResult, StudyError> {
+    let (spec, outcome) = unattended(robot, kind, poses, cycles, Measurement::Probe1d).await?;
+    RunResult::compute(&spec, &outcome.samples, reference_rp_all)
+}
+
+/// A run of `cycles` cycles without operator control, with its spec.
+async fn unattended(
+    robot: &SimRobot,
+    kind: RunKind,
+    poses: Vec<Pose>,
+    cycles: usize,
+    measurement: Measurement,
+) -> Result<(RunSpec, iso9283::RunOutcome), StudyError> {
     let spec = RunSpec {
         kind,
         poses,
         cycles,
-        measurement: Measurement::Probe1d,
+        measurement,
     };
     let (_control, watch) = watch::channel(RunControl::Run);
     let outcome = iso9283::run(robot, &spec, Vec::new(), &(), watch).await?;
-    RunResult::compute(&spec, &outcome.samples, reference_rp_all)
+    Ok((spec, outcome))
 }
 
 fn rp_per_pose(result: &RunResult) -> Vec<f64> {

@@ -6,8 +6,8 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uframe::calib::landmark::PlacedLandmark;
-use uframe::robot::sim::SimRobot;
 use uframe::robot::RobotBackend;
+use uframe::robot::sim::SimRobot;
 use uframe::study::Layout;
 
 use crate::common::api::{Reply, assert_problem, writer};

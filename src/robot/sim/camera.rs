@@ -109,42 +109,31 @@ mod tests {
         }
     }
 
+    /// One detection of a landmark on the table at (500, 0, 0) mm by a camera at `camera`.
+    fn look(camera: Vector3<f64>, noise: &mut Noise) -> Result<DetectedLandmark, Unseen> {
+        let on_table = Vector3::new(500.0, 0.0, 0.0);
+        let config = SimConfig::default();
+        detect(
+            &config,
+            &camera,
+            &Vector3::zeros(),
+            [landmark(on_table)].into_iter(),
+            noise,
+        )
+    }
+
     #[test]
     fn the_camera_sees_a_landmark_below_it_and_says_why_not_otherwise() {
-        let config = SimConfig::default();
         let mut noise = Noise::new(1);
-        let on_table = Vector3::new(500.0, 0.0, 0.0);
-        let above = on_table + Vector3::new(0.0, 0.0, 200.0);
-        let seen = detect(
-            &config,
-            &above,
-            &Vector3::zeros(),
-            [landmark(on_table)].into_iter(),
-            &mut noise,
-        )
-        .unwrap();
-        assert!((seen.position_mm - on_table).norm() < 1.5);
+        let above = Vector3::new(500.0, 0.0, 200.0);
+        let seen = look(above, &mut noise).unwrap();
+        assert!((seen.position_mm - Vector3::new(500.0, 0.0, 0.0)).norm() < 1.5);
         assert!((seen.rotation.transpose() * seen.rotation - Matrix3::identity()).norm() < 1e-9);
-        let aside = above + Vector3::new(300.0, 0.0, 0.0);
-        let why = detect(
-            &config,
-            &aside,
-            &Vector3::zeros(),
-            [landmark(on_table)].into_iter(),
-            &mut noise,
-        )
-        .unwrap_err();
-        assert!(why.to_string().contains("outside its view"), "{why}");
-        let far = on_table + Vector3::new(0.0, 0.0, 900.0);
-        let why = detect(
-            &config,
-            &far,
-            &Vector3::zeros(),
-            [landmark(on_table)].into_iter(),
-            &mut noise,
-        )
-        .unwrap_err();
-        assert!(why.to_string().contains("out of its focus range"), "{why}");
+        let aside = look(above + Vector3::new(300.0, 0.0, 0.0), &mut noise).unwrap_err();
+        assert!(aside.to_string().contains("outside its view"), "{aside}");
+        let far = look(Vector3::new(500.0, 0.0, 900.0), &mut noise).unwrap_err();
+        assert!(far.to_string().contains("out of its focus range"), "{far}");
+        let config = SimConfig::default();
         let none = detect(
             &config,
             &above,
@@ -157,21 +146,11 @@ mod tests {
 
     #[test]
     fn tilt_is_the_weak_part_of_the_estimate() {
-        let config = SimConfig::default();
         let mut noise = Noise::new(7);
-        let on_table = Vector3::new(500.0, 0.0, 0.0);
-        let above = on_table + Vector3::new(0.0, 0.0, 200.0);
         let n = 400;
         let (mut tilt2, mut yaw2) = (0.0, 0.0);
         for _ in 0..n {
-            let seen = detect(
-                &config,
-                &above,
-                &Vector3::zeros(),
-                [landmark(on_table)].into_iter(),
-                &mut noise,
-            )
-            .unwrap();
+            let seen = look(Vector3::new(500.0, 0.0, 200.0), &mut noise).unwrap();
             let r = Rotation3::from_matrix_unchecked(seen.rotation).scaled_axis();
             tilt2 += r.x * r.x;
             yaw2 += r.z * r.z;

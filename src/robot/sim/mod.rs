@@ -298,6 +298,24 @@ impl SimRobot {
         let _ = ticker.await;
     }
 
+    /// The state, connected, with any motion whose time is up ended, and the time it is for.
+    fn settled(&self) -> Result<(MutexGuard<'_, Inner>, Instant), RobotError> {
+        let mut inner = self.lock();
+        self.check_connected(&inner)?;
+        let now = Instant::now();
+        inner.settle(now);
+        Ok((inner, now))
+    }
+
+    /// A refusal for a device the simulated robot is configured without.
+    fn not_fitted(&self, action: &str, why: &str) -> RobotError {
+        RobotError::Unsupported {
+            robot: self.config.name.clone(),
+            action: action.into(),
+            why: why.into(),
+        }
+    }
+
     fn invalid(&self, message: String) -> RobotError {
         RobotError::Invalid {
             robot: self.config.name.clone(),
@@ -418,16 +436,12 @@ impl RobotBackend for SimRobot {
 
     async fn read_probe(&self) -> Result<f64, RobotError> {
         if !self.config.has_probe {
-            return Err(RobotError::Unsupported {
-                robot: self.config.name.clone(),
-                action: "read the probe".into(),
-                why: "no proximity probe is fitted (sim config has_probe = false)".into(),
-            });
+            return Err(self.not_fitted(
+                "read the probe",
+                "no proximity probe is fitted (sim config has_probe = false)",
+            ));
         }
-        let mut inner = self.lock();
-        self.check_connected(&inner)?;
-        let now = Instant::now();
-        inner.settle(now);
+        let (mut inner, now) = self.settled()?;
         let tip = inner.live_physical(now);
         let d = inner.world.distance_down(&tip) + inner.noise.normal(self.config.probe_noise_mm);
         let (min_mm, max_mm) = (self.config.probe_min_mm, self.config.probe_max_mm);
@@ -450,32 +464,24 @@ impl RobotBackend for SimRobot {
 
     async fn read_external_3d(&self) -> Result<Vector3<f64>, RobotError> {
         if !self.config.external_3d {
-            return Err(RobotError::Unsupported {
-                robot: self.config.name.clone(),
-                action: "measure the tip's 3-D position".into(),
-                why: "no external 3-D sensor is configured (sim config external_3d = false)".into(),
-            });
+            return Err(self.not_fitted(
+                "measure the tip's 3-D position",
+                "no external 3-D sensor is configured (sim config external_3d = false)",
+            ));
         }
-        let mut inner = self.lock();
-        self.check_connected(&inner)?;
-        let now = Instant::now();
-        inner.settle(now);
+        let (mut inner, now) = self.settled()?;
         let sigma = Vector3::repeat(self.config.reading_noise_mm);
         Ok(inner.live_physical(now) + inner.noise.normal3(&sigma))
     }
 
     async fn detect_landmark(&self) -> Result<DetectedLandmark, RobotError> {
         if !self.config.has_camera {
-            return Err(RobotError::Unsupported {
-                robot: self.config.name.clone(),
-                action: "detect a landmark".into(),
-                why: "no wrist camera is fitted (sim config has_camera = false)".into(),
-            });
+            return Err(self.not_fitted(
+                "detect a landmark",
+                "no wrist camera is fitted (sim config has_camera = false)",
+            ));
         }
-        let mut inner = self.lock();
-        self.check_connected(&inner)?;
-        let now = Instant::now();
-        inner.settle(now);
+        let (mut inner, _) = self.settled()?;
         if inner.motion.is_some() {
             return Err(self.invalid(
                 "the camera is moving: wait until the robot stands still, then detect again".into(),
