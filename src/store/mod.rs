@@ -20,6 +20,7 @@ mod method_column;
 mod open;
 mod revisions;
 mod sim_bumps;
+mod storage;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -62,7 +63,13 @@ pub use webhooks::{
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     #[error("database: {0}")]
-    Sql(#[from] sqlx::Error),
+    Sql(sqlx::Error),
+    /// SQLite could not write: the disk is full or fails. Its transaction was rolled back.
+    #[error(
+        "the disk holding the database is full or cannot be written ({0}): nothing was \
+         stored; free space on that disk (/healthz names the file), then try again"
+    )]
+    StorageFull(sqlx::Error),
     #[error("database migration: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is unreadable: {0}")]
@@ -85,12 +92,25 @@ pub enum StoreError {
     Damaged(String),
 }
 
-/// A uniqueness conflict is the caller's (409); anything else is a fault of the server.
+/// A full disk is told apart from every other fault of SQLite.
+impl From<sqlx::Error> for StoreError {
+    fn from(error: sqlx::Error) -> Self {
+        if storage::is_storage_fault(&error) {
+            StoreError::StorageFull(error)
+        } else {
+            StoreError::Sql(error)
+        }
+    }
+}
+
+/// A uniqueness conflict is the caller's (409), a full disk is unavailable storage (503, worth
+/// a retry once space is freed); anything else is a fault of the server.
 impl Failure for StoreError {
     fn failure(&self) -> (FailureKind, &'static str) {
         match self {
             StoreError::Conflict(_) => (FailureKind::Conflict, "conflict"),
             StoreError::Stale { .. } => (FailureKind::Conflict, "stale_screen"),
+            StoreError::StorageFull(_) => (FailureKind::Unavailable, "storage_full"),
             StoreError::Sql(_)
             | StoreError::Migrate(_)
             | StoreError::Corrupt(_)
@@ -106,6 +126,8 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Clone, Debug)]
 pub struct Store {
     pool: SqlitePool,
+    /// The file, as the settings name it.
+    path: std::path::PathBuf,
     /// How the file was opened, for checks on a connection of their own.
     options: SqliteConnectOptions,
     /// What the last integrity check found (the one at open, then [`Store::check_integrity`]).
@@ -128,6 +150,7 @@ impl Store {
             .busy_timeout(Duration::from_secs(5));
         let pool = SqlitePoolOptions::new()
             .max_connections(4)
+            .after_release(|connection, _| Box::pin(storage::clean_after_release(connection)))
             .connect_with(options.clone())
             .await
             .map_err(|e| open::explain_open_failure(path, e))?;
@@ -138,6 +161,7 @@ impl Store {
         sqlx::migrate!().run(&pool).await?;
         Ok(Self {
             pool,
+            path: path.to_owned(),
             options,
             integrity: Arc::new(Mutex::new(Integrity::Ok)),
             frames: Default::default(),
@@ -162,6 +186,12 @@ impl Store {
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
             .clone()
+    }
+
+    /// Whether the disk holding the file has room for a write: the reason when it has not.
+    /// A small file written and removed beside it, so cheap enough for every `/healthz`.
+    pub fn room_for_writes(&self) -> Result<(), String> {
+        storage::probe_room_beside(&self.path)
     }
 
     /// Waits for open connections to finish, so the WAL is checkpointed on shutdown.

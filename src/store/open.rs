@@ -22,7 +22,7 @@ pub enum Integrity {
 }
 
 /// The directory the file is in, as the operator wrote it ("." for a bare file name).
-fn directory_of(path: &Path) -> PathBuf {
+pub(super) fn directory_of(path: &Path) -> PathBuf {
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir.to_owned(),
         _ => PathBuf::from("."),

@@ -1,6 +1,6 @@
 //! Liveness and readiness, for a load balancer or an orchestrator: `/livez` says the process
 //! answers HTTP (no database, no robot, so a slow disk never gets the server restarted);
-//! `/healthz` says whether it is ready to work: SQLite answers, and which robots are connected.
+//! `/healthz` says whether it is ready to work: SQLite answers, its disk has room, and which robots are connected.
 
 use axum::Json;
 use axum::extract::State;
@@ -17,8 +17,9 @@ pub async fn livez() -> &'static str {
 
 /// Readiness: 200 with `"database": "ok"` when SQLite answers a cheap read and the last quick
 /// check of the whole file (at start, then every `integrity_check_interval_s`) found nothing,
-/// with each robot's connection (`"connected"`, or why not); otherwise 503 with
-/// `"unavailable"` or `"damaged"` and the reason.
+/// and the disk holding it has room for a write, with each robot's connection (`"connected"`,
+/// or why not); otherwise 503 with `"unavailable"`, `"damaged"` or `"storage_full"` and the
+/// reason.
 pub async fn healthz(State(state): State<AppState>) -> (StatusCode, Json<Value>) {
     let robots: Map<String, Value> = state
         .fleet
@@ -31,12 +32,13 @@ pub async fn healthz(State(state): State<AppState>) -> (StatusCode, Json<Value>)
         .collect();
     let (database, reason) = match state.store.user_count().await {
         Err(e) => ("unavailable", e.to_string()),
-        Ok(_) => match state.store.last_integrity() {
-            Integrity::Ok => {
+        Ok(_) => match (state.store.last_integrity(), state.store.room_for_writes()) {
+            (Integrity::Damaged(problems), _) => ("damaged", problems),
+            (Integrity::Ok, Err(no_room)) => ("storage_full", no_room),
+            (Integrity::Ok, Ok(())) => {
                 let body = json!({ "status": "ok", "database": "ok", "robots": robots });
                 return (StatusCode::OK, Json(body));
             }
-            Integrity::Damaged(problems) => ("damaged", problems),
         },
     };
     let body = json!({

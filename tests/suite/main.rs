@@ -23,6 +23,7 @@ mod cli_compute;
 mod cli_simulate;
 mod consistent_screens;
 mod database_faults;
+mod disk_full;
 mod forecast;
 mod frame_check;
 mod hot_path;
