@@ -9,6 +9,7 @@
 mod api;
 mod robots;
 mod secret;
+mod server;
 mod thresholds;
 
 use std::net::SocketAddr;
@@ -19,6 +20,7 @@ use serde::Deserialize;
 pub use api::{WebhookRetry, WebhookSettings};
 pub use robots::{BackendKind, Brand, RobotSettings};
 pub use secret::Secret;
+pub use server::{AddressRange, ServerSettings};
 pub use thresholds::Thresholds;
 
 /// The commented example that `uframe print-config` prints; a test checks that it parses.
@@ -45,6 +47,8 @@ pub struct Settings {
     /// Receivers of signed events (frame accepted, frame due).
     pub webhooks: Vec<WebhookSettings>,
     pub webhook_retry: WebhookRetry,
+    /// TLS and the trusted reverse proxies (`[server]`).
+    pub server: ServerSettings,
 }
 
 /// A station is a place on the line (a table, a fixture) that owns user frames.
@@ -85,6 +89,7 @@ impl Default for Settings {
             metrics_bind: None,
             webhooks: Vec::new(),
             webhook_retry: WebhookRetry::default(),
+            server: ServerSettings::default(),
         }
     }
 }
@@ -158,6 +163,7 @@ impl Settings {
             robot.validate()?;
         }
         self.thresholds.validate()?;
+        self.server.validate()?;
         api::validate(&self.webhooks, &self.webhook_retry)
     }
 

@@ -1,5 +1,5 @@
 //! Starting and stopping the server: the database, the first admin, the listeners (the main
-//! one and the optional metrics one), the background tasks (webhook dispatcher, integrity
+//! one, plain or TLS, and the optional metrics one), the background tasks (webhook dispatcher, integrity
 //! checks of the database) and graceful
 //! shutdown. `make_app` is the one place where the pages and the API are put together.
 
@@ -7,11 +7,14 @@ mod app;
 mod integrity;
 mod span;
 mod timeout;
+mod tls;
 
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 
+use axum::extract::connect_info::Connected;
+use axum::serve::IncomingStream;
 use tokio::net::TcpListener;
 use tokio::task::JoinHandle;
 
@@ -21,7 +24,7 @@ use app::make_metrics_app;
 use crate::auth::{LoginLimiter, TokenCache, ensure_admin};
 use crate::config::{Secret, Settings};
 use crate::fleet::Fleet;
-use crate::gateway::{AppState, ShutdownTrigger, shutdown_signal};
+use crate::gateway::{AppState, Peer, ShutdownTrigger, shutdown_signal};
 use crate::metrics::Metrics;
 use crate::store::{Store, StoreError};
 use crate::verifier::Verifier;
@@ -39,6 +42,8 @@ pub enum ServeError {
         path: std::path::PathBuf,
         source: StoreError,
     },
+    #[error("{0}")]
+    Tls(#[from] tls::TlsError),
     #[error("metrics: {0}")]
     Metrics(#[from] prometheus::Error),
     #[error("server: {0}")]
@@ -88,6 +93,10 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
             path: settings.database.clone(),
             source,
         })?;
+    let tls = match settings.server.tls_files() {
+        Some((cert, key)) => Some(tls::acceptor(cert, key)?),
+        None => None,
+    };
     let listener = TcpListener::bind(settings.bind)
         .await
         .map_err(|source| ServeError::Bind {
@@ -138,13 +147,24 @@ pub async fn start(settings: Settings, fleet: Fleet) -> Result<RunningServer, Se
         }
         None => None,
     };
-    let app = make_app(state).into_make_service_with_connect_info::<SocketAddr>();
-    let task = tokio::spawn(async move {
-        axum::serve(listener, app)
-            .with_graceful_shutdown(stopping.signalled())
-            .await
-    });
-    tracing::info!(%addr, "uframe listening");
+    let app = make_app(state).into_make_service_with_connect_info::<Peer>();
+    let scheme = if tls.is_some() { "https" } else { "http" };
+    let task = match tls {
+        None => tokio::spawn(async move {
+            axum::serve(listener, app)
+                .with_graceful_shutdown(stopping.signalled())
+                .await
+        }),
+        Some(acceptor) => {
+            let listener = tls::TlsListener::new(listener, acceptor)?;
+            tokio::spawn(async move {
+                axum::serve(listener, app)
+                    .with_graceful_shutdown(stopping.signalled())
+                    .await
+            })
+        }
+    };
+    tracing::info!(%addr, scheme, "uframe listening");
     Ok(RunningServer {
         addr,
         shutdown,
@@ -172,4 +192,14 @@ async fn serve_metrics(
     });
     tracing::info!(%addr, "metrics listening");
     Ok((addr, task))
+}
+
+/// A plain connection, as the TCP listener accepted it.
+impl Connected<IncomingStream<'_, TcpListener>> for Peer {
+    fn connect_info(stream: IncomingStream<'_, TcpListener>) -> Self {
+        Peer {
+            addr: *stream.remote_addr(),
+            tls: false,
+        }
+    }
 }

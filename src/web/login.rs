@@ -2,11 +2,9 @@
 //! The login form is protected by a double-submit token: a random cookie that the form must
 //! repeat, since there is no session yet to hold a CSRF token.
 
-use std::net::SocketAddr;
-
 use askama::Template;
 use axum::Form;
-use axum::extract::{ConnectInfo, State};
+use axum::extract::State;
 use axum::http::{HeaderValue, header};
 use axum::response::{Html, IntoResponse, Redirect, Response};
 use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
@@ -14,7 +12,7 @@ use serde::Deserialize;
 
 use crate::auth::{check_sign_in, random_token, token_hash};
 use crate::gateway::{AppState, WebError, WebResult};
-use crate::gateway::{CsrfForm, HasCsrf, LOGIN_COOKIE};
+use crate::gateway::{CsrfForm, HasCsrf, LOGIN_COOKIE, Transport};
 
 /// The cookie that holds the login form's token before anybody is signed in.
 const LOGIN_FORM_COOKIE: &str = "uframe_login";
@@ -29,15 +27,19 @@ struct LoginPage {
     error: Option<String>,
 }
 
-fn cookie(name: &'static str, value: String) -> Cookie<'static> {
+/// `Secure` whenever the browser came over TLS, so it never sends the cookie in clear; on
+/// plain HTTP it cannot be (the browser would drop it), which the README names as the risk.
+fn cookie(name: &'static str, value: String, transport: Transport) -> Cookie<'static> {
     Cookie::build((name, value))
         .http_only(true)
         .same_site(SameSite::Strict)
+        .secure(transport.secure)
         .path("/")
         .build()
 }
 
 fn render(
+    transport: Transport,
     jar: CookieJar,
     name: String,
     error: Option<String>,
@@ -52,14 +54,20 @@ fn render(
     let html = page.render()?;
     Ok((
         status,
-        jar.add(cookie(LOGIN_FORM_COOKIE, login_token)),
+        jar.add(cookie(LOGIN_FORM_COOKIE, login_token, transport)),
         Html(html),
     )
         .into_response())
 }
 
-pub async fn page(jar: CookieJar) -> WebResult<Response> {
-    render(jar, String::new(), None, axum::http::StatusCode::OK)
+pub async fn page(transport: Transport, jar: CookieJar) -> WebResult<Response> {
+    render(
+        transport,
+        jar,
+        String::new(),
+        None,
+        axum::http::StatusCode::OK,
+    )
 }
 
 #[derive(Deserialize)]
@@ -72,13 +80,14 @@ pub struct LoginForm {
 
 pub async fn submit(
     State(state): State<AppState>,
-    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    transport: Transport,
     jar: CookieJar,
     Form(form): Form<LoginForm>,
 ) -> WebResult<Response> {
     let expected = jar.get(LOGIN_FORM_COOKIE).map(|c| token_hash(c.value()));
     if expected != Some(token_hash(&form.login_token)) {
         return render(
+            transport,
             jar,
             form.name,
             Some("The sign-in form expired; please try again.".into()),
@@ -86,11 +95,12 @@ pub async fn submit(
         );
     }
     let name = form.name.trim().to_owned();
-    if let Err(refused) = state.login_limiter.allow(&name, peer.ip()) {
+    if let Err(refused) = state.login_limiter.allow(&name, transport.client) {
         // Whole seconds, rounded up: never "try again" before the attempt would count.
         let seconds =
             refused.retry_after.as_secs() + u64::from(refused.retry_after.subsec_nanos() > 0);
         let mut page = render(
+            transport,
             jar,
             name,
             Some(format!(
@@ -107,6 +117,7 @@ pub async fn submit(
     let verified = check_sign_in(user.as_ref(), form.secret).await;
     let Some(user) = user.filter(|_| verified) else {
         return render(
+            transport,
             jar,
             name,
             Some("Name or password is wrong.".into()),
@@ -126,7 +137,7 @@ pub async fn submit(
     tracing::info!(user = %user.name, "signed in");
     let jar = jar
         .remove(Cookie::build(LOGIN_FORM_COOKIE).path("/"))
-        .add(cookie(LOGIN_COOKIE, token));
+        .add(cookie(LOGIN_COOKIE, token, transport));
     Ok((jar, Redirect::to("/")).into_response())
 }
 

@@ -42,6 +42,7 @@ mod sim_backend;
 mod stale_screens;
 mod study;
 mod supervisor_views;
+mod transport;
 mod verifier_server;
 mod wizard_flow;
 mod wizard_layouts;
