@@ -7,8 +7,8 @@
 use std::io::{ErrorKind, Write};
 use std::path::Path;
 
+use sqlx::Connection;
 use sqlx::sqlite::SqliteConnection;
-use sqlx::{Connection, Executor};
 
 /// SQLite's primary result codes for a failed read or write of the disk and a full disk.
 const SQLITE_IOERR: i64 = 10;
@@ -28,17 +28,20 @@ pub(super) fn is_storage_fault(error: &sqlx::Error) -> bool {
         .is_some_and(|code| matches!(code & 0xff, SQLITE_IOERR | SQLITE_FULL))
 }
 
-/// Keeps a connection for the pool only if neither sqlx nor SQLite think a transaction is
-/// still open on it. The probe `BEGIN` also runs after any ROLLBACK a dropped transaction
-/// queued, so the depth read after it is the settled one.
+/// Keeps a connection for the pool only if sqlx counts no transaction open on it. SQLite and
+/// sqlx disagree only after a failed COMMIT or ROLLBACK, which leaves the count above zero, so
+/// the one connection that could hold a dead transaction is closed (SQLite rolls back
+/// whatever it still holds) and never reused. A count of zero is final, and costs nothing to
+/// read; above zero it may be a dropped transaction's ROLLBACK still queued, so it is read
+/// again after a ping, which runs after that ROLLBACK.
 pub(super) async fn clean_after_release(
     connection: &mut SqliteConnection,
 ) -> Result<bool, sqlx::Error> {
-    let sqlite_in_transaction = connection.execute("BEGIN").await.is_err();
-    if !sqlite_in_transaction {
-        connection.execute("ROLLBACK").await?;
+    if !connection.is_in_transaction() {
+        return Ok(true);
     }
-    let clean = !sqlite_in_transaction && !connection.is_in_transaction();
+    connection.ping().await?;
+    let clean = !connection.is_in_transaction();
     if !clean {
         tracing::warn!("a database connection left inside a transaction is closed");
     }
