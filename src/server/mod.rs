@@ -1,7 +1,7 @@
 //! Starting and stopping the server: the database, the first admin, the listeners (the main
-//! one, plain or TLS, and the optional metrics one), the background tasks (webhook dispatcher, integrity
-//! checks of the database) and graceful
-//! shutdown. `make_app` is the one place where the pages and the API are put together.
+//! one, plain or TLS, and the optional metrics one), the background tasks (webhook
+//! dispatcher, integrity checks of the database) and graceful shutdown. `make_app` is the one
+//! place where the pages and the API are put together.
 
 mod app;
 mod integrity;
