@@ -155,7 +155,7 @@ impl Default for SimConfig {
             landmark_position_sigma_mm: 0.03,
             landmark_depth_sigma_mm: 0.02,
             landmark_tilt_sigma_deg: 0.15,
-            landmark_yaw_sigma_deg: 0.05,
+            landmark_yaw_sigma_deg: 0.15,
         }
     }
 }
