@@ -144,8 +144,11 @@ mod tests {
         assert_eq!(none.unwrap_err(), Unseen::NoLandmark);
     }
 
+    /// Seen square-on from the standoff, the orientation errs by the configured σ, and from
+    /// twice as far the tilt errs twice as much.
     #[test]
-    fn tilt_is_the_weak_part_of_the_estimate() {
+    fn orientation_errors_follow_the_settings_and_grow_with_distance() {
+        let config = SimConfig::default();
         let mut noise = Noise::new(7);
         let n = 400;
         let (mut tilt2, mut yaw2) = (0.0, 0.0);
@@ -157,7 +160,21 @@ mod tests {
         }
         let tilt = (tilt2 / f64::from(n)).sqrt().to_degrees();
         let yaw = (yaw2 / f64::from(n)).sqrt().to_degrees();
-        assert!((tilt - 0.15).abs() < 0.02, "tilt σ {tilt}°");
-        assert!(yaw < tilt / 2.0, "yaw σ {yaw}°");
+        let near = |value: f64, sigma: f64| (value / sigma - 1.0).abs() < 0.15;
+        assert!(near(tilt, config.landmark_tilt_sigma_deg), "tilt σ {tilt}°");
+        assert!(near(yaw, config.landmark_yaw_sigma_deg), "yaw σ {yaw}°");
+        let mut far2 = 0.0;
+        for _ in 0..n {
+            let seen = look(Vector3::new(500.0, 0.0, 400.0), &mut noise).unwrap();
+            far2 += Rotation3::from_matrix_unchecked(seen.rotation)
+                .scaled_axis()
+                .x
+                .powi(2);
+        }
+        let far = (far2 / f64::from(n)).sqrt().to_degrees();
+        assert!(
+            near(far, 2.0 * config.landmark_tilt_sigma_deg),
+            "tilt σ {far}° from 400 mm"
+        );
     }
 }
