@@ -7,6 +7,7 @@ mod affine;
 mod best_fit;
 pub mod box_stats;
 mod error;
+pub mod error_map;
 mod evidence;
 mod formats;
 mod frame;

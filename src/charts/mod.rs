@@ -7,6 +7,8 @@
 //! - [`BarChart`]: mean ± standard deviation per category (calibration time per method, the
 //!   study's Figure 7).
 //! - [`LineChart`]: values over frame versions with a threshold (drift), or over weeks.
+//! - [`HeatMap`]: a value over the work area with a colour scale and the markers on it (the
+//!   expected positioning error before the first capture).
 //!
 //! Bars and lines draw on a [`ValueAxis`]: plain, or durations from 0 with ticks in the
 //! page's own duration format.
@@ -14,12 +16,14 @@
 mod axis;
 mod bars;
 mod boxplot;
+mod heatmap;
 mod lines;
 mod style;
 
 pub use axis::ValueAxis;
 pub use bars::{Bar, BarChart};
 pub use boxplot::{BoxPlot, BoxSeries, repeatability_axis};
+pub use heatmap::{HeatMap, MapPoint};
 pub use lines::{LineChart, LineSeries, Threshold};
 
 /// Why a chart could not be drawn.

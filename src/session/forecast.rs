@@ -1,12 +1,16 @@
 //! The error before the first capture, for the start screen and the API: the calibration
 //! core's first-order forecast ([`prediction`]) with this robot's repeatability (its newest
 //! reference run, or its configured value, as the verdict uses) and its touch noise, over the
-//! layout's own markers as the check poses of an ISO 9283 run of the re-taught frame.
+//! layout's own markers as the check poses of an ISO 9283 run of the re-taught frame, and the
+//! expected error over the work area round them ([`error_map`]) for the heat map.
 
 use serde::Serialize;
 
 use super::{Context, SessionError, method_for};
+use crate::calib::error_map::{self, ErrorMap};
 use crate::calib::{Method, prediction};
+use crate::layouts::Marker;
+use crate::store::CalibSession;
 
 /// What a layout is expected to give on a robot, before any capture.
 #[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
@@ -25,6 +29,8 @@ pub struct LayoutForecast {
     pub rp_all_mm: f64,
     /// `rp_all_mm` over the robot's own repeatability: 1.0 is the physical limit.
     pub ratio_to_reference: f64,
+    /// The expected RP of a re-taught frame over the work area round the markers, mm.
+    pub map: ErrorMap,
 }
 
 impl Context<'_> {
@@ -34,32 +40,56 @@ impl Context<'_> {
         robot: &str,
         layout: &str,
     ) -> Result<LayoutForecast, SessionError> {
-        let settings = &self.robot(robot)?.settings;
         let layout = self.layout(layout).await?;
+        let method = method_for(&layout);
+        self.forecast_of(robot, &layout.name, method, &layout.markers)
+            .await
+    }
+
+    /// The forecast of a session's markers on its robot with its method (the placement
+    /// screen: the markers as the session started with them).
+    pub async fn session_forecast(
+        &self,
+        session: &CalibSession,
+    ) -> Result<LayoutForecast, SessionError> {
+        self.forecast_of(
+            &session.robot,
+            &session.layout_name,
+            session.method,
+            &session.markers,
+        )
+        .await
+    }
+
+    async fn forecast_of(
+        &self,
+        robot: &str,
+        layout: &str,
+        method: Method,
+        layout_markers: &[Marker],
+    ) -> Result<LayoutForecast, SessionError> {
+        let settings = &self.robot(robot)?.settings;
         let (reference_rp_mm, reference_source) = self.reference(robot).await?;
         let robot_sigma = reference_rp_mm / prediction::RP_PER_SIGMA;
         let touch = (settings.touch_sigma_mm.powi(2) + robot_sigma.powi(2)).sqrt();
-        let markers: Vec<prediction::NoisyMarker> = layout
-            .markers
+        let markers: Vec<prediction::NoisyMarker> = layout_markers
             .iter()
             .map(|m| prediction::NoisyMarker {
                 user: m.user_mm(),
                 sigma_mm: touch,
             })
             .collect();
-        let checks: Vec<prediction::CheckPose> = layout
-            .markers
+        let checks: Vec<prediction::CheckPose> = layout_markers
             .iter()
             .map(|m| prediction::CheckPose {
                 user: m.user_mm(),
                 robot_sigma_mm: robot_sigma,
             })
             .collect();
-        let method = method_for(&layout);
         let forecast = prediction::forecast(method, &markers, &checks, 0.0)?;
         Ok(LayoutForecast {
             robot: robot.to_owned(),
-            layout: layout.name,
+            layout: layout.to_owned(),
             method,
             reference_rp_mm,
             reference_source,
@@ -67,6 +97,7 @@ impl Context<'_> {
             rp_mm: forecast.poses.iter().map(|p| p.rp_mm).collect(),
             rp_all_mm: forecast.rp_all_mm,
             ratio_to_reference: forecast.ratio_to_reference,
+            map: error_map::error_map(method, &markers, robot_sigma)?,
         })
     }
 }

@@ -65,3 +65,64 @@ async fn each_layout_is_forecast_before_the_first_capture() {
     );
     server.stop().await.unwrap();
 }
+
+/// The heat map: the expected RP over the work area round the markers, least inside them and
+/// growing beyond, over the API and drawn on the Start and placement screens.
+#[tokio::test]
+async fn the_expected_error_is_mapped_over_the_work_area() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = signed_in(&base).await;
+    let api = Api::new(&base, Some(&create_token(&browser, "mes", "read").await));
+    let map = |layout: &'static str| {
+        let api = &api;
+        async move {
+            let reply = api
+                .get(&format!("/api/v1/layouts/{layout}/forecast?robot=sim-1"))
+                .await;
+            assert_eq!(reply.status, StatusCode::OK, "{}", reply.json);
+            reply.json["map"].clone()
+        }
+    };
+    let (three, five) = (map("three-point").await, map("iso5-close").await);
+    // iso5-close spans 200 × 150 mm: a 20 mm margin round it, in square 10 mm cells.
+    assert_eq!(five["area"]["x_min_mm"], -20.0, "{five}");
+    assert_eq!(five["area"]["y_max_mm"], 170.0, "{five}");
+    let rows = five["rp_mm"].as_array().unwrap();
+    assert_eq!((rows.len(), rows[0].as_array().unwrap().len()), (19, 24));
+    let value = |m: &serde_json::Value, key: &str| m[key].as_f64().unwrap();
+    // Never better than the robot itself (RP 0.08 mm); three points scatter most in the corner
+    // opposite their origin, farther from the robot's own figure than five points anywhere.
+    assert!(value(&five, "min_rp_mm") > 0.08, "{five}");
+    assert!(
+        value(&five, "max_rp_mm") > value(&five, "min_rp_mm"),
+        "{five}"
+    );
+    assert!(
+        value(&three, "max_rp_mm") > value(&five, "max_rp_mm"),
+        "{three}"
+    );
+
+    let start = browser.get("/wizard/new").await;
+    for layout in ["three-point", "iso5-close", "grid9"] {
+        let testid = format!("data-testid=\"heat-map-{layout}\"><svg");
+        assert!(start.html.contains(&testid), "{layout}: {}", start.html);
+    }
+    assert!(start.html.contains("expected RP (mm)"), "{}", start.html);
+
+    let id = browser.start_session("iso5-wide", "heat-map").await;
+    let placement = browser.get(&format!("/wizard/{id}/placement")).await;
+    let html = &placement.html;
+    assert!(
+        html.contains("data-testid=\"placement-heat-map\"><svg"),
+        "{html}"
+    );
+    assert!(
+        html.contains("Expected error over the table · iso5-wide"),
+        "{html}"
+    );
+    for marker in ["P1", "P5"] {
+        assert!(html.contains(&format!("\n{marker}\n")), "{marker}: {html}");
+    }
+    server.stop().await.unwrap();
+}

@@ -3,6 +3,7 @@
 //! second tablet or a restart always lands on the right screen.
 
 pub mod capture;
+mod heat_map;
 mod key_figures;
 pub mod placement;
 pub mod result;

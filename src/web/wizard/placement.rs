@@ -3,11 +3,12 @@ use axum::extract::{Path, Query, State};
 use axum::response::{Html, IntoResponse, Response};
 
 use super::super::drawing::{Drawing, MarkerLook};
-use super::super::pages::{Chrome, StepMark, step_marks};
+use super::super::pages::{Chrome, StepMark, mm, step_marks};
+use super::heat_map;
 use super::{ActionForm, ChangedQuery, at_step, chrome, edit_by, refused_change};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser};
-use crate::session::Step;
+use crate::session::{SessionError, Step};
 use crate::store::CalibSession;
 
 #[derive(Template)]
@@ -17,6 +18,9 @@ struct PlacementPage {
     steps: Vec<StepMark>,
     session: CalibSession,
     drawing: Drawing,
+    /// The expected error over the table with these markers on this robot (none when the
+    /// forecast cannot judge them), and the expected RP_all, mm, and ratio, as text.
+    expected: Option<(String, String, String)>,
     revision: i64,
 }
 
@@ -30,7 +34,18 @@ pub async fn page(
         Ok(session) => session,
         Err(redirect) => return Ok(redirect.into_response()),
     };
+    let expected = match state.sessions().session_forecast(&session).await {
+        Ok(f) => {
+            let scale = f.map.min_rp_mm..f.map.max_rp_mm;
+            let svg = heat_map::svg(&f, &session.markers, scale)?;
+            Some((mm(f.rp_all_mm), format!("{:.1}", f.ratio_to_reference), svg))
+        }
+        // Markers the forecast cannot judge (no spread) simply have no map here.
+        Err(SessionError::Calib(_)) => None,
+        Err(other) => return Err(other.into()),
+    };
     let page = PlacementPage {
+        expected,
         chrome: chrome(&state, &user, id, query.changed).await?,
         steps: step_marks(Step::Placement),
         drawing: Drawing::new(&session.markers, |_| MarkerLook::Todo, |_| None),

@@ -9,6 +9,7 @@ use serde::Deserialize;
 
 use super::super::pages::{Chrome, StepMark, mm, step_marks};
 use super::super::robots::{RobotStatus, statuses};
+use super::heat_map;
 use crate::failure::Failure;
 use crate::gateway::{AppState, WebResult, status_of};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
@@ -24,6 +25,15 @@ struct Chosen {
     layout: String,
 }
 
+/// A layout's forecast as the Start screen shows it.
+struct Expected {
+    /// RP_all, mm, and its ratio to the robot's repeatability, as text.
+    rp_all: String,
+    ratio: String,
+    /// The heat map, on the scale all layouts share.
+    map_svg: String,
+}
+
 #[derive(Template)]
 #[template(path = "start.html")]
 struct StartPage {
@@ -32,9 +42,9 @@ struct StartPage {
     robot_status: Vec<RobotStatus>,
     stations: Vec<String>,
     layouts: Vec<Layout>,
-    /// Per layout, in the same order: the expected RP_all of a re-taught frame on the chosen
-    /// robot, mm, and its ratio to the robot's repeatability, as text.
-    expected: Vec<Option<(String, String)>>,
+    /// Per layout, in the same order: what a re-taught frame on the chosen robot is expected
+    /// to give (none for a layout the forecast cannot judge).
+    expected: Vec<Option<Expected>>,
     recommended: &'static str,
     opened_at: Timestamp,
     chosen: Chosen,
@@ -51,11 +61,22 @@ async fn render(
 ) -> WebResult<String> {
     let sessions = state.sessions();
     let layouts = sessions.layouts().await?;
-    let mut expected = Vec::with_capacity(layouts.len());
+    let mut forecasts = Vec::with_capacity(layouts.len());
     for layout in &layouts {
         // A layout the forecast cannot judge (no spread) simply has no figure here.
-        let forecast = sessions.forecast(&chosen.robot, &layout.name).await.ok();
-        expected.push(forecast.map(|f| (mm(f.rp_all_mm), format!("{:.1}", f.ratio_to_reference))));
+        forecasts.push(sessions.forecast(&chosen.robot, &layout.name).await.ok());
+    }
+    let scale = heat_map::shared_scale(forecasts.iter().flatten());
+    let mut expected = Vec::with_capacity(layouts.len());
+    for (layout, forecast) in layouts.iter().zip(&forecasts) {
+        expected.push(match forecast {
+            Some(f) => Some(Expected {
+                rp_all: mm(f.rp_all_mm),
+                ratio: format!("{:.1}", f.ratio_to_reference),
+                map_svg: heat_map::svg(f, &layout.markers, scale.clone())?,
+            }),
+            None => None,
+        });
     }
     let page = StartPage {
         chrome: Chrome::from(user),
