@@ -156,6 +156,8 @@ impl HeatMap {
     fn draw_scale(&self, area: &Area<'_>) -> DrawResult {
         let span = (self.scale.end - self.scale.start).max(1e-6);
         let top = self.scale.start + span;
+        // Enough decimals that neighbouring ticks (about a fifth of the span apart) differ.
+        let decimals = (-(span / 5.0).log10()).ceil().clamp(2.0, 4.0) as usize;
         let mut chart = ChartBuilder::on(area)
             .margin_top(16)
             .margin_bottom(72)
@@ -167,7 +169,8 @@ impl HeatMap {
             .disable_mesh()
             .disable_x_axis()
             .y_desc(&self.scale_label)
-            .y_label_formatter(&|v| format!("{v:.2}"))
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.decimals$}"))
             .label_style((FONT, LABEL_PX))
             .axis_desc_style((FONT, AXIS_PX))
             .draw()?;

@@ -1,9 +1,13 @@
 //! The SVG charts parse, and have one box per pose per series, the bars, the points and the
 //! labels with their units.
 
+use uframe::calib::Method;
 use uframe::calib::box_stats::BoxStats;
+use uframe::calib::error_map::error_map;
+use uframe::calib::prediction::NoisyMarker;
 use uframe::charts::{
-    Bar, BarChart, BoxPlot, BoxSeries, LineChart, LineSeries, Threshold, repeatability_axis,
+    Bar, BarChart, BoxPlot, BoxSeries, HeatMap, LineChart, LineSeries, MapPoint, Threshold,
+    repeatability_axis,
 };
 use uframe::iso9283::{Measurement, RunResult};
 
@@ -177,4 +181,63 @@ fn a_drift_chart_flags_the_points_beyond_its_threshold() {
     for label in ["v1", "v6", "moved: 1.0 mm", "translation", "frame version"] {
         assert!(t.iter().any(|x| x == label), "{label} missing in {t:?}");
     }
+}
+
+#[test]
+fn a_heat_map_has_a_cell_per_value_the_markers_and_a_scale_in_mm() {
+    let markers: Vec<NoisyMarker> = [(0.0, 0.0), (200.0, 0.0), (200.0, 150.0), (0.0, 150.0)]
+        .iter()
+        .chain(&[(100.0, 75.0)])
+        .map(|&(x, y)| NoisyMarker {
+            user: nalgebra::Vector3::new(x, y, 0.0),
+            sigma_mm: 0.04,
+        })
+        .collect();
+    let map = error_map(Method::BestFit, &markers, 0.03).unwrap();
+    let chart = HeatMap {
+        title: "Expected error over the table".into(),
+        x_label: "user X (mm)".into(),
+        y_label: "user Y (mm)".into(),
+        x: map.area.x_min_mm..map.area.x_max_mm,
+        y: map.area.y_min_mm..map.area.y_max_mm,
+        values: map.rp_mm.clone(),
+        scale: map.min_rp_mm..map.max_rp_mm,
+        scale_label: "expected RP (mm)".into(),
+        points: (1..=5)
+            .zip(&markers)
+            .map(|(i, m)| MapPoint {
+                label: format!("P{i}"),
+                x: m.user.x,
+                y: m.user.y,
+            })
+            .collect(),
+    };
+    let svg = chart.svg().unwrap();
+    save("heatmap.svg", &svg);
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let cells = map.rp_mm.len() * map.rp_mm[0].len();
+    let filled = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect") && n.attribute("fill").is_some())
+        .count();
+    // The cells, the scale's 48 steps, the five labels' backgrounds and the white page.
+    assert_eq!(filled, cells + 48 + 5 + 1, "{cells} cells");
+    // The best cell takes the scale's palest colour, the worst its darkest.
+    assert!(count(&doc, "rect", "fill", "#FFFFCC") >= 1);
+    assert!(count(&doc, "rect", "fill", "#800026") >= 2);
+    let t = texts(&doc);
+    for label in ["P1", "P5", "user X (mm)", "user Y (mm)", "expected RP (mm)"] {
+        assert!(t.iter().any(|x| x == label), "{label} missing in {t:?}");
+    }
+    // The scale's ticks follow its label: distinct, in mm, within the map's values.
+    let ticks: Vec<f64> = t
+        .iter()
+        .skip_while(|x| *x != "expected RP (mm)")
+        .skip(1)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(ticks.len() >= 3, "{t:?}");
+    assert!(ticks.windows(2).all(|w| w[0] < w[1]), "{t:?}");
+    let (lo, hi) = (map.min_rp_mm - 1e-3, map.max_rp_mm + 1e-3);
+    assert!(ticks.iter().all(|v| (lo..=hi).contains(v)), "{t:?}");
 }

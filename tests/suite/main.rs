@@ -14,6 +14,7 @@ mod api_webhooks;
 mod architecture;
 mod backup_restore;
 mod browser_check;
+mod browser_forecast;
 mod browser_truth;
 mod browser_wizard;
 mod calib_properties;
