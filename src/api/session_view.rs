@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 use crate::calib::{Method, PairDistance};
 use crate::kinds::Timestamp;
 use crate::reports::HistoryEntry;
-use crate::session::{CaptureSource, SessionState, SessionStatus, Step};
+use crate::session::{CaptureSource, LiveForecast, SessionState, SessionStatus, Step};
 use crate::store::CalibSession;
 
 /// A session without its captures, as lists show it.
@@ -85,6 +85,8 @@ pub struct SessionView {
     /// Set when a pair fails the distance check: the marker to recapture, when one is common
     /// to every failing pair.
     pub wrong_marker: Option<WrongMarkerView>,
+    /// From four captures on: the forecast again with the capture noise the residuals show.
+    pub expected: Option<LiveForecast>,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -141,6 +143,7 @@ impl From<&SessionState> for SessionView {
                 failing: w.failing.clone(),
                 suspect: w.suspect.clone(),
             }),
+            expected: s.expected.clone(),
         }
     }
 }

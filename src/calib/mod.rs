@@ -12,6 +12,7 @@ mod evidence;
 mod formats;
 mod frame;
 pub mod geometry;
+pub mod noise;
 mod point;
 pub mod prediction;
 mod quality;

@@ -68,36 +68,73 @@ impl Context<'_> {
         method: Method,
         layout_markers: &[Marker],
     ) -> Result<LayoutForecast, SessionError> {
-        let settings = &self.robot(robot)?.settings;
-        let (reference_rp_mm, reference_source) = self.reference(robot).await?;
-        let robot_sigma = reference_rp_mm / prediction::RP_PER_SIGMA;
-        let touch = (settings.touch_sigma_mm.powi(2) + robot_sigma.powi(2)).sqrt();
-        let markers: Vec<prediction::NoisyMarker> = layout_markers
-            .iter()
-            .map(|m| prediction::NoisyMarker {
-                user: m.user_mm(),
-                sigma_mm: touch,
-            })
-            .collect();
-        let checks: Vec<prediction::CheckPose> = layout_markers
-            .iter()
-            .map(|m| prediction::CheckPose {
-                user: m.user_mm(),
-                robot_sigma_mm: robot_sigma,
-            })
-            .collect();
-        let forecast = prediction::forecast(method, &markers, &checks, 0.0)?;
+        let noise = self.noise(robot).await?;
+        let markers = noisy(layout_markers, noise.capture_sigma_mm);
+        let forecast = re_taught(method, layout_markers, &markers, noise.robot_sigma_mm)?;
         Ok(LayoutForecast {
             robot: robot.to_owned(),
             layout: layout.to_owned(),
             method,
-            reference_rp_mm,
-            reference_source,
-            touch_sigma_mm: settings.touch_sigma_mm,
+            reference_rp_mm: noise.reference_rp_mm,
+            reference_source: noise.reference_source,
+            touch_sigma_mm: self.robot(robot)?.settings.touch_sigma_mm,
             rp_mm: forecast.poses.iter().map(|p| p.rp_mm).collect(),
             rp_all_mm: forecast.rp_all_mm,
             ratio_to_reference: forecast.ratio_to_reference,
-            map: error_map::error_map(method, &markers, robot_sigma)?,
+            map: error_map::error_map(method, &markers, noise.robot_sigma_mm)?,
         })
     }
+
+    /// The noise a forecast on `robot` starts from.
+    pub(super) async fn noise(&self, robot: &str) -> Result<Noise, SessionError> {
+        let settings = &self.robot(robot)?.settings;
+        let (reference_rp_mm, reference_source) = self.reference(robot).await?;
+        let robot_sigma_mm = reference_rp_mm / prediction::RP_PER_SIGMA;
+        Ok(Noise {
+            reference_rp_mm,
+            reference_source,
+            robot_sigma_mm,
+            // A capture scatters as the robot does, plus the touch's own scatter.
+            capture_sigma_mm: settings.touch_sigma_mm.hypot(robot_sigma_mm),
+        })
+    }
+}
+
+/// What a forecast on a robot starts from: its repeatability and a capture's scatter, mm.
+pub(super) struct Noise {
+    pub reference_rp_mm: f64,
+    pub reference_source: String,
+    /// σ of the robot's own scatter at a pose.
+    pub robot_sigma_mm: f64,
+    /// σ of a capture's height, as assumed before any capture.
+    pub capture_sigma_mm: f64,
+}
+
+/// `markers` captured with height σ `sigma_mm` each.
+pub(super) fn noisy(markers: &[Marker], sigma_mm: f64) -> Vec<prediction::NoisyMarker> {
+    markers
+        .iter()
+        .map(|m| prediction::NoisyMarker {
+            user: m.user_mm(),
+            sigma_mm,
+        })
+        .collect()
+}
+
+/// The forecast of an ISO 9283 run of a frame re-taught over `captured`, checked at the
+/// layout's own markers.
+pub(super) fn re_taught(
+    method: Method,
+    layout_markers: &[Marker],
+    captured: &[prediction::NoisyMarker],
+    robot_sigma_mm: f64,
+) -> Result<prediction::Forecast, SessionError> {
+    let checks: Vec<prediction::CheckPose> = layout_markers
+        .iter()
+        .map(|m| prediction::CheckPose {
+            user: m.user_mm(),
+            robot_sigma_mm,
+        })
+        .collect();
+    Ok(prediction::forecast(method, captured, &checks, 0.0)?)
 }

@@ -11,6 +11,7 @@ mod check;
 mod error;
 mod forecast;
 mod judgement;
+mod live_forecast;
 mod sim_bump;
 mod timing;
 mod verdict;
@@ -34,6 +35,7 @@ pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};
 pub use error::SessionError;
 pub use forecast::LayoutForecast;
+pub use live_forecast::LiveForecast;
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 
@@ -92,6 +94,8 @@ pub struct SessionState {
     pub session: CalibSession,
     pub captures: Vec<CaptureRow>,
     pub analysis: CaptureAnalysis,
+    /// What the captures so far say the finished calibration will give (from four on).
+    pub expected: Option<LiveForecast>,
 }
 
 impl SessionState {
@@ -221,10 +225,12 @@ impl<'a> Context<'a> {
                 version: version.version,
             }),
         );
+        let expected = self.live_forecast(&session, &captures, &analysis).await?;
         Ok(SessionState {
             session,
             captures,
             analysis,
+            expected,
         })
     }
 

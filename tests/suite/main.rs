@@ -30,6 +30,7 @@ mod hot_path;
 mod idempotency_release;
 mod iso9283;
 mod light_pages;
+mod live_forecast;
 mod login_abuse;
 mod middleware_stack;
 mod no_silent_mistakes;

@@ -12,7 +12,7 @@ use super::super::pages::{Chrome, StepMark, duration, mm, step_marks, typed_numb
 use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{FarCapture, SessionError, SessionState, Step};
+use crate::session::{FarCapture, LiveForecast, SessionError, SessionState, Step};
 
 /// One row of the marker list.
 struct MarkerRow {
@@ -47,6 +47,8 @@ struct CapturePage {
     captured: usize,
     total: usize,
     wrong: Option<WrongMarkerNote>,
+    /// From the fourth capture: what the captures so far say the calibration will give.
+    expected: Option<ExpectedNow>,
     can_move: bool,
     simulated: bool,
     error: Option<String>,
@@ -59,6 +61,28 @@ struct CapturePage {
     /// What was typed into the manual entry, kept when it was refused (the entry stays open).
     typed: [String; 3],
     manual_open: bool,
+}
+
+/// The live forecast in words: RP_all (mm) and ratio once every marker is in, and the σ of a
+/// capture's height (mm) the captures show, pooled with the one assumed.
+struct ExpectedNow {
+    captures: usize,
+    rp_all: String,
+    ratio: String,
+    sigma: String,
+    assumed_sigma: String,
+}
+
+impl From<&LiveForecast> for ExpectedNow {
+    fn from(f: &LiveForecast) -> Self {
+        Self {
+            captures: f.captures,
+            rp_all: mm(f.rp_all_mm),
+            ratio: format!("{:.2}", f.ratio_to_reference),
+            sigma: format!("{:.3}", f.noise.sigma_mm),
+            assumed_sigma: format!("{:.3}", f.noise.assumed_sigma_mm),
+        }
+    }
 }
 
 struct CurrentMarker {
@@ -197,6 +221,7 @@ async fn build(
         captured: s.captures.len(),
         total: session.markers.len(),
         wrong,
+        expected: s.expected.as_ref().map(ExpectedNow::from),
         can_move: capabilities.can_move,
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
         error: refusal.reason,
