@@ -1,5 +1,8 @@
 //! Calibration core timings. Targets on the CI machine: best fit N = 5 under 2 µs, the N = 9
-//! quality report (with leave-one-out) under 30 µs.
+//! quality report (with leave-one-out) under 30 µs. The forecast before the first capture
+//! (five markers checked at five poses), its heat map over the work area and the noise
+//! estimate from the captures are timed too: each is drawn on every Start, placement or
+//! capture screen.
 
 // A panic in a test or a bench is its failure, with the place it failed.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -8,7 +11,10 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Rotation3, Vector3};
-use uframe::calib::{Frame, Limits, Method, Point, best_fit, repeatability, solve};
+use uframe::calib::prediction::{self, CheckPose, NoisyMarker};
+use uframe::calib::{
+    Frame, Limits, Method, Point, best_fit, error_map, noise, repeatability, solve,
+};
 
 fn points(n: usize) -> Vec<Point> {
     let truth = Frame::new(
@@ -82,5 +88,41 @@ fn bench_repeatability(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_best_fit, bench_quality, bench_repeatability);
+fn bench_prediction(c: &mut Criterion) {
+    let pts = points(5);
+    let markers: Vec<NoisyMarker> = pts
+        .iter()
+        .map(|p| NoisyMarker {
+            user: p.user,
+            sigma_mm: 0.043,
+        })
+        .collect();
+    let checks: Vec<CheckPose> = pts
+        .iter()
+        .map(|p| CheckPose {
+            user: p.user,
+            robot_sigma_mm: 0.031,
+        })
+        .collect();
+    c.bench_function("prediction_forecast/5", |b| {
+        b.iter(|| prediction::forecast(Method::BestFit, black_box(&markers), &checks, 0.0).unwrap())
+    });
+    let users: Vec<_> = pts.iter().map(|p| p.user).collect();
+    let area = error_map::WorkArea::around(&users);
+    c.bench_function("prediction_error_map/5", |b| {
+        b.iter(|| error_map::error_map(Method::BestFit, black_box(&markers), 0.031, area).unwrap())
+    });
+    let fit = best_fit(&pts, &Limits::default()).unwrap();
+    c.bench_function("prediction_noise_estimate/5", |b| {
+        b.iter(|| noise::estimate(0.043, &fit, black_box(&pts)).unwrap())
+    });
+}
+
+criterion_group!(
+    benches,
+    bench_best_fit,
+    bench_quality,
+    bench_repeatability,
+    bench_prediction
+);
 criterion_main!(benches);

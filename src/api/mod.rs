@@ -23,6 +23,7 @@ mod query;
 mod session_view;
 mod sessions;
 mod sim_bumps;
+mod station_targets;
 mod stats;
 mod verifications;
 
@@ -93,6 +94,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(compute::repeatability))
         .routes(routes!(catalog::robots))
         .routes(routes!(catalog::stations))
+        .routes(routes!(station_targets::get, station_targets::set))
         .routes(routes!(catalog::layouts))
         .routes(routes!(catalog::forecast))
         .routes(routes!(sessions::create, sessions::list))

@@ -2,9 +2,10 @@
 //! capture: the forecast's RP of a re-taught frame ([`prediction`]) at the centre of every cell
 //! of a grid over a rectangle of the user frame's plane.
 //!
-//! The rectangle is the one the layout's markers span with a margin round it, so the map shows
-//! both where the markers hold the frame and how the error grows beyond them (a fit is tied
-//! down inside its markers and extrapolates outside).
+//! The rectangle is the work area the caller gives (for the wizard: the one every layout's
+//! markers span with a margin round it, so that layouts compare over the same table), and the
+//! map shows both where the markers hold the frame and how the error grows beyond them (a fit
+//! is tied down inside its markers and extrapolates outside).
 
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
@@ -70,15 +71,14 @@ pub struct ErrorMap {
     pub max_rp_mm: f64,
 }
 
-/// The map of `method` fitted over `markers` on a robot whose own σ is `robot_sigma_mm`
-/// (the same everywhere: the reference gives one figure for the robot).
+/// The map over `area` of `method` fitted over `markers` on a robot whose own σ is
+/// `robot_sigma_mm` (the same everywhere: the reference gives one figure for the robot).
 pub fn error_map(
     method: Method,
     markers: &[NoisyMarker],
     robot_sigma_mm: f64,
+    area: WorkArea,
 ) -> Result<ErrorMap, CalibError> {
-    let users: Vec<Vector3<f64>> = markers.iter().map(|m| m.user).collect();
-    let area = WorkArea::around(&users);
     let size = area.size();
     let cell = size.max() / CELLS_ALONG as f64;
     let (nx, ny) = (cells(size.x, cell), cells(size.y, cell));
@@ -114,6 +114,17 @@ fn cells(length: f64, cell: f64) -> usize {
 mod tests {
     use super::*;
 
+    fn map_of(markers: &[NoisyMarker], robot_sigma_mm: f64) -> ErrorMap {
+        let users: Vec<Vector3<f64>> = markers.iter().map(|m| m.user).collect();
+        error_map(
+            Method::BestFit,
+            markers,
+            robot_sigma_mm,
+            WorkArea::around(&users),
+        )
+        .unwrap()
+    }
+
     fn five(sigma_mm: f64) -> Vec<NoisyMarker> {
         [
             (0.0, 0.0),
@@ -132,7 +143,7 @@ mod tests {
 
     #[test]
     fn the_map_covers_the_markers_with_a_margin_in_square_cells() {
-        let map = error_map(Method::BestFit, &five(0.04), 0.03).unwrap();
+        let map = map_of(&five(0.04), 0.03);
         assert_eq!(
             map.area,
             WorkArea {
@@ -148,7 +159,7 @@ mod tests {
 
     #[test]
     fn the_error_is_least_at_the_markers_centre_and_grows_beyond_them() {
-        let map = error_map(Method::BestFit, &five(0.04), 0.03).unwrap();
+        let map = map_of(&five(0.04), 0.03);
         let centre = map.rp_mm[7][12];
         let corner = map.rp_mm[0][0];
         assert!(
@@ -164,7 +175,7 @@ mod tests {
 
     #[test]
     fn noiseless_captures_map_the_robot_alone() {
-        let map = error_map(Method::BestFit, &five(0.0), 0.03).unwrap();
+        let map = map_of(&five(0.0), 0.03);
         assert!((map.max_rp_mm - map.min_rp_mm).abs() < 1e-12);
         assert!((map.max_rp_mm - RP_PER_SIGMA * 0.03).abs() < 1e-12);
     }

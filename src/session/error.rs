@@ -118,6 +118,8 @@ pub enum SessionError {
     BadCheckSettings(String),
     #[error("the simulator was not bumped: {0}")]
     BadBump(String),
+    #[error("the station's target was not changed: {0}")]
+    BadTarget(String),
     /// The robot's own approach to the next marker of a re-teach was refused or cut off.
     #[error(
         "the robot stopped on its way to {marker}: {source}. Guide the tip onto {marker} by \
@@ -150,6 +152,7 @@ impl Failure for SessionError {
             E::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
             E::BadCheckSettings(_) => (FailureKind::Unprocessable, "bad_check_settings"),
             E::BadBump(_) => (FailureKind::Unprocessable, "bad_bump"),
+            E::BadTarget(_) => (FailureKind::Unprocessable, "bad_target"),
             E::UnknownRobot(_) => (FailureKind::Unprocessable, "unknown_robot"),
             E::UnknownStation(_) => (FailureKind::Unprocessable, "unknown_station"),
             E::UnknownLayout(_) => (FailureKind::Unprocessable, "unknown_layout"),

@@ -2,12 +2,15 @@
 //! core's first-order forecast ([`prediction`]) with this robot's repeatability (its newest
 //! reference run, or its configured value, as the verdict uses) and its touch noise, over the
 //! layout's own markers as the check poses of an ISO 9283 run of the re-taught frame, and the
-//! expected error over the work area round them ([`error_map`]) for the heat map.
+//! expected error over the work area ([`error_map`]) for the heat map: the rectangle all
+//! layouts span, so a close layout shows how it extrapolates to the rest of the table.
 
 use serde::Serialize;
 
 use super::{Context, SessionError, method_for};
-use crate::calib::error_map::{self, ErrorMap};
+use nalgebra::Vector3;
+
+use crate::calib::error_map::{self, ErrorMap, WorkArea};
 use crate::calib::{Method, prediction};
 use crate::layouts::Marker;
 use crate::store::CalibSession;
@@ -81,8 +84,25 @@ impl Context<'_> {
             rp_mm: forecast.poses.iter().map(|p| p.rp_mm).collect(),
             rp_all_mm: forecast.rp_all_mm,
             ratio_to_reference: forecast.ratio_to_reference,
-            map: error_map::error_map(method, &markers, noise.robot_sigma_mm)?,
+            map: error_map::error_map(
+                method,
+                &markers,
+                noise.robot_sigma_mm,
+                self.work_area().await?,
+            )?,
         })
+    }
+
+    /// The work area every map is drawn over, so that layouts compare on one table: the
+    /// rectangle the markers of every layout (built in and custom) span, with a margin.
+    pub(super) async fn work_area(&self) -> Result<WorkArea, SessionError> {
+        let users: Vec<Vector3<f64>> = self
+            .layouts()
+            .await?
+            .iter()
+            .flat_map(|l| l.markers.iter().map(Marker::user_mm))
+            .collect();
+        Ok(WorkArea::around(&users))
     }
 
     /// The noise a forecast on `robot` starts from.

@@ -8,6 +8,7 @@ use serde::Serialize;
 use super::analysis::{self, CaptureAnalysis};
 use super::forecast::{noisy, re_taught};
 use super::{Context, SessionError};
+use crate::calib::error_map;
 use crate::calib::noise::{self, NoiseEstimate};
 use crate::store::{CalibSession, CaptureRow};
 
@@ -22,6 +23,9 @@ pub struct LiveForecast {
     pub rp_all_mm: f64,
     /// `rp_all_mm` over the robot's own repeatability: 1.0 is the physical limit.
     pub ratio_to_reference: f64,
+    /// The worst expected RP over the work area (the heat map's), mm: what a station's
+    /// target is compared with.
+    pub worst_rp_mm: f64,
 }
 
 impl Context<'_> {
@@ -49,11 +53,18 @@ impl Context<'_> {
             &markers,
             noise.robot_sigma_mm,
         )?;
+        let map = error_map::error_map(
+            session.method,
+            &markers,
+            noise.robot_sigma_mm,
+            self.work_area().await?,
+        )?;
         Ok(Some(LiveForecast {
             captures: points.len(),
             noise: estimate,
             rp_all_mm: forecast.rp_all_mm,
             ratio_to_reference: forecast.ratio_to_reference,
+            worst_rp_mm: map.max_rp_mm,
         }))
     }
 }

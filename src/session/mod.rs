@@ -13,6 +13,7 @@ mod forecast;
 mod judgement;
 mod live_forecast;
 mod sim_bump;
+mod targets;
 mod timing;
 mod verdict;
 
@@ -36,6 +37,7 @@ pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_u
 pub use error::SessionError;
 pub use forecast::LayoutForecast;
 pub use live_forecast::LiveForecast;
+pub use targets::{LayoutReach, TARGET_MAX_MM, TargetAdvice};
 pub use timing::{StepDuration, StepTimes};
 pub use verdict::{Level, Verdict};
 

@@ -20,6 +20,7 @@ mod method_column;
 mod open;
 mod revisions;
 mod sim_bumps;
+mod station_targets;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -50,6 +51,7 @@ pub use logins::Login;
 pub use open::Integrity;
 pub use revisions::{Edit, SessionChange};
 pub use sim_bumps::SimBumpRow;
+pub use station_targets::StationTarget;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{

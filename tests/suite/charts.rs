@@ -3,7 +3,7 @@
 
 use uframe::calib::Method;
 use uframe::calib::box_stats::BoxStats;
-use uframe::calib::error_map::error_map;
+use uframe::calib::error_map::{WorkArea, error_map};
 use uframe::calib::prediction::NoisyMarker;
 use uframe::charts::{
     Bar, BarChart, BoxPlot, BoxSeries, HeatMap, LineChart, LineSeries, MapPoint, Threshold,
@@ -193,7 +193,8 @@ fn a_heat_map_has_a_cell_per_value_the_markers_and_a_scale_in_mm() {
             sigma_mm: 0.04,
         })
         .collect();
-    let map = error_map(Method::BestFit, &markers, 0.03).unwrap();
+    let users: Vec<_> = markers.iter().map(|m| m.user).collect();
+    let map = error_map(Method::BestFit, &markers, 0.03, WorkArea::around(&users)).unwrap();
     let chart = HeatMap {
         title: "Expected error over the table".into(),
         x_label: "user X (mm)".into(),

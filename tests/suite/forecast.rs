@@ -85,11 +85,14 @@ async fn the_expected_error_is_mapped_over_the_work_area() {
         }
     };
     let (three, five) = (map("three-point").await, map("iso5-close").await);
-    // iso5-close spans 200 × 150 mm: a 20 mm margin round it, in square 10 mm cells.
-    assert_eq!(five["area"]["x_min_mm"], -20.0, "{five}");
-    assert_eq!(five["area"]["y_max_mm"], 170.0, "{five}");
-    let rows = five["rp_mm"].as_array().unwrap();
-    assert_eq!((rows.len(), rows[0].as_array().unwrap().len()), (19, 24));
+    // Every map covers the one work area the built-in layouts span (600 × 400 mm), with a
+    // 60 mm margin, in 30 mm cells: layouts compare on the same table.
+    for m in [&three, &five] {
+        assert_eq!(m["area"]["x_min_mm"], -60.0, "{m}");
+        assert_eq!(m["area"]["y_max_mm"], 460.0, "{m}");
+        let rows = m["rp_mm"].as_array().unwrap();
+        assert_eq!((rows.len(), rows[0].as_array().unwrap().len()), (17, 24));
+    }
     let value = |m: &serde_json::Value, key: &str| m[key].as_f64().unwrap();
     // Never better than the robot itself (RP 0.08 mm); three points scatter most in the corner
     // opposite their origin, farther from the robot's own figure than five points anywhere.

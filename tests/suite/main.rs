@@ -41,6 +41,7 @@ mod ros_unreachable;
 mod shutdown;
 mod sim_backend;
 mod stale_screens;
+mod station_target;
 mod study;
 mod supervisor_views;
 mod verifier_server;

@@ -1,6 +1,6 @@
 //! The supervisor pages: history (with CSV and JSON exports), session detail, times, methods
 //! compared, drift, the frame page with its vendor downloads and checks, a robot's page (the
-//! simulator's bumps) and a station's check settings. Each handler takes a
+//! simulator's bumps) and a station's check settings and target accuracy. Each handler takes a
 //! supervisor (`SignedIn<Supervisor>`), parses the query, calls `review` and renders; the
 //! figures all come from `review`.
 
@@ -8,6 +8,7 @@ mod figures;
 mod frames;
 mod history;
 mod robot;
+mod station_target;
 mod stations;
 mod verdict;
 
@@ -33,6 +34,10 @@ pub fn routes() -> Router<AppState> {
         .route(
             "/stations/{station}/checks",
             get(stations::page).post(stations::save),
+        )
+        .route(
+            "/stations/{station}/target",
+            get(station_target::page).post(station_target::save),
         )
 }
 

@@ -71,16 +71,20 @@ struct ExpectedNow {
     ratio: String,
     sigma: String,
     assumed_sigma: String,
+    /// The station's target (mm), the worst expected RP over the table (mm), and whether
+    /// the one is within the other.
+    target: Option<(String, String, bool)>,
 }
 
-impl From<&LiveForecast> for ExpectedNow {
-    fn from(f: &LiveForecast) -> Self {
+impl ExpectedNow {
+    fn new(f: &LiveForecast, target_mm: Option<f64>) -> Self {
         Self {
             captures: f.captures,
             rp_all: mm(f.rp_all_mm),
             ratio: format!("{:.2}", f.ratio_to_reference),
             sigma: format!("{:.3}", f.noise.sigma_mm),
             assumed_sigma: format!("{:.3}", f.noise.assumed_sigma_mm),
+            target: target_mm.map(|t| (mm(t), mm(f.worst_rp_mm), f.worst_rp_mm <= t)),
         }
     }
 }
@@ -208,6 +212,13 @@ async fn build(
     let robot = state.sessions().robot(&session.robot)?;
     let capabilities = robot.backend.capabilities();
     let busy = busy_note(state, &session.robot).await?;
+    let expected = match &s.expected {
+        Some(f) => {
+            let target = state.sessions().station_target(&session.station).await?;
+            Some(ExpectedNow::new(f, target.and_then(|t| t.accuracy_mm)))
+        }
+        None => None,
+    };
     Ok(CapturePage {
         busy,
         chrome,
@@ -221,7 +232,7 @@ async fn build(
         captured: s.captures.len(),
         total: session.markers.len(),
         wrong,
-        expected: s.expected.as_ref().map(ExpectedNow::from),
+        expected,
         can_move: capabilities.can_move,
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
         error: refusal.reason,

@@ -8,7 +8,7 @@ use super::heat_map;
 use super::{ActionForm, ChangedQuery, at_step, chrome, edit_by, refused_change};
 use crate::gateway::{AppState, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser};
-use crate::session::{SessionError, Step};
+use crate::session::{SessionError, Step, TargetAdvice};
 use crate::store::CalibSession;
 
 #[derive(Template)]
@@ -18,10 +18,20 @@ struct PlacementPage {
     steps: Vec<StepMark>,
     session: CalibSession,
     drawing: Drawing,
-    /// The expected error over the table with these markers on this robot (none when the
-    /// forecast cannot judge them), and the expected RP_all, mm, and ratio, as text.
-    expected: Option<(String, String, String)>,
+    /// What these markers are expected to give on this robot (none when the forecast cannot
+    /// judge them).
+    expected: Option<Expected>,
     revision: i64,
+}
+
+struct Expected {
+    /// RP_all at the markers, mm, and its ratio to the robot's repeatability, as text.
+    rp_all: String,
+    ratio: String,
+    /// The heat map.
+    svg: String,
+    /// Whether this layout reaches the station's target and which layouts do.
+    target: Option<TargetAdvice>,
 }
 
 pub async fn page(
@@ -34,12 +44,14 @@ pub async fn page(
         Ok(session) => session,
         Err(redirect) => return Ok(redirect.into_response()),
     };
-    let expected = match state.sessions().session_forecast(&session).await {
-        Ok(f) => {
-            let scale = f.map.min_rp_mm..f.map.max_rp_mm;
-            let svg = heat_map::svg(&f, &session.markers, scale)?;
-            Some((mm(f.rp_all_mm), format!("{:.1}", f.ratio_to_reference), svg))
-        }
+    let sessions = state.sessions();
+    let expected = match sessions.session_forecast(&session).await {
+        Ok(f) => Some(Expected {
+            rp_all: mm(f.rp_all_mm),
+            ratio: format!("{:.1}", f.ratio_to_reference),
+            svg: heat_map::svg(&f, &session.markers, f.map.min_rp_mm..f.map.max_rp_mm)?,
+            target: sessions.target_advice(&session, &f).await?,
+        }),
         // Markers the forecast cannot judge (no spread) simply have no map here.
         Err(SessionError::Calib(_)) => None,
         Err(other) => return Err(other.into()),
