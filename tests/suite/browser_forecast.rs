@@ -1,13 +1,18 @@
 //! The expected error before the first capture as the operator sees it at tablet size
 //! (800 × 1280): the heat maps on the Start screen and the session's on the placement screen,
-//! legible (the smallest label on screen) and within the screen's width, with screenshots
-//! `heat-map-start.png` and `heat-map-placement.png` under `target/tmp/screenshots/`.
+//! legible (the smallest label on screen) and within the screen's width, and a station's
+//! target advised at placement and from the fourth capture, with screenshots `heat-map-start`,
+//! `heat-map-placement`, `target-advice-placement` and `target-advice-capture` (PNG) under
+//! `target/tmp/screenshots/`.
 //! Skipped (or failed under `CI`) without Chromium, as `browser_wizard`.
 
 use fantoccini::Client;
 
-use crate::browser_wizard::{find, open_browser, screenshot, sign_in, start_driver, tap};
-use crate::common;
+use crate::browser_wizard::{
+    choose, find, open_browser, screenshot, sign_in, start_driver, tap, text_of,
+};
+use crate::common::api::{Api, guide_and_capture};
+use crate::common::{self, FIVE, field, signed_in};
 
 /// The heat map `testid` scrolled into view: its width on screen and the smallest label on it,
 /// CSS px.
@@ -78,5 +83,68 @@ async fn heat_maps_on_start_and_placement_at_tablet_size() {
         .unwrap();
     assert!(title.contains("iso5-wide"), "{title}");
     screenshot(&client, "heat-map-placement").await;
+    server.stop().await.unwrap();
+}
+
+/// Scrolls `testid` to the middle of the screen.
+async fn scroll_to(client: &Client, testid: &str) {
+    let script = format!(
+        "document.querySelector(\"[data-testid='{testid}']\").scrollIntoView({{block: 'center'}});"
+    );
+    client
+        .execute(&script, vec![])
+        .await
+        .expect("the script runs");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture() {
+    let Some(driver) = start_driver().await else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    // The supervisor (the admin here) sets a target the wide five reach and the close do not.
+    let supervisor = signed_in(&base).await;
+    let page = supervisor.get("/stations/station-1/target").await;
+    let csrf = field(&page.html, "csrf");
+    supervisor
+        .post(
+            "/stations/station-1/target",
+            &[("csrf", &csrf), ("accuracy", "0.2")],
+        )
+        .await;
+
+    let client = open_browser(&driver, 800, 1280).await;
+    client.goto(&format!("{base}/login")).await.unwrap();
+    sign_in(&client).await;
+    client.goto(&format!("{base}/wizard/new")).await.unwrap();
+    choose(&client, "layout-iso5-close").await;
+    tap(&client, "start").await;
+    let advice = text_of(&client, "target-advice").await;
+    assert!(advice.contains("iso5-close does not reach it"), "{advice}");
+    assert!(advice.contains("iso5-wide (5 touches"), "{advice}");
+    scroll_to(&client, "target-advice").await;
+    screenshot(&client, "target-advice-placement").await;
+    tap(&client, "confirm-placement").await;
+
+    // Four guided captures over the API, then the capture screen as the operator sees it.
+    let api = Api::of_browser(&supervisor).await;
+    let id: i64 = client
+        .current_url()
+        .await
+        .unwrap()
+        .path_segments()
+        .and_then(|mut s| s.nth(1).and_then(|id| id.parse().ok()))
+        .expect("the session's id in the address");
+    guide_and_capture(&api, id, &FIVE[..4]).await;
+    client
+        .goto(&format!("{base}/wizard/{id}/capture"))
+        .await
+        .unwrap();
+    let status = text_of(&client, "target-status").await;
+    assert!(status.starts_with("Target not reached:"), "{status}");
+    scroll_to(&client, "expected-now").await;
+    screenshot(&client, "target-advice-capture").await;
     server.stop().await.unwrap();
 }

@@ -174,9 +174,14 @@ pub(crate) async fn tap(client: &Client, testid: &str) {
     panic!("tapping {testid} did not load a page");
 }
 
-/// Taps a control that stays on the page (a radio button).
-async fn choose(client: &Client, testid: &str) {
-    find(client, testid).await.click().await.expect("tap");
+/// Taps a control that stays on the page (a radio button), scrolled to the middle of the
+/// screen first, clear of the sticky action bar at the bottom.
+pub(crate) async fn choose(client: &Client, testid: &str) {
+    let control = find(client, testid).await;
+    let script = "arguments[0].scrollIntoView({block: 'center'});";
+    let arg = serde_json::to_value(&control).expect("an element as a script argument");
+    client.execute(script, vec![arg]).await.expect("scrolled");
+    control.click().await.expect("tap");
 }
 
 pub(crate) async fn find(client: &Client, testid: &str) -> fantoccini::elements::Element {
