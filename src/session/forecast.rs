@@ -5,11 +5,10 @@
 //! expected error over the work area ([`error_map`]) for the heat map: the rectangle all
 //! layouts span, so a close layout shows how it extrapolates to the rest of the table.
 
+use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::{Context, SessionError, method_for};
-use nalgebra::Vector3;
-
 use crate::calib::error_map::{self, ErrorMap, WorkArea};
 use crate::calib::{Method, prediction};
 use crate::layouts::Marker;
@@ -32,7 +31,7 @@ pub struct LayoutForecast {
     pub rp_all_mm: f64,
     /// `rp_all_mm` over the robot's own repeatability: 1.0 is the physical limit.
     pub ratio_to_reference: f64,
-    /// The expected RP of a re-taught frame over the work area round the markers, mm.
+    /// The expected RP of a re-taught frame over the work area every layout spans, mm.
     pub map: ErrorMap,
 }
 
