@@ -25,6 +25,7 @@ mod session_view;
 mod sessions;
 mod shared_contract;
 mod sim_bumps;
+mod station_targets;
 mod stats;
 mod verifications;
 
@@ -96,6 +97,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(compute::repeatability))
         .routes(routes!(catalog::robots))
         .routes(routes!(catalog::stations))
+        .routes(routes!(station_targets::get, station_targets::set))
         .routes(routes!(catalog::layouts))
         .routes(routes!(catalog::forecast))
         .routes(routes!(sessions::create, sessions::list))

@@ -20,6 +20,7 @@ mod method_column;
 mod open;
 mod revisions;
 mod sim_bumps;
+mod station_targets;
 mod storage;
 mod totals;
 #[cfg(test)]
@@ -51,6 +52,7 @@ pub use logins::Login;
 pub use open::Integrity;
 pub use revisions::{Edit, SessionChange};
 pub use sim_bumps::SimBumpRow;
+pub use station_targets::StationTarget;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
