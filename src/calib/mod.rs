@@ -18,6 +18,7 @@ mod point;
 pub mod prediction;
 mod quality;
 pub mod repeatability;
+pub mod surface;
 mod three_point;
 
 pub use affine::{AffineFit, affine_fit};

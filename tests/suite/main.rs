@@ -48,6 +48,7 @@ mod stale_screens;
 mod station_target;
 mod study;
 mod supervisor_views;
+mod surface;
 mod transport;
 mod verifier_server;
 mod wizard_flow;
