@@ -1,7 +1,10 @@
 //! The supervisor history at 100 000 sessions: seeds a fresh SQLite file (20 operators, four
 //! robots, three stations, 70 % accepted with a frame version, 5 % of those verified, four
 //! step visits each), then times a backup (`uframe admin backup`), the first page, filtered
-//! pages, a deep cursor page, the full CSV export and the times report. Prints the median and the slowest of several runs.
+//! pages, a deep cursor page, the times, methods and drift figures, and the CSV and JSON
+//! exports (first chunk, whole, peak memory growth). Then it starts the server on the same file
+//! and times the exports, `/times`, `/methods`, `/drift` and their API routes over HTTP
+//! (first byte, whole). Prints the median and the slowest (or the median) of several runs.
 //!
 //! `cargo bench --bench history` (`-- 20000` seeds fewer sessions; under `cargo test` it seeds
 //! 2 000, as a smoke test).
@@ -12,8 +15,13 @@
 use std::future::Future;
 use std::time::{Duration, Instant};
 
+use futures::StreamExt;
+use reqwest::Client;
 use sqlx::SqlitePool;
-use uframe::kinds::Timestamp;
+use uframe::auth::{ensure_admin, issue_api_token};
+use uframe::config::{Settings, Thresholds};
+use uframe::fleet::Fleet;
+use uframe::kinds::{Timestamp, TokenScope};
 use uframe::reports::{self, Cursor, HistoryFilter};
 use uframe::store::{Integrity, Store};
 
@@ -111,28 +119,219 @@ async fn run(sessions: usize) {
         page(all.clone(), Some(deep)),
     )
     .await;
-    let export = || {
+    let figures = |what: &'static str| {
         let store = store.clone();
-        async move {
-            let entries = reports::all_history(&store, &HistoryFilter::default())
-                .await
-                .expect("the history");
-            let csv = reports::history_csv(&entries);
-            assert!(csv.len() > entries.len() * 50);
+        move || {
+            let store = store.clone();
+            async move {
+                let all = HistoryFilter::default();
+                match what {
+                    "times" => assert!(
+                        !reports::times(&store, &all)
+                            .await
+                            .unwrap()
+                            .by_method
+                            .is_empty()
+                    ),
+                    "methods" => assert!(!reports::methods(&store, &all).await.unwrap().is_empty()),
+                    _ => assert!(
+                        !reports::drift(&store, &Thresholds::default(), Timestamp::now())
+                            .await
+                            .unwrap()
+                            .is_empty()
+                    ),
+                }
+            }
         }
     };
-    time(&format!("CSV export ({sessions} rows)"), 3, export).await;
-    let times = || {
-        let store = store.clone();
-        async move {
-            let report = reports::times(&store, &HistoryFilter::default())
-                .await
-                .expect("the report");
-            assert!(!report.by_method.is_empty());
-        }
-    };
-    time("times report (all accepted)", 3, times).await;
+    time("times report (reports::times)", 5, figures("times")).await;
+    time("methods compared (reports::methods)", 5, figures("methods")).await;
+    time("drift (reports::drift)", 3, figures("drift")).await;
+    for format in ["csv", "json"] {
+        export(&store, format, sessions).await;
+    }
     store.close().await;
+    over_http(&path, sessions).await;
+}
+
+/// One export through `reports`: the time to its first chunk and to its end, its size, and
+/// how far the process's resident memory rose above where it was before (peak, VmHWM).
+async fn export(store: &Store, format: &str, sessions: usize) {
+    let mut took = Vec::new();
+    for _ in 0..3 {
+        let before = reset_peak_rss_kb();
+        let start = Instant::now();
+        let all = HistoryFilter::default();
+        let mut chunks = if format == "csv" {
+            reports::history_csv(store, &all).await.unwrap().boxed()
+        } else {
+            reports::history_json(store, &all).await.unwrap().boxed()
+        };
+        let mut first = None;
+        let mut bytes = 0;
+        while let Some(chunk) = chunks.next().await {
+            bytes += chunk.unwrap().len();
+            first.get_or_insert_with(|| start.elapsed());
+        }
+        took.push((
+            first.unwrap(),
+            start.elapsed(),
+            bytes,
+            peak_rss_kb() - before,
+        ));
+    }
+    took.sort_by_key(|t| t.1);
+    let (first, total, bytes, grew_kb) = took[1];
+    println!(
+        "{:<45} first chunk {:>7.2} ms   whole {:>8.2} ms   {:.1} MB   peak RSS +{:.1} MB   (median of 3)",
+        format!(
+            "{} export, reports ({sessions} rows)",
+            format.to_uppercase()
+        ),
+        first.as_secs_f64() * 1000.0,
+        total.as_secs_f64() * 1000.0,
+        bytes as f64 / 1e6,
+        grew_kb as f64 / 1024.0
+    );
+}
+
+/// The same figures through the running server: the pages as a signed-in supervisor, the API
+/// with a token, the exports' first byte and last byte as the client sees them.
+async fn over_http(path: &std::path::Path, sessions: usize) {
+    let settings = Settings {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        database: path.to_owned(),
+        admin_password: Some(PASSWORD.into()),
+        ..Settings::default()
+    };
+    let store = Store::open(path).await.unwrap();
+    ensure_admin(&store, Some(PASSWORD)).await.unwrap();
+    let admin = store.user_by_name("admin").await.unwrap().unwrap();
+    let token = issue_api_token(&store, "bench", TokenScope::Read, admin.id)
+        .await
+        .unwrap()
+        .token;
+    store.close().await;
+    let fleet = Fleet::from_settings(&settings).unwrap();
+    let server = uframe::server::start(settings, fleet).await.unwrap();
+    let base = format!("http://{}", server.addr);
+    let browser = Client::builder().cookie_store(true).build().unwrap();
+    let login = browser
+        .get(format!("{base}/login"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let login_token = field(&login, "login_token");
+    let home = browser
+        .post(format!("{base}/login"))
+        .form(&[
+            ("login_token", login_token.as_str()),
+            ("name", "admin"),
+            ("secret", PASSWORD),
+        ])
+        .send()
+        .await
+        .unwrap();
+    assert!(home.status().is_success(), "sign-in: {}", home.status());
+    let api = Client::new();
+    let get = |client: &Client, url: String, bearer: bool| {
+        let request = client.get(url);
+        if bearer {
+            request.bearer_auth(&token)
+        } else {
+            request
+        }
+    };
+    for (what, url, bearer) in [
+        (
+            format!("GET /history.csv ({sessions} rows)"),
+            format!("{base}/history.csv"),
+            false,
+        ),
+        (
+            format!("GET /history.json ({sessions} rows)"),
+            format!("{base}/history.json"),
+            false,
+        ),
+        ("GET /times (page)".into(), format!("{base}/times"), false),
+        (
+            "GET /api/v1/stats/times".into(),
+            format!("{base}/api/v1/stats/times"),
+            true,
+        ),
+        (
+            "GET /methods (page)".into(),
+            format!("{base}/methods"),
+            false,
+        ),
+        ("GET /drift (page)".into(), format!("{base}/drift"), false),
+        (
+            "GET /api/v1/stats/drift".into(),
+            format!("{base}/api/v1/stats/drift"),
+            true,
+        ),
+    ] {
+        let client = if bearer { &api } else { &browser };
+        let mut took = Vec::new();
+        for _ in 0..3 {
+            let start = Instant::now();
+            let mut response = get(client, url.clone(), bearer).send().await.unwrap();
+            assert!(
+                response.status().is_success(),
+                "{what}: {}",
+                response.status()
+            );
+            let mut first = None;
+            let mut bytes = 0;
+            while let Some(chunk) = response.chunk().await.unwrap() {
+                bytes += chunk.len();
+                first.get_or_insert_with(|| start.elapsed());
+            }
+            took.push((first.unwrap_or_default(), start.elapsed(), bytes));
+        }
+        took.sort_by_key(|t| t.1);
+        let (first, total, bytes) = took[1];
+        println!(
+            "{what:<45} first byte {:>8.2} ms   whole {:>8.2} ms   {:.2} MB   (median of 3, over HTTP)",
+            first.as_secs_f64() * 1000.0,
+            total.as_secs_f64() * 1000.0,
+            bytes as f64 / 1e6
+        );
+    }
+    server.stop().await.unwrap();
+}
+
+const PASSWORD: &str = "bench-password";
+
+/// The value of a form's hidden field.
+fn field(html: &str, name: &str) -> String {
+    let at = html.find(&format!("name=\"{name}\"")).expect("the field");
+    let value = &html[at..][html[at..].find("value=\"").expect("its value") + 7..];
+    value[..value.find('"').unwrap()].to_owned()
+}
+
+/// Forgets the process's peak resident memory (Linux: `5` to `clear_refs` sets VmHWM to the
+/// current VmRSS) and returns the current resident memory, kB.
+fn reset_peak_rss_kb() -> i64 {
+    // Without the file (not Linux) the growth reads as the whole peak.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+    status_kb("VmRSS")
+}
+
+fn peak_rss_kb() -> i64 {
+    status_kb("VmHWM")
+}
+
+fn status_kb(key: &str) -> i64 {
+    std::fs::read_to_string("/proc/self/status")
+        .unwrap_or_default()
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("{key}:")))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0)
 }
 
 /// Runs `f` `runs` times after one warm-up and prints the median and the slowest.

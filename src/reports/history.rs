@@ -1,5 +1,6 @@
 //! The history: store rows with the time each session took (from `session::StepTimes`).
 
+use futures::{Stream, StreamExt};
 use serde::Serialize;
 
 use super::ReviewResult;
@@ -13,8 +14,6 @@ use crate::store::{
 /// Rows per page unless asked otherwise: a screenful on a tablet.
 pub const DEFAULT_PAGE_SIZE: i64 = 50;
 pub const MAX_PAGE_SIZE: i64 = 500;
-/// Rows read per query when everything is wanted (exports, statistics).
-const CHUNK: i64 = 1000;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct HistoryEntry {
@@ -46,29 +45,35 @@ pub async fn history_page(
     let limit = limit.clamp(1, MAX_PAGE_SIZE);
     // One row more than shown tells whether there is a next page, so the last page never
     // links to an empty one.
-    let mut rows = store.history_page(filter, after, limit + 1).await?;
+    let mut rows = store
+        .history_page(filter, Timestamp::now(), after, limit + 1)
+        .await?;
     let more = rows.len() as i64 > limit;
     rows.truncate(limit as usize);
     let next = more.then(|| rows.last().map(cursor_of)).flatten();
     Ok(HistoryPage {
-        entries: with_times(store, rows).await?,
+        entries: rows.into_iter().map(entry_of).collect::<StoreResult<_>>()?,
         next,
     })
 }
 
-/// Every session of the filter, newest first, read in keyset chunks.
-pub async fn all_history(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<HistoryEntry>> {
-    let mut all = Vec::new();
-    let mut after: Option<Cursor> = None;
-    loop {
-        let rows = store.history_page(filter, after.as_ref(), CHUNK).await?;
-        let done = (rows.len() as i64) < CHUNK;
-        after = rows.last().map(cursor_of);
-        all.extend(with_times(store, rows).await?);
-        if done {
-            return Ok(all);
-        }
-    }
+/// How many sessions match, and all of them, newest first, as the consumer reads them: the
+/// exports stream this, so a history of any length takes the same memory.
+pub struct HistoryEntries<S> {
+    pub count: i64,
+    pub entries: S,
+}
+
+/// Every session of the filter, newest first (one snapshot: `count` is the stream's length).
+pub async fn all_history(
+    store: &Store,
+    filter: &HistoryFilter,
+) -> ReviewResult<HistoryEntries<impl Stream<Item = ReviewResult<HistoryEntry>> + use<>>> {
+    let rows = store.history_rows(filter.clone(), Timestamp::now()).await?;
+    Ok(HistoryEntries {
+        count: rows.count,
+        entries: rows.rows.map(|row| Ok(entry_of(row?)?)),
+    })
 }
 
 fn cursor_of(row: &HistoryRow) -> Cursor {
@@ -78,24 +83,14 @@ fn cursor_of(row: &HistoryRow) -> Cursor {
     }
 }
 
-async fn with_times(store: &Store, rows: Vec<HistoryRow>) -> ReviewResult<Vec<HistoryEntry>> {
-    let ids: Vec<i64> = rows.iter().map(|r| r.id).collect();
-    let mut visits = store.step_times_of(&ids).await?;
-    let now = Timestamp::now();
-    Ok(rows
-        .into_iter()
-        .map(|row| {
-            let times = StepTimes::new(&visits.remove(&row.id).unwrap_or_default(), now);
-            let verdict =
-                stored_verdict(row.verdict_json.as_deref(), &format!("session {}", row.id))?;
-            Ok(HistoryEntry {
-                evidence: Evidence::of(row.method, row.points as usize),
-                row,
-                times,
-                verdict,
-            })
-        })
-        .collect::<StoreResult<_>>()?)
+fn entry_of(row: HistoryRow) -> StoreResult<HistoryEntry> {
+    let verdict = stored_verdict(row.verdict_json.as_deref(), &format!("session {}", row.id))?;
+    Ok(HistoryEntry {
+        evidence: Evidence::of(row.method, row.points as usize),
+        times: StepTimes::of_ms(row.step_ms),
+        row,
+        verdict,
+    })
 }
 
 /// The verdict a frame version was accepted on; none on a version from before verdicts were

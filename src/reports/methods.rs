@@ -2,13 +2,13 @@
 //! one row per method with its mean RMS residual, mean RP_all of the verified frames, number
 //! of sessions and mean time, so a supervisor can choose the number of points for a station.
 
-use std::collections::BTreeMap;
-
 use serde::Serialize;
 
-use super::{HistoryEntry, MethodKey, ReviewResult, Summary, all_history};
+use super::times::key;
+use super::{MethodKey, ReviewResult, Summary};
+use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
-use crate::store::{HistoryFilter, Store};
+use crate::store::{FigureGroup, FigureRow, FigureValue, HistoryFilter, Store, StoreResult};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodRow {
@@ -32,47 +32,52 @@ pub struct LayoutComparison {
     pub rows: Vec<MethodRow>,
 }
 
-/// The comparison of the accepted sessions matching `filter` (its outcome is ignored).
+/// The comparison of the accepted sessions matching `filter` (its outcome is ignored): per
+/// layout (by name), per method (fewest points first), added up by SQLite.
 pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<LayoutComparison>> {
     let accepted = HistoryFilter {
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
-    Ok(compare_methods(&all_history(store, &accepted).await?))
+    let groups = store
+        .figures(
+            &accepted,
+            Timestamp::now(),
+            FigureGroup::LayoutMethod,
+            &[
+                FigureValue::TotalMs,
+                FigureValue::RmsMm,
+                FigureValue::RpAllMm,
+            ],
+        )
+        .await?;
+    let mut layouts: Vec<LayoutComparison> = Vec::new();
+    for group in &groups {
+        let layout = key(group.layout.clone(), "layout")?;
+        let row = row(group)?;
+        match layouts.last_mut() {
+            Some(last) if last.layout == layout => last.rows.push(row),
+            _ => layouts.push(LayoutComparison {
+                layout,
+                rows: vec![row],
+            }),
+        }
+    }
+    Ok(layouts)
 }
 
-/// Per layout (by name), per method (fewest points first).
-pub fn compare_methods(entries: &[HistoryEntry]) -> Vec<LayoutComparison> {
-    let mut groups: BTreeMap<String, BTreeMap<(i64, String), Vec<&HistoryEntry>>> = BTreeMap::new();
-    for e in entries {
-        groups
-            .entry(e.row.layout.clone())
-            .or_default()
-            .entry((e.row.points, e.row.method.name().to_owned()))
-            .or_default()
-            .push(e);
-    }
-    groups
-        .into_iter()
-        .map(|(layout, methods)| LayoutComparison {
-            layout,
-            rows: methods.into_values().map(|group| row(&group)).collect(),
-        })
-        .collect()
-}
-
-fn row(group: &[&HistoryEntry]) -> MethodRow {
-    let rms: Vec<f64> = group.iter().filter_map(|e| e.row.rms_mm).collect();
-    let rp: Vec<f64> = group.iter().filter_map(|e| e.row.rp_all_mm).collect();
-    let time: Vec<f64> = group.iter().map(|e| e.times.total_seconds).collect();
-    let rp_summary = Summary::of(&rp);
-    MethodRow {
-        method: MethodKey::of(group[0]),
-        sessions: group.len(),
-        mean_rms_mm: Summary::of(&rms).map(|s| s.mean),
-        verified: rp.len(),
-        mean_rp_all_mm: rp_summary.map(|s| s.mean),
-        rp_all_sd_mm: rp_summary.map(|s| s.sd),
-        mean_time_s: Summary::of(&time).map(|s| s.mean),
-    }
+fn row(group: &FigureRow) -> StoreResult<MethodRow> {
+    let summary =
+        |value: FigureValue, scale| Summary::of_moments(group.values[value.index()], scale);
+    let time = summary(FigureValue::TotalMs, 1000.0);
+    let rp = summary(FigureValue::RpAllMm, 1.0);
+    Ok(MethodRow {
+        method: MethodKey::of_group(group)?,
+        sessions: time.map_or(0, |t| t.n),
+        mean_rms_mm: summary(FigureValue::RmsMm, 1.0).map(|s| s.mean),
+        verified: rp.map_or(0, |s| s.n),
+        mean_rp_all_mm: rp.map(|s| s.mean),
+        rp_all_sd_mm: rp.map(|s| s.sd),
+        mean_time_s: time.map(|s| s.mean),
+    })
 }

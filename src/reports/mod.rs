@@ -2,15 +2,17 @@
 //! store and return plain, serialisable results, so the web pages, the exports and the REST
 //! API (`/api/v1/stats/times`, `/api/v1/stats/drift`) show the same numbers:
 //!
-//! - [`history_page`] / [`all_history`]: sessions newest first, filtered, in keyset pages;
+//! - [`history_page`] / [`all_history`]: sessions newest first, filtered, in keyset pages or
+//!   streamed;
 //! - [`times`]: calibration time per method, step, operator and week (the study's Figure 7);
 //! - [`methods`]: RMS and RP_all per layout and method (the study's Tables 4 and 5);
 //! - [`drift`]: the change between successive frame versions, jump flags, "calibration due";
 //! - [`session_detail`]: one session with its steps, captures, fit and verifications;
 //! - [`history_csv`] / [`history_json`] and [`frame_file`]: exports and vendor downloads.
 //!
-//! The figures themselves are pure functions of the rows ([`times_report`],
-//! [`compare_methods`], [`drift_report`]), tested without a database.
+//! Times and methods are added up by SQLite (`store::figures`, from one row per session of
+//! `session_times`); drift is a pure function of the frame versions ([`drift_report`]),
+//! tested without a database.
 
 mod capture_replay;
 mod detail;
@@ -30,13 +32,13 @@ pub use drift::{
 pub use export::{CSV_HEADER, history_csv, history_json};
 pub use files::{FrameFile, FrameFileKind, frame_file};
 pub use history::{
-    DEFAULT_PAGE_SIZE, HistoryEntry, HistoryPage, MAX_PAGE_SIZE, all_history, frame_verdict,
-    history_page,
+    DEFAULT_PAGE_SIZE, HistoryEntries, HistoryEntry, HistoryPage, MAX_PAGE_SIZE, all_history,
+    frame_verdict, history_page,
 };
-pub use methods::{LayoutComparison, MethodRow, compare_methods, methods};
+pub use methods::{LayoutComparison, MethodRow, methods};
 pub use summary::Summary;
 pub use times::{
-    CheckTimes, MethodKey, MethodTimes, OperatorTimes, TimesReport, WeekTimes, times, times_report,
+    CheckTimes, MethodKey, MethodTimes, OperatorTimes, StepSummary, TimesReport, WeekTimes, times,
 };
 
 use crate::failure::{Failure, FailureKind};
@@ -52,6 +54,8 @@ pub enum ReviewError {
     SessionNotFound(i64),
     #[error("frame version {0} does not exist")]
     FrameNotFound(i64),
+    #[error("the history export could not be written: {0}")]
+    Export(String),
 }
 
 impl Failure for ReviewError {
@@ -60,6 +64,7 @@ impl Failure for ReviewError {
             ReviewError::Store(store) => store.failure(),
             ReviewError::SessionNotFound(_) => (FailureKind::NotFound, "session_not_found"),
             ReviewError::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
+            ReviewError::Export(_) => (FailureKind::Internal, "internal"),
         }
     }
 }

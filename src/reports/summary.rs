@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::store::Moments;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Summary {
     pub n: usize,
@@ -24,6 +26,23 @@ impl Summary {
             0.0
         };
         Some(Summary { n, mean, sd })
+    }
+
+    /// From a group's moments as the store computes them (`store::figures`), each value
+    /// divided by `scale` (1000: ms to s); none for a group without values.
+    pub fn of_moments(moments: Option<Moments>, scale: f64) -> Option<Summary> {
+        let m = moments.filter(|m| m.n > 0)?;
+        let n = m.n as usize;
+        let sd = if n > 1 {
+            (m.squared_deviations.max(0.0) / (n - 1) as f64).sqrt() / scale
+        } else {
+            0.0
+        };
+        Some(Summary {
+            n,
+            mean: m.mean / scale,
+            sd,
+        })
     }
 }
 

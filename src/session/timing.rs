@@ -20,15 +20,24 @@ pub struct StepTimes {
 impl StepTimes {
     /// A step still running counts up to `now`.
     pub fn new(visits: &[StepTime], now: Timestamp) -> Self {
+        Self::of_ms(Step::ALL.map(|step| {
+            visits
+                .iter()
+                .filter(|v| v.step == step)
+                .map(|v| milliseconds(v, now))
+                .sum()
+        }))
+    }
+
+    /// From the milliseconds of each step in wizard order ([`Step::ALL`]), as the store adds
+    /// them up for the history (`store::HistoryRow::step_ms`).
+    pub fn of_ms(step_ms: [i64; 4]) -> Self {
         let steps: Vec<StepDuration> = Step::ALL
             .into_iter()
-            .map(|step| StepDuration {
+            .zip(step_ms)
+            .map(|(step, ms)| StepDuration {
                 step,
-                seconds: visits
-                    .iter()
-                    .filter(|v| v.step == step)
-                    .map(|v| seconds(v, now))
-                    .sum(),
+                seconds: ms as f64 / 1000.0,
             })
             .collect();
         let total_seconds = steps.iter().map(|s| s.seconds).sum();
@@ -39,9 +48,9 @@ impl StepTimes {
     }
 }
 
-fn seconds(visit: &StepTime, now: Timestamp) -> f64 {
+fn milliseconds(visit: &StepTime, now: Timestamp) -> i64 {
     let end = visit.ended_at.unwrap_or(now);
-    ((end - visit.started_at).num_milliseconds().max(0) as f64) / 1000.0
+    (end - visit.started_at).num_milliseconds().max(0)
 }
 
 #[cfg(test)]

@@ -2,7 +2,6 @@
 //! capture of a session with its burst, its latest fit, its verification runs, and the frame
 //! versions of each frame. Read-only: nothing here writes.
 
-use std::collections::HashMap;
 use std::fmt;
 use std::str::FromStr;
 
@@ -13,7 +12,8 @@ use serde::{Deserialize, Deserializer, Serialize};
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
 use super::frames::FrameVersion;
-use super::{RunState, StepTime, Store, StoreError, StoreResult, StoredRunKind};
+use super::session_times::{STEP_MS_COLUMNS, push_step_ms_joins};
+use super::{RunState, Store, StoreError, StoreResult, StoredRunKind};
 use crate::calib::{Frame, Method};
 use crate::kinds::{CaptureSource, SessionStatus, Step, Timestamp};
 
@@ -213,10 +213,14 @@ pub struct HistoryRow {
     pub verdict_json: Option<String>,
     /// Why a supervisor accepted the frame despite a red verdict.
     pub red_override_reason: Option<String>,
+    /// Milliseconds per step in wizard order (`Step::ALL`), a running step up to the
+    /// query's "now"; the history turns them into `session::StepTimes`.
+    #[serde(skip)]
+    pub step_ms: [i64; 4],
 }
 
 #[derive(FromRow)]
-struct HistoryDbRow {
+pub(super) struct HistoryDbRow {
     id: i64,
     created_at: Timestamp,
     robot: String,
@@ -235,6 +239,36 @@ struct HistoryDbRow {
     frame_version_id: Option<i64>,
     verdict_json: Option<String>,
     red_override_reason: Option<String>,
+    start_ms: i64,
+    placement_ms: i64,
+    capture_ms: i64,
+    result_ms: i64,
+}
+
+impl From<HistoryDbRow> for HistoryRow {
+    fn from(r: HistoryDbRow) -> Self {
+        HistoryRow {
+            outcome: r.status,
+            step: r.step,
+            updated_at: r.updated_at,
+            id: r.id,
+            created_at: r.created_at,
+            robot: r.robot,
+            station: r.station,
+            frame_name: r.frame_name,
+            operator: r.operator,
+            method: r.method,
+            layout: r.layout,
+            points: r.points,
+            rms_mm: r.rms_mm,
+            rp_all_mm: r.rp_all_mm,
+            verification_run_id: r.verification_run_id,
+            frame_version_id: r.frame_version_id,
+            verdict_json: r.verdict_json,
+            red_override_reason: r.red_override_reason,
+            step_ms: [r.start_ms, r.placement_ms, r.capture_ms, r.result_ms],
+        }
+    }
 }
 
 /// The latest completed (it has a result) verification run of the session's frame version.
@@ -242,32 +276,60 @@ const LATEST_RUN: &str = "SELECT vr.id FROM verification_runs vr
     JOIN verification_results res ON res.run_id = vr.id
     WHERE vr.frame_version_id = s.frame_version_id ORDER BY vr.id DESC LIMIT 1";
 
-/// The history query of `filter`, from `after` on, at most `limit` rows; `prefix` is put in
-/// front (tests prefix `EXPLAIN QUERY PLAN`).
-fn history_query<'a>(
+/// RMS residual of `s`: of its accepted frame, else of its latest fit (needs `f`).
+pub(super) const RMS_MM: &str = "COALESCE(f.rms_mm, (SELECT json_extract(so.result_json,
+    '$.quality.rms_mm') FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1))";
+
+/// RP_all of the latest completed verification run of `s`'s frame version.
+pub(super) fn rp_all_mm() -> String {
+    format!("(SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN}))")
+}
+
+/// The history query of `filter` as of `now` (a running step counts up to it), from `after`
+/// on, at most `limit` rows (none: all); `prefix` is put in front (tests prefix `EXPLAIN
+/// QUERY PLAN`).
+pub(super) fn history_query<'a>(
     prefix: &str,
     filter: &'a HistoryFilter,
+    now: Timestamp,
     after: Option<&'a Cursor>,
-    limit: i64,
+    limit: Option<i64>,
 ) -> QueryBuilder<'a, Sqlite> {
     let mut q = QueryBuilder::new(format!(
         "{prefix}SELECT s.id, s.created_at, s.robot, s.station, s.frame_name,
             u.name AS operator, s.method, s.layout_name AS layout,
             json_array_length(s.layout_markers_json) AS points, s.status, s.step, s.updated_at,
-            COALESCE(f.rms_mm, (SELECT json_extract(so.result_json, '$.quality.rms_mm')
-                FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1)) AS rms_mm,
-            (SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN})) AS rp_all_mm,
+            {RMS_MM} AS rms_mm, {rp_all} AS rp_all_mm,
             ({LATEST_RUN}) AS verification_run_id,
             s.frame_version_id,
             CASE WHEN f.id IS NOT NULL THEN f.verdict_json
                 ELSE (SELECT so.verdict_json FROM solutions so WHERE so.session_id = s.id
                       ORDER BY so.id DESC LIMIT 1) END AS verdict_json,
-            f.red_override_reason
+            f.red_override_reason, {STEP_MS_COLUMNS}
          FROM calib_sessions s
          JOIN users u ON u.id = s.operator_id
-         LEFT JOIN frame_versions f ON f.id = s.frame_version_id
-         WHERE 1 = 1"
+         LEFT JOIN frame_versions f ON f.id = s.frame_version_id",
+        rp_all = rp_all_mm(),
     ));
+    push_step_ms_joins(&mut q, now);
+    q.push(" WHERE 1 = 1");
+    push_filter(&mut q, filter);
+    if let Some(c) = after {
+        q.push(" AND (s.created_at, s.id) < (")
+            .push_bind(c.created_at)
+            .push(", ")
+            .push_bind(c.id)
+            .push(")");
+    }
+    q.push(" ORDER BY s.created_at DESC, s.id DESC");
+    if let Some(limit) = limit {
+        q.push(" LIMIT ").push_bind(limit);
+    }
+    q
+}
+
+/// The conditions of `filter` on `calib_sessions s`, after a `WHERE`.
+pub(super) fn push_filter<'a>(q: &mut QueryBuilder<'a, Sqlite>, filter: &'a HistoryFilter) {
     let mut equal = |column: &str, value: &'a Option<String>| {
         if let Some(v) = value {
             q.push(format!(" AND {column} = ")).push_bind(v.as_str());
@@ -292,16 +354,6 @@ fn history_query<'a>(
     if let Some(to) = filter.to {
         q.push(" AND s.created_at < ").push_bind(to.end());
     }
-    if let Some(c) = after {
-        q.push(" AND (s.created_at, s.id) < (")
-            .push_bind(c.created_at)
-            .push(", ")
-            .push_bind(c.id)
-            .push(")");
-    }
-    q.push(" ORDER BY s.created_at DESC, s.id DESC LIMIT ")
-        .push_bind(limit);
-    q
 }
 
 /// Midnight UTC of `day`.
@@ -372,66 +424,19 @@ impl FrameVersion {
 }
 
 impl Store {
-    /// A page of the history, newest first.
+    /// A page of the history, newest first, as of `now`.
     pub async fn history_page(
         &self,
         filter: &HistoryFilter,
+        now: Timestamp,
         after: Option<&Cursor>,
         limit: i64,
     ) -> StoreResult<Vec<HistoryRow>> {
-        let rows: Vec<HistoryDbRow> = history_query("", filter, after, limit)
+        let rows: Vec<HistoryDbRow> = history_query("", filter, now, after, Some(limit))
             .build_query_as()
             .fetch_all(&self.pool)
             .await?;
-        Ok(rows
-            .into_iter()
-            .map(|r| HistoryRow {
-                outcome: r.status,
-                step: r.step,
-                updated_at: r.updated_at,
-                id: r.id,
-                created_at: r.created_at,
-                robot: r.robot,
-                station: r.station,
-                frame_name: r.frame_name,
-                operator: r.operator,
-                method: r.method,
-                layout: r.layout,
-                points: r.points,
-                rms_mm: r.rms_mm,
-                rp_all_mm: r.rp_all_mm,
-                verification_run_id: r.verification_run_id,
-                frame_version_id: r.frame_version_id,
-                verdict_json: r.verdict_json,
-                red_override_reason: r.red_override_reason,
-            })
-            .collect())
-    }
-
-    /// The step visits of many sessions in one query, by session id.
-    pub async fn step_times_of(&self, ids: &[i64]) -> StoreResult<HashMap<i64, Vec<StepTime>>> {
-        let mut visits: HashMap<i64, Vec<StepTime>> = HashMap::new();
-        if ids.is_empty() {
-            return Ok(visits);
-        }
-        let mut q = QueryBuilder::<Sqlite>::new(
-            "SELECT session_id, step, started_at, ended_at FROM session_steps WHERE session_id IN (",
-        );
-        let mut list = q.separated(", ");
-        for id in ids {
-            list.push_bind(*id);
-        }
-        q.push(") ORDER BY session_id, id");
-        let rows: Vec<(i64, Step, Timestamp, Option<Timestamp>)> =
-            q.build_query_as().fetch_all(&self.pool).await?;
-        for (session_id, step, started_at, ended_at) in rows {
-            visits.entry(session_id).or_default().push(StepTime {
-                step,
-                started_at,
-                ended_at,
-            });
-        }
-        Ok(visits)
+        Ok(rows.into_iter().map(HistoryRow::from).collect())
     }
 
     /// Every capture of the session in the order taken, redone ones included.
@@ -633,12 +638,17 @@ mod tests {
             id: 42,
         };
         for filter in &filters {
-            let rows: Vec<(i64, i64, i64, String)> =
-                history_query("EXPLAIN QUERY PLAN ", filter, Some(&cursor), 50)
-                    .build_query_as()
-                    .fetch_all(&store.pool)
-                    .await
-                    .unwrap();
+            let rows: Vec<(i64, i64, i64, String)> = history_query(
+                "EXPLAIN QUERY PLAN ",
+                filter,
+                Timestamp::now(),
+                Some(&cursor),
+                Some(50),
+            )
+            .build_query_as()
+            .fetch_all(&store.pool)
+            .await
+            .unwrap();
             let plan: Vec<&str> = rows.iter().map(|r| r.3.as_str()).collect();
             let joined = plan.join("\n");
             assert!(!joined.contains("TEMP B-TREE"), "{filter:?}\n{joined}");

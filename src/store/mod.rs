@@ -8,17 +8,20 @@ mod api_tokens;
 mod backup;
 mod calib_sessions;
 mod captures;
+mod figures;
 mod frame_checks;
 mod frame_lists;
 mod frame_memo;
 mod frames;
 mod history;
+mod history_rows;
 mod idempotency;
 mod layouts;
 mod logins;
 mod method_column;
 mod open;
 mod revisions;
+mod session_times;
 mod sim_bumps;
 mod totals;
 #[cfg(test)]
@@ -38,6 +41,7 @@ use crate::failure::{Failure, FailureKind};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
+pub use figures::{FigureGroup, FigureRow, FigureValue, Moments};
 pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSettings};
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
@@ -45,6 +49,7 @@ pub use history::{
     CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, TimeBound,
     VerificationSummary,
 };
+pub use history_rows::HistoryRows;
 pub use idempotency::{IdempotencyClaim, StoredResponse};
 pub use logins::Login;
 pub use open::Integrity;

@@ -25,6 +25,7 @@ mod consistent_screens;
 mod database_faults;
 mod forecast;
 mod frame_check;
+mod history_figures;
 mod hot_path;
 mod idempotency_release;
 mod iso9283;

@@ -1,9 +1,11 @@
 //! `/history` (filtered, keyset pages), its CSV and JSON exports, and `/history/{id}`.
 
 use askama::Template;
+use axum::body::Body;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::header;
 use axum::response::{Html, IntoResponse, Response};
+use futures::Stream;
 use serde::Deserialize;
 
 use super::super::pages::{Chrome, duration, mm};
@@ -13,7 +15,7 @@ use super::{encode, mm_or_dash, query};
 use crate::calib::Evidence;
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
-use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter};
+use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryEntry, HistoryFilter, ReviewError};
 use crate::store::RunState;
 
 #[derive(Deserialize, Default)]
@@ -182,8 +184,12 @@ pub async fn page(
     ))
 }
 
-/// `attachment` with a file name, so the browser saves the export.
-fn download(mime: &'static str, file_name: &str, body: String) -> Response {
+/// `attachment` with a file name, so the browser saves the export; the body streams as the
+/// store reads the rows (a fault midway cuts the download, which the browser shows failed).
+fn download<S>(mime: &'static str, file_name: &str, body: S) -> Response
+where
+    S: Stream<Item = Result<String, ReviewError>> + Send + 'static,
+{
     (
         [
             (header::CONTENT_TYPE, mime.to_owned()),
@@ -192,7 +198,7 @@ fn download(mime: &'static str, file_name: &str, body: String) -> Response {
                 format!("attachment; filename=\"{file_name}\""),
             ),
         ],
-        body,
+        Body::from_stream(body),
     )
         .into_response()
 }
@@ -203,11 +209,10 @@ pub async fn csv(
     RawQuery(raw): RawQuery,
 ) -> WebResult<Response> {
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let entries = reports::all_history(&state.store, &filter).await?;
     Ok(download(
         "text/csv; charset=utf-8",
         "uframe-history.csv",
-        reports::history_csv(&entries),
+        reports::history_csv(&state.store, &filter).await?,
     ))
 }
 
@@ -217,10 +222,11 @@ pub async fn json(
     RawQuery(raw): RawQuery,
 ) -> WebResult<Response> {
     let filter: HistoryFilter = query(raw.as_deref())?;
-    let entries = reports::all_history(&state.store, &filter).await?;
-    let body = reports::history_json(&filter, &entries)
-        .map_err(|e| WebError::internal(format!("history JSON: {e}")))?;
-    Ok(download("application/json", "uframe-history.json", body))
+    Ok(download(
+        "application/json",
+        "uframe-history.json",
+        reports::history_json(&state.store, &filter).await?,
+    ))
 }
 
 struct VisitLine {
