@@ -18,10 +18,10 @@ use std::time::{Duration, Instant};
 use futures::StreamExt;
 use reqwest::Client;
 use sqlx::SqlitePool;
-use uframe::auth::{ensure_admin, issue_api_token};
+use uframe::auth::{hash_secret, issue_api_token};
 use uframe::config::{Settings, Thresholds};
 use uframe::fleet::Fleet;
-use uframe::kinds::{Timestamp, TokenScope};
+use uframe::kinds::{Role, Timestamp, TokenScope};
 use uframe::reports::{self, Cursor, HistoryFilter};
 use uframe::store::{Integrity, Store};
 
@@ -201,13 +201,16 @@ async fn over_http(path: &std::path::Path, sessions: usize) {
     let settings = Settings {
         bind: "127.0.0.1:0".parse().unwrap(),
         database: path.to_owned(),
-        admin_password: Some(PASSWORD.into()),
         ..Settings::default()
     };
+    // The seeded history has users already, so no first admin is made: one is added.
     let store = Store::open(path).await.unwrap();
-    ensure_admin(&store, Some(PASSWORD)).await.unwrap();
-    let admin = store.user_by_name("admin").await.unwrap().unwrap();
-    let token = issue_api_token(&store, "bench", TokenScope::Read, admin.id)
+    let hash = hash_secret(PASSWORD).unwrap();
+    let admin = store
+        .create_user(ADMIN, Role::Admin, &hash, None, None)
+        .await
+        .unwrap();
+    let token = issue_api_token(&store, "bench", TokenScope::Read, admin)
         .await
         .unwrap()
         .token;
@@ -229,7 +232,7 @@ async fn over_http(path: &std::path::Path, sessions: usize) {
         .post(format!("{base}/login"))
         .form(&[
             ("login_token", login_token.as_str()),
-            ("name", "admin"),
+            ("name", ADMIN),
             ("secret", PASSWORD),
         ])
         .send()
@@ -304,6 +307,7 @@ async fn over_http(path: &std::path::Path, sessions: usize) {
     server.stop().await.unwrap();
 }
 
+const ADMIN: &str = "bench-admin";
 const PASSWORD: &str = "bench-password";
 
 /// The value of a form's hidden field.
