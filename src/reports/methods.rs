@@ -4,11 +4,10 @@
 
 use serde::Serialize;
 
-use super::times::key;
 use super::{MethodKey, ReviewResult, Summary};
 use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
-use crate::store::{FigureGroup, FigureRow, FigureValue, HistoryFilter, Store, StoreResult};
+use crate::store::{FigureGroup, FigureRow, FigureValue, HistoryFilter, Store};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodRow {
@@ -53,12 +52,11 @@ pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<
         .await?;
     let mut layouts: Vec<LayoutComparison> = Vec::new();
     for group in &groups {
-        let layout = key(group.layout.clone(), "layout")?;
-        let row = row(group)?;
+        let row = row(group);
         match layouts.last_mut() {
-            Some(last) if last.layout == layout => last.rows.push(row),
+            Some(last) if last.layout == group.layout => last.rows.push(row),
             _ => layouts.push(LayoutComparison {
-                layout,
+                layout: group.layout.clone(),
                 rows: vec![row],
             }),
         }
@@ -66,18 +64,21 @@ pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<
     Ok(layouts)
 }
 
-fn row(group: &FigureRow) -> StoreResult<MethodRow> {
+fn row(group: &FigureRow) -> MethodRow {
     let summary =
         |value: FigureValue, scale| Summary::of_moments(group.values[value.index()], scale);
     let time = summary(FigureValue::TotalMs, 1000.0);
     let rp = summary(FigureValue::RpAllMm, 1.0);
-    Ok(MethodRow {
-        method: MethodKey::of_group(group)?,
+    MethodRow {
+        method: MethodKey {
+            method: group.method.clone(),
+            points: group.points,
+        },
         sessions: time.map_or(0, |t| t.n),
         mean_rms_mm: summary(FigureValue::RmsMm, 1.0).map(|s| s.mean),
         verified: rp.map_or(0, |s| s.n),
         mean_rp_all_mm: rp.map(|s| s.mean),
         rp_all_sd_mm: rp.map(|s| s.sd),
         mean_time_s: time.map(|s| s.mean),
-    })
+    }
 }

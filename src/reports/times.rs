@@ -3,15 +3,15 @@
 //! one produced no frame and an open one has not ended. Frame checks are reported beside them:
 //! how many, how many failed, and how long one took from the check screen to its verdict.
 
+use std::collections::BTreeMap;
+
 use chrono::NaiveDate;
 use serde::Serialize;
 
 use super::{ReviewResult, Summary};
 use crate::kinds::Timestamp;
 use crate::session::{SessionStatus, Step};
-use crate::store::{
-    FigureGroup, FigureRow, FigureValue, FrameCheck, HistoryFilter, Store, StoreError, StoreResult,
-};
+use crate::store::{FrameCheck, HistoryFilter, Store, StoreError};
 
 /// A method as operators experience it: the fit and how many points it takes.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
@@ -21,23 +21,10 @@ pub struct MethodKey {
 }
 
 impl MethodKey {
-    /// The key of a group the store summarised by method and points.
-    pub(super) fn of_group(row: &FigureRow) -> StoreResult<MethodKey> {
-        Ok(MethodKey {
-            method: key(row.method.clone(), "method")?,
-            points: key(row.points, "points")?,
-        })
-    }
-
     /// E.g. "best_fit · 5 points".
     pub fn label(&self) -> String {
         format!("{} · {} points", self.method, self.points)
     }
-}
-
-/// A key column the query grouped by; missing, the query and this code disagree.
-pub(super) fn key<T>(value: Option<T>, name: &str) -> StoreResult<T> {
-    value.ok_or_else(|| StoreError::Corrupt(format!("a figures group without its {name}")))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
@@ -103,80 +90,111 @@ impl CheckTimes {
     }
 }
 
-/// The times report of the accepted sessions matching `filter` (its outcome is ignored),
-/// added up by SQLite from one row per session (`store::figures`).
+/// The times report of the accepted sessions matching `filter` (its outcome is ignored):
+/// SQLite sums each method, operator and week's step times in one scan
+/// (`Store::step_time_sums`), and the sums add up exactly into the report's groups.
 pub async fn times(store: &Store, filter: &HistoryFilter) -> ReviewResult<TimesReport> {
     let accepted = HistoryFilter {
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
-    let now = Timestamp::now();
-    let steps = [
-        (Step::Start, FigureValue::StartMs),
-        (Step::Placement, FigureValue::PlacementMs),
-        (Step::Capture, FigureValue::CaptureMs),
-        (Step::Result, FigureValue::ResultMs),
-    ];
-    let mut step_values = vec![FigureValue::TotalMs];
-    step_values.extend(steps.map(|(_, v)| v));
-    let total = [FigureValue::TotalMs];
-    let by_method = store
-        .figures(&accepted, now, FigureGroup::Method, &step_values)
-        .await?
-        .iter()
-        .map(|row| {
-            Ok(MethodTimes {
-                method: MethodKey::of_group(row)?,
-                total_s: seconds(row, FigureValue::TotalMs)?,
-                steps: steps
-                    .iter()
-                    .map(|&(step, value)| {
-                        Ok(StepSummary {
-                            step,
-                            seconds: seconds(row, value)?,
-                        })
-                    })
-                    .collect::<StoreResult<_>>()?,
-            })
-        })
-        .collect::<StoreResult<_>>()?;
-    let by_operator = store
-        .figures(&accepted, now, FigureGroup::OperatorMethod, &total)
-        .await?
-        .iter()
-        .map(|row| {
-            Ok(OperatorTimes {
-                operator: key(row.operator.clone(), "operator")?,
-                method: MethodKey::of_group(row)?,
-                total_s: seconds(row, FigureValue::TotalMs)?,
-            })
-        })
-        .collect::<StoreResult<_>>()?;
-    let by_week = store
-        .figures(&accepted, now, FigureGroup::Week, &total)
-        .await?
-        .iter()
-        .map(|row| {
-            let week = key(row.week.as_deref(), "week")?;
-            Ok(WeekTimes {
-                week_start: week.parse().map_err(|e| {
-                    StoreError::Corrupt(format!("week {week:?} of the times report: {e}"))
-                })?,
-                total_s: seconds(row, FigureValue::TotalMs)?,
-            })
-        })
-        .collect::<StoreResult<_>>()?;
+    let groups = store.step_time_sums(&accepted, Timestamp::now()).await?;
+    let mut by_method: BTreeMap<MethodKey, [Sums; 5]> = BTreeMap::new();
+    let mut by_operator: BTreeMap<(String, MethodKey), Sums> = BTreeMap::new();
+    let mut by_week: BTreeMap<NaiveDate, Sums> = BTreeMap::new();
+    for g in &groups {
+        let method = MethodKey {
+            method: g.method.clone(),
+            points: g.points,
+        };
+        let values = by_method.entry(method.clone()).or_default();
+        for (i, sums) in values.iter_mut().enumerate() {
+            sums.add(g.n, g.sum_ms[i], g.sum_sq_ms2[i]);
+        }
+        let total = (g.n, g.sum_ms[0], g.sum_sq_ms2[0]);
+        by_operator
+            .entry((g.operator.clone(), method))
+            .or_default()
+            .add(total.0, total.1, total.2);
+        let week = g.week.parse().map_err(|e| {
+            StoreError::Corrupt(format!("week {:?} of the times report: {e}", g.week))
+        })?;
+        by_week
+            .entry(week)
+            .or_default()
+            .add(total.0, total.1, total.2);
+    }
     let checks = store.frame_checks_matching(filter, None).await?;
     Ok(TimesReport {
-        by_method,
-        by_operator,
-        by_week,
+        by_method: by_method
+            .into_iter()
+            .filter_map(|(method, [total, steps @ ..])| {
+                Some(MethodTimes {
+                    method,
+                    total_s: total.seconds()?,
+                    steps: Step::ALL
+                        .into_iter()
+                        .zip(steps)
+                        .filter_map(|(step, sums)| {
+                            Some(StepSummary {
+                                step,
+                                seconds: sums.seconds()?,
+                            })
+                        })
+                        .collect(),
+                })
+            })
+            .collect(),
+        by_operator: by_operator
+            .into_iter()
+            .filter_map(|((operator, method), sums)| {
+                Some(OperatorTimes {
+                    operator,
+                    method,
+                    total_s: sums.seconds()?,
+                })
+            })
+            .collect(),
+        by_week: by_week
+            .into_iter()
+            .filter_map(|(week_start, sums)| {
+                Some(WeekTimes {
+                    week_start,
+                    total_s: sums.seconds()?,
+                })
+            })
+            .collect(),
         checks: CheckTimes::of(&checks),
     })
 }
 
-/// A group's summary of a time value, in seconds; every session of a group has its times.
-fn seconds(row: &FigureRow, value: FigureValue) -> StoreResult<Summary> {
-    Summary::of_moments(row.values[value.index()], 1000.0)
-        .ok_or_else(|| StoreError::Corrupt(format!("a times group without its {value:?}")))
+/// Exact sums of millisecond values, merged from the store's groups.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    n: i64,
+    sum: i128,
+    sum_sq: i128,
+}
+
+impl Sums {
+    fn add(&mut self, n: i64, sum_ms: i64, sum_sq_ms2: f64) {
+        self.n += n;
+        self.sum += i128::from(sum_ms);
+        // A whole number of ms², exact as the store sums it below 2⁵³.
+        self.sum_sq += sum_sq_ms2.round() as i128;
+    }
+
+    /// Mean and sample standard deviation in seconds; none for no sessions.
+    fn seconds(&self) -> Option<Summary> {
+        let n = usize::try_from(self.n).ok().filter(|&n| n > 0)?;
+        let mean = self.sum as f64 / n as f64 / 1000.0;
+        let sd = if n > 1 {
+            // n · Σ(x − mean)² = n · Σx² − (Σx)², in whole ms²: no cancellation.
+            let spread = (self.n as i128 * self.sum_sq - self.sum * self.sum).max(0);
+            (spread as f64 / (n as f64 * (n - 1) as f64)).sqrt() / 1000.0
+        } else {
+            0.0
+        };
+        Some(Summary { n, mean, sd })
+    }
 }

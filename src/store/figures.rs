@@ -1,6 +1,8 @@
-//! The supervisor's figures computed in SQLite: per group of sessions, the count, mean and sum
-//! of squared deviations of each value (two passes: the group's mean by a window, then the
-//! deviations from it), so `/times` and `/methods` read a handful of rows, not the history.
+//! The supervisor's figures computed in SQLite, so `/times` and `/methods` read a few rows,
+//! not the history: for `/methods`, per layout and method, the count, mean and sum of squared
+//! deviations of each value (two passes: the group's mean by a window, then the deviations
+//! from it); for `/times`, the exact sums of each step's milliseconds and of their squares
+//! per method, operator and week, which the report adds up into coarser groups.
 
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
@@ -12,12 +14,6 @@ use crate::kinds::Timestamp;
 /// How the sessions are grouped; each group comes out in this key order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FigureGroup {
-    /// method, points
-    Method,
-    /// operator, method, points
-    OperatorMethod,
-    /// the Monday of the ISO week (UTC) of `created_at`
-    Week,
     /// layout, points, method
     LayoutMethod,
 }
@@ -25,9 +21,6 @@ pub enum FigureGroup {
 impl FigureGroup {
     fn keys(self) -> &'static [&'static str] {
         match self {
-            FigureGroup::Method => &["method", "points"],
-            FigureGroup::OperatorMethod => &["operator", "method", "points"],
-            FigureGroup::Week => &["week"],
             FigureGroup::LayoutMethod => &["layout", "points", "method"],
         }
     }
@@ -38,10 +31,6 @@ impl FigureGroup {
 pub enum FigureValue {
     /// The whole session, ms.
     TotalMs,
-    StartMs,
-    PlacementMs,
-    CaptureMs,
-    ResultMs,
     /// RMS residual of the accepted frame, else of the latest fit, mm (none without a fit).
     RmsMm,
     /// RP_all of the latest completed verification run of the frame, mm (none unverified).
@@ -49,23 +38,9 @@ pub enum FigureValue {
 }
 
 impl FigureValue {
-    pub const ALL: [FigureValue; 7] = [
-        FigureValue::TotalMs,
-        FigureValue::StartMs,
-        FigureValue::PlacementMs,
-        FigureValue::CaptureMs,
-        FigureValue::ResultMs,
-        FigureValue::RmsMm,
-        FigureValue::RpAllMm,
-    ];
-
     fn column(self) -> &'static str {
         match self {
             FigureValue::TotalMs => "total_ms",
-            FigureValue::StartMs => "start_ms",
-            FigureValue::PlacementMs => "placement_ms",
-            FigureValue::CaptureMs => "capture_ms",
-            FigureValue::ResultMs => "result_ms",
             FigureValue::RmsMm => "rms_mm",
             FigureValue::RpAllMm => "rp_all_mm",
         }
@@ -86,26 +61,21 @@ pub struct Moments {
     pub squared_deviations: f64,
 }
 
-/// One group: its keys (those of its [`FigureGroup`], the others `None`) and the moments of
-/// each value asked for, indexed like [`FigureValue::ALL`] (`None` where not asked).
+/// One group: its keys and the moments of each value asked for, at
+/// [`FigureValue::index`] (`None` where not asked).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FigureRow {
-    pub method: Option<String>,
-    pub points: Option<i64>,
-    pub operator: Option<String>,
-    /// `YYYY-MM-DD`.
-    pub week: Option<String>,
-    pub layout: Option<String>,
-    pub values: [Option<Moments>; 7],
+    pub method: String,
+    pub points: i64,
+    pub layout: String,
+    pub values: [Option<Moments>; 3],
 }
 
 #[derive(FromRow)]
 struct KeyColumns {
-    method: Option<String>,
-    points: Option<i64>,
-    operator: Option<String>,
-    week: Option<String>,
-    layout: Option<String>,
+    method: String,
+    points: i64,
+    layout: String,
 }
 
 impl Store {
@@ -122,10 +92,8 @@ impl Store {
         let key_list = keys.join(", ");
         let mut q = QueryBuilder::<Sqlite>::new(format!(
             "WITH per AS (SELECT s.method, json_array_length(s.layout_markers_json) AS points,
-                u.name AS operator, date(s.created_at, '-6 days', 'weekday 1') AS week,
                 s.layout_name AS layout, {rms} AS rms_mm, {rp} AS rp_all_mm, {STEP_MS_COLUMNS}
              FROM calib_sessions s
-             JOIN users u ON u.id = s.operator_id
              LEFT JOIN frame_versions f ON f.id = s.frame_version_id",
             rms = if values.contains(&FigureValue::RmsMm) {
                 RMS_MM
@@ -141,21 +109,11 @@ impl Store {
         push_step_ms_joins(&mut q, now);
         q.push(" WHERE 1 = 1");
         push_filter(&mut q, filter);
-        let key_columns: Vec<String> = ["method", "points", "operator", "week", "layout"]
-            .iter()
-            .map(|k| {
-                if keys.contains(k) {
-                    (*k).to_owned()
-                } else {
-                    format!("NULL AS {k}")
-                }
-            })
-            .collect();
         let mut inner = vec![
             key_list.clone(),
             "total_ms, start_ms, placement_ms, capture_ms, result_ms, rms_mm, rp_all_mm".into(),
         ];
-        let mut outer = key_columns;
+        let mut outer = vec![key_list.clone()];
         for v in values {
             let c = v.column();
             inner.push(format!("AVG({c}) OVER w AS mean_{c}"));
@@ -177,7 +135,7 @@ impl Store {
             .map(|row| {
                 use sqlx::Row;
                 let k = KeyColumns::from_row(row)?;
-                let mut moments = [None; 7];
+                let mut moments = [None; 3];
                 for v in values {
                     let c = v.column();
                     moments[v.index()] = Some(Moments {
@@ -189,8 +147,6 @@ impl Store {
                 Ok(FigureRow {
                     method: k.method,
                     points: k.points,
-                    operator: k.operator,
-                    week: k.week,
                     layout: k.layout,
                     values: moments,
                 })

@@ -23,6 +23,7 @@ mod open;
 mod revisions;
 mod session_times;
 mod sim_bumps;
+mod step_time_sums;
 mod totals;
 #[cfg(test)]
 mod typed_rows_tests;
@@ -55,6 +56,7 @@ pub use logins::Login;
 pub use open::Integrity;
 pub use revisions::{Edit, SessionChange};
 pub use sim_bumps::SimBumpRow;
+pub use step_time_sums::StepTimeSums;
 pub use totals::Totals;
 pub use users::User;
 pub use verifications::{
