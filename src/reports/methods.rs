@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::{MethodKey, ReviewResult, Summary};
 use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
-use crate::store::{FigureGroup, FigureRow, FigureValue, HistoryFilter, Store};
+use crate::store::{HistoryFilter, MethodFigures, Store};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodRow {
@@ -38,18 +38,7 @@ pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
-    let groups = store
-        .figures(
-            &accepted,
-            Timestamp::now(),
-            FigureGroup::LayoutMethod,
-            &[
-                FigureValue::TotalMs,
-                FigureValue::RmsMm,
-                FigureValue::RpAllMm,
-            ],
-        )
-        .await?;
+    let groups = store.method_figures(&accepted, Timestamp::now()).await?;
     let mut layouts: Vec<LayoutComparison> = Vec::new();
     for group in &groups {
         let row = row(group);
@@ -64,18 +53,16 @@ pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<
     Ok(layouts)
 }
 
-fn row(group: &FigureRow) -> MethodRow {
-    let summary =
-        |value: FigureValue, scale| Summary::of_moments(group.values[value.index()], scale);
-    let time = summary(FigureValue::TotalMs, 1000.0);
-    let rp = summary(FigureValue::RpAllMm, 1.0);
+fn row(group: &MethodFigures) -> MethodRow {
+    let time = Summary::of_moments(group.total_ms, 1000.0);
+    let rp = Summary::of_moments(group.rp_all_mm, 1.0);
     MethodRow {
         method: MethodKey {
             method: group.method.clone(),
             points: group.points,
         },
         sessions: time.map_or(0, |t| t.n),
-        mean_rms_mm: summary(FigureValue::RmsMm, 1.0).map(|s| s.mean),
+        mean_rms_mm: Summary::of_moments(group.rms_mm, 1.0).map(|s| s.mean),
         verified: rp.map_or(0, |s| s.n),
         mean_rp_all_mm: rp.map(|s| s.mean),
         rp_all_sd_mm: rp.map(|s| s.sd),

@@ -10,8 +10,8 @@
 //! - [`session_detail`]: one session with its steps, captures, fit and verifications;
 //! - [`history_csv`] / [`history_json`] and [`frame_file`]: exports and vendor downloads.
 //!
-//! Times and methods are added up by SQLite (`store::figures`, from one row per session of
-//! `session_times`); drift is a pure function of the frame versions ([`drift_report`]),
+//! Times and methods are added up by SQLite (`Store::step_time_sums`,
+//! `Store::method_figures`, from one row per session of `session_times`); drift is a pure function of the frame versions ([`drift_report`]),
 //! tested without a database.
 
 mod capture_replay;

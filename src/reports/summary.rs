@@ -28,11 +28,10 @@ impl Summary {
         Some(Summary { n, mean, sd })
     }
 
-    /// From a group's moments as the store computes them (`store::figures`), each value
+    /// From a group's moments as the store computes them (`Store::method_figures`), each value
     /// divided by `scale` (1000: ms to s); none for a group without values.
-    pub fn of_moments(moments: Option<Moments>, scale: f64) -> Option<Summary> {
-        let m = moments.filter(|m| m.n > 0)?;
-        let n = m.n as usize;
+    pub fn of_moments(m: Moments, scale: f64) -> Option<Summary> {
+        let n = usize::try_from(m.n).ok().filter(|&n| n > 0)?;
         let sd = if n > 1 {
             (m.squared_deviations.max(0.0) / (n - 1) as f64).sqrt() / scale
         } else {

@@ -1,8 +1,6 @@
-//! The supervisor's figures computed in SQLite, so `/times` and `/methods` read a few rows,
-//! not the history: for `/methods`, per layout and method, the count, mean and sum of squared
-//! deviations of each value (two passes: the group's mean by a window, then the deviations
-//! from it); for `/times`, the exact sums of each step's milliseconds and of their squares
-//! per method, operator and week, which the report adds up into coarser groups.
+//! `/methods` computed in SQLite, so it reads a few rows, not the history: per layout and
+//! method, the count, mean and sum of squared deviations of the session time, the RMS and
+//! RP_all (two passes: the group's mean by a window, then the deviations from it).
 
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
@@ -10,47 +8,6 @@ use super::history::{RMS_MM, push_filter, rp_all_mm};
 use super::session_times::{STEP_MS_COLUMNS, push_step_ms_joins};
 use super::{HistoryFilter, Store, StoreResult};
 use crate::kinds::Timestamp;
-
-/// How the sessions are grouped; each group comes out in this key order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FigureGroup {
-    /// layout, points, method
-    LayoutMethod,
-}
-
-impl FigureGroup {
-    fn keys(self) -> &'static [&'static str] {
-        match self {
-            FigureGroup::LayoutMethod => &["layout", "points", "method"],
-        }
-    }
-}
-
-/// A value per session that groups summarise.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FigureValue {
-    /// The whole session, ms.
-    TotalMs,
-    /// RMS residual of the accepted frame, else of the latest fit, mm (none without a fit).
-    RmsMm,
-    /// RP_all of the latest completed verification run of the frame, mm (none unverified).
-    RpAllMm,
-}
-
-impl FigureValue {
-    fn column(self) -> &'static str {
-        match self {
-            FigureValue::TotalMs => "total_ms",
-            FigureValue::RmsMm => "rms_mm",
-            FigureValue::RpAllMm => "rp_all_mm",
-        }
-    }
-
-    /// Where the value's moments are in [`FigureRow::values`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
 
 /// Count, mean and Σ(x − mean)² of one value over a group; the sessions without the value
 /// (a NULL) are not counted.
@@ -61,96 +18,102 @@ pub struct Moments {
     pub squared_deviations: f64,
 }
 
-/// One group: its keys and the moments of each value asked for, at
-/// [`FigureValue::index`] (`None` where not asked).
+/// The sessions of one layout and method.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FigureRow {
-    pub method: String,
-    pub points: i64,
+pub struct MethodFigures {
     pub layout: String,
-    pub values: [Option<Moments>; 3],
+    pub points: i64,
+    pub method: String,
+    /// The whole session, ms.
+    pub total_ms: Moments,
+    /// RMS residual of the accepted frame, else of the latest fit, mm (none without a fit).
+    pub rms_mm: Moments,
+    /// RP_all of the latest completed verification run of the frame, mm (none unverified).
+    pub rp_all_mm: Moments,
 }
 
 #[derive(FromRow)]
-struct KeyColumns {
-    method: String,
-    points: i64,
+struct FiguresRow {
     layout: String,
+    points: i64,
+    method: String,
+    n_total_ms: i64,
+    mean_total_ms: f64,
+    dev_total_ms: f64,
+    n_rms_mm: i64,
+    mean_rms_mm: f64,
+    dev_rms_mm: f64,
+    n_rp_all_mm: i64,
+    mean_rp_all_mm: f64,
+    dev_rp_all_mm: f64,
 }
 
+const VALUES: [&str; 3] = ["total_ms", "rms_mm", "rp_all_mm"];
+
 impl Store {
-    /// The moments of `values` per `group` of the sessions of `filter`, a running step
-    /// counting up to `now`; groups in key order.
-    pub async fn figures(
+    /// The figures of the sessions of `filter` per layout, points and method (in that
+    /// order), a running step counting up to `now`.
+    pub async fn method_figures(
         &self,
         filter: &HistoryFilter,
         now: Timestamp,
-        group: FigureGroup,
-        values: &[FigureValue],
-    ) -> StoreResult<Vec<FigureRow>> {
-        let keys = group.keys();
-        let key_list = keys.join(", ");
+    ) -> StoreResult<Vec<MethodFigures>> {
+        let keys = "layout, points, method";
         let mut q = QueryBuilder::<Sqlite>::new(format!(
             "WITH per AS (SELECT s.method, json_array_length(s.layout_markers_json) AS points,
-                s.layout_name AS layout, {rms} AS rms_mm, {rp} AS rp_all_mm, {STEP_MS_COLUMNS}
+                s.layout_name AS layout, {RMS_MM} AS rms_mm, {rp} AS rp_all_mm, {STEP_MS_COLUMNS}
              FROM calib_sessions s
              LEFT JOIN frame_versions f ON f.id = s.frame_version_id",
-            rms = if values.contains(&FigureValue::RmsMm) {
-                RMS_MM
-            } else {
-                "NULL"
-            },
-            rp = if values.contains(&FigureValue::RpAllMm) {
-                rp_all_mm()
-            } else {
-                "NULL".into()
-            },
+            rp = rp_all_mm(),
         ));
         push_step_ms_joins(&mut q, now);
         q.push(" WHERE 1 = 1");
         push_filter(&mut q, filter);
-        let mut inner = vec![
-            key_list.clone(),
-            "total_ms, start_ms, placement_ms, capture_ms, result_ms, rms_mm, rp_all_mm".into(),
-        ];
-        let mut outer = vec![key_list.clone()];
-        for v in values {
-            let c = v.column();
-            inner.push(format!("AVG({c}) OVER w AS mean_{c}"));
-            outer.push(format!(
-                "COUNT({c}) AS n_{c}, COALESCE(AVG({c}), 0.0) AS mean_{c},
-                 COALESCE(SUM(({c} - mean_{c}) * ({c} - mean_{c})), 0.0) AS dev_{c}"
-            ));
-        }
+        let means: Vec<String> = VALUES
+            .iter()
+            .map(|c| format!("AVG({c}) OVER w AS mean_{c}"))
+            .collect();
+        let moments: Vec<String> = VALUES
+            .iter()
+            .map(|c| {
+                format!(
+                    "COUNT({c}) AS n_{c}, COALESCE(AVG({c}), 0.0) AS mean_{c},
+                     COALESCE(SUM(({c} - mean_{c}) * ({c} - mean_{c})), 0.0) AS dev_{c}"
+                )
+            })
+            .collect();
         q.push(format!(
             "), timed AS (SELECT *, start_ms + placement_ms + capture_ms + result_ms AS total_ms
                 FROM per),
-             windowed AS (SELECT {inner} FROM timed WINDOW w AS (PARTITION BY {key_list}))
-             SELECT {outer} FROM windowed GROUP BY {key_list} ORDER BY {key_list}",
-            inner = inner.join(", "),
-            outer = outer.join(", "),
+             windowed AS (SELECT {keys}, total_ms, rms_mm, rp_all_mm, {means}
+                FROM timed WINDOW w AS (PARTITION BY {keys}))
+             SELECT {keys}, {moments} FROM windowed GROUP BY {keys} ORDER BY {keys}",
+            means = means.join(", "),
+            moments = moments.join(", "),
         ));
-        let rows = q.build().fetch_all(&self.pool).await?;
-        rows.iter()
-            .map(|row| {
-                use sqlx::Row;
-                let k = KeyColumns::from_row(row)?;
-                let mut moments = [None; 3];
-                for v in values {
-                    let c = v.column();
-                    moments[v.index()] = Some(Moments {
-                        n: row.try_get(format!("n_{c}").as_str())?,
-                        mean: row.try_get(format!("mean_{c}").as_str())?,
-                        squared_deviations: row.try_get(format!("dev_{c}").as_str())?,
-                    });
-                }
-                Ok(FigureRow {
-                    method: k.method,
-                    points: k.points,
-                    layout: k.layout,
-                    values: moments,
-                })
+        let rows: Vec<FiguresRow> = q.build_query_as().fetch_all(&self.pool).await?;
+        Ok(rows
+            .into_iter()
+            .map(|r| MethodFigures {
+                layout: r.layout,
+                points: r.points,
+                method: r.method,
+                total_ms: Moments {
+                    n: r.n_total_ms,
+                    mean: r.mean_total_ms,
+                    squared_deviations: r.dev_total_ms,
+                },
+                rms_mm: Moments {
+                    n: r.n_rms_mm,
+                    mean: r.mean_rms_mm,
+                    squared_deviations: r.dev_rms_mm,
+                },
+                rp_all_mm: Moments {
+                    n: r.n_rp_all_mm,
+                    mean: r.mean_rp_all_mm,
+                    squared_deviations: r.dev_rp_all_mm,
+                },
             })
-            .collect()
+            .collect())
     }
 }
