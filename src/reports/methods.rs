@@ -2,13 +2,12 @@
 //! one row per method with its mean RMS residual, mean RP_all of the verified frames, number
 //! of sessions and mean time, so a supervisor can choose the number of points for a station.
 
-use std::collections::BTreeMap;
-
 use serde::Serialize;
 
-use super::{HistoryEntry, MethodKey, ReviewResult, Summary, all_history};
+use super::{MethodKey, ReviewResult, Summary};
+use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
-use crate::store::{HistoryFilter, Store};
+use crate::store::{HistoryFilter, MethodFigures, Store};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodRow {
@@ -32,47 +31,41 @@ pub struct LayoutComparison {
     pub rows: Vec<MethodRow>,
 }
 
-/// The comparison of the accepted sessions matching `filter` (its outcome is ignored).
+/// The comparison of the accepted sessions matching `filter` (its outcome is ignored): per
+/// layout (by name), per method (fewest points first), added up by SQLite.
 pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<LayoutComparison>> {
     let accepted = HistoryFilter {
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
-    Ok(compare_methods(&all_history(store, &accepted).await?))
-}
-
-/// Per layout (by name), per method (fewest points first).
-pub fn compare_methods(entries: &[HistoryEntry]) -> Vec<LayoutComparison> {
-    let mut groups: BTreeMap<String, BTreeMap<(i64, String), Vec<&HistoryEntry>>> = BTreeMap::new();
-    for e in entries {
-        groups
-            .entry(e.row.layout.clone())
-            .or_default()
-            .entry((e.row.points, e.row.method.name().to_owned()))
-            .or_default()
-            .push(e);
+    let groups = store.method_figures(&accepted, Timestamp::now()).await?;
+    let mut layouts: Vec<LayoutComparison> = Vec::new();
+    for group in &groups {
+        let row = row(group);
+        match layouts.last_mut() {
+            Some(last) if last.layout == group.layout => last.rows.push(row),
+            _ => layouts.push(LayoutComparison {
+                layout: group.layout.clone(),
+                rows: vec![row],
+            }),
+        }
     }
-    groups
-        .into_iter()
-        .map(|(layout, methods)| LayoutComparison {
-            layout,
-            rows: methods.into_values().map(|group| row(&group)).collect(),
-        })
-        .collect()
+    Ok(layouts)
 }
 
-fn row(group: &[&HistoryEntry]) -> MethodRow {
-    let rms: Vec<f64> = group.iter().filter_map(|e| e.row.rms_mm).collect();
-    let rp: Vec<f64> = group.iter().filter_map(|e| e.row.rp_all_mm).collect();
-    let time: Vec<f64> = group.iter().map(|e| e.times.total_seconds).collect();
-    let rp_summary = Summary::of(&rp);
+fn row(group: &MethodFigures) -> MethodRow {
+    let time = Summary::of_moments(group.total_ms, 1000.0);
+    let rp = Summary::of_moments(group.rp_all_mm, 1.0);
     MethodRow {
-        method: MethodKey::of(group[0]),
-        sessions: group.len(),
-        mean_rms_mm: Summary::of(&rms).map(|s| s.mean),
-        verified: rp.len(),
-        mean_rp_all_mm: rp_summary.map(|s| s.mean),
-        rp_all_sd_mm: rp_summary.map(|s| s.sd),
-        mean_time_s: Summary::of(&time).map(|s| s.mean),
+        method: MethodKey {
+            method: group.method.clone(),
+            points: group.points,
+        },
+        sessions: time.map_or(0, |t| t.n),
+        mean_rms_mm: Summary::of_moments(group.rms_mm, 1.0).map(|s| s.mean),
+        verified: rp.map_or(0, |s| s.n),
+        mean_rp_all_mm: rp.map(|s| s.mean),
+        rp_all_sd_mm: rp.map(|s| s.sd),
+        mean_time_s: time.map(|s| s.mean),
     }
 }

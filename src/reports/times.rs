@@ -5,13 +5,13 @@
 
 use std::collections::BTreeMap;
 
-use chrono::{Datelike, NaiveDate, Weekday};
+use chrono::NaiveDate;
 use serde::Serialize;
 
-use super::{HistoryEntry, ReviewResult, Summary, all_history};
+use super::{ReviewResult, Summary};
 use crate::kinds::Timestamp;
 use crate::session::{SessionStatus, Step};
-use crate::store::{FrameCheck, HistoryFilter, Store};
+use crate::store::{FrameCheck, HistoryFilter, Store, StoreError};
 
 /// A method as operators experience it: the fit and how many points it takes.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
@@ -21,13 +21,6 @@ pub struct MethodKey {
 }
 
 impl MethodKey {
-    pub fn of(entry: &HistoryEntry) -> MethodKey {
-        MethodKey {
-            method: entry.row.method.name().to_owned(),
-            points: entry.row.points,
-        }
-    }
-
     /// E.g. "best_fit · 5 points".
     pub fn label(&self) -> String {
         format!("{} · {} points", self.method, self.points)
@@ -97,181 +90,111 @@ impl CheckTimes {
     }
 }
 
-/// The times report of the accepted sessions matching `filter` (its outcome is ignored).
+/// The times report of the accepted sessions matching `filter` (its outcome is ignored):
+/// SQLite sums each method, operator and week's step times in one scan
+/// (`Store::step_time_sums`), and the sums add up exactly into the report's groups.
 pub async fn times(store: &Store, filter: &HistoryFilter) -> ReviewResult<TimesReport> {
     let accepted = HistoryFilter {
         outcome: Some(SessionStatus::Accepted),
         ..filter.clone()
     };
+    let groups = store.step_time_sums(&accepted, Timestamp::now()).await?;
+    let mut by_method: BTreeMap<MethodKey, [Sums; 5]> = BTreeMap::new();
+    let mut by_operator: BTreeMap<(String, MethodKey), Sums> = BTreeMap::new();
+    let mut by_week: BTreeMap<NaiveDate, Sums> = BTreeMap::new();
+    for g in &groups {
+        let method = MethodKey {
+            method: g.method.clone(),
+            points: g.points,
+        };
+        let values = by_method.entry(method.clone()).or_default();
+        for (i, sums) in values.iter_mut().enumerate() {
+            sums.add(g.n, g.sum_ms[i], g.sum_sq_ms2[i]);
+        }
+        let total = (g.n, g.sum_ms[0], g.sum_sq_ms2[0]);
+        by_operator
+            .entry((g.operator.clone(), method))
+            .or_default()
+            .add(total.0, total.1, total.2);
+        let week = g.week.parse().map_err(|e| {
+            StoreError::Corrupt(format!("week {:?} of the times report: {e}", g.week))
+        })?;
+        by_week
+            .entry(week)
+            .or_default()
+            .add(total.0, total.1, total.2);
+    }
     let checks = store.frame_checks_matching(filter, None).await?;
     Ok(TimesReport {
-        checks: CheckTimes::of(&checks),
-        ..times_report(&all_history(store, &accepted).await?)
-    })
-}
-
-/// The report of these sessions, whatever their outcome; groups in a stable order (no checks).
-pub fn times_report(entries: &[HistoryEntry]) -> TimesReport {
-    let mut by_method: BTreeMap<MethodKey, Vec<&HistoryEntry>> = BTreeMap::new();
-    let mut by_operator: BTreeMap<(String, MethodKey), Vec<f64>> = BTreeMap::new();
-    let mut by_week: BTreeMap<NaiveDate, Vec<f64>> = BTreeMap::new();
-    for e in entries {
-        let total = e.times.total_seconds;
-        by_method.entry(MethodKey::of(e)).or_default().push(e);
-        by_operator
-            .entry((e.row.operator.clone(), MethodKey::of(e)))
-            .or_default()
-            .push(total);
-        if let Some(week) = week_of(e.row.created_at) {
-            by_week.entry(week).or_default().push(total);
-        }
-    }
-    TimesReport {
         by_method: by_method
             .into_iter()
-            .filter_map(|(method, group)| {
-                let totals: Vec<f64> = group.iter().map(|e| e.times.total_seconds).collect();
-                let steps = Step::ALL
-                    .into_iter()
-                    .filter_map(|step| {
-                        let seconds: Vec<f64> = group
-                            .iter()
-                            .flat_map(|e| e.times.steps.iter())
-                            .filter(|s| s.step == step)
-                            .map(|s| s.seconds)
-                            .collect();
-                        Some(StepSummary {
-                            step,
-                            seconds: Summary::of(&seconds)?,
-                        })
-                    })
-                    .collect();
+            .filter_map(|(method, [total, steps @ ..])| {
                 Some(MethodTimes {
                     method,
-                    total_s: Summary::of(&totals)?,
-                    steps,
+                    total_s: total.seconds()?,
+                    steps: Step::ALL
+                        .into_iter()
+                        .zip(steps)
+                        .filter_map(|(step, sums)| {
+                            Some(StepSummary {
+                                step,
+                                seconds: sums.seconds()?,
+                            })
+                        })
+                        .collect(),
                 })
             })
             .collect(),
         by_operator: by_operator
             .into_iter()
-            .filter_map(|((operator, method), totals)| {
+            .filter_map(|((operator, method), sums)| {
                 Some(OperatorTimes {
                     operator,
                     method,
-                    total_s: Summary::of(&totals)?,
+                    total_s: sums.seconds()?,
                 })
             })
             .collect(),
         by_week: by_week
             .into_iter()
-            .filter_map(|(week_start, totals)| {
+            .filter_map(|(week_start, sums)| {
                 Some(WeekTimes {
                     week_start,
-                    total_s: Summary::of(&totals)?,
+                    total_s: sums.seconds()?,
                 })
             })
             .collect(),
-        checks: CheckTimes::default(),
-    }
+        checks: CheckTimes::of(&checks),
+    })
 }
 
-/// The Monday of the ISO week of a stored timestamp.
-fn week_of(created_at: Timestamp) -> Option<NaiveDate> {
-    let day = created_at.as_utc().date_naive();
-    let week = day.iso_week();
-    NaiveDate::from_isoywd_opt(week.year(), week.week(), Weekday::Mon)
+/// Exact sums of millisecond values, merged from the store's groups.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    n: i64,
+    sum: i128,
+    sum_sq: i128,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::calib::Method;
-    use crate::session::{StepDuration, StepTimes};
-    use crate::store::HistoryRow;
-
-    fn entry(
-        method: Method,
-        points: i64,
-        operator: &str,
-        at: &str,
-        capture_s: f64,
-    ) -> HistoryEntry {
-        let steps = Step::ALL
-            .into_iter()
-            .map(|step| StepDuration {
-                step,
-                seconds: if step == Step::Capture {
-                    capture_s
-                } else {
-                    10.0
-                },
-            })
-            .collect();
-        HistoryEntry {
-            row: HistoryRow {
-                id: 1,
-                created_at: at.parse().unwrap(),
-                robot: "r".into(),
-                station: "s".into(),
-                frame_name: "f".into(),
-                operator: operator.into(),
-                method,
-                layout: "l".into(),
-                points,
-                outcome: SessionStatus::Accepted,
-                step: Step::Result,
-                updated_at: at.parse().unwrap(),
-                rms_mm: None,
-                rp_all_mm: None,
-                verification_run_id: None,
-                frame_version_id: None,
-                verdict_json: None,
-                red_override_reason: None,
-            },
-            times: StepTimes {
-                steps,
-                total_seconds: 30.0 + capture_s,
-            },
-            evidence: crate::calib::Evidence::of(method, points as usize),
-            verdict: None,
-        }
+impl Sums {
+    fn add(&mut self, n: i64, sum_ms: i64, sum_sq_ms2: f64) {
+        self.n += n;
+        self.sum += i128::from(sum_ms);
+        // A whole number of ms², exact as the store sums it below 2⁵³.
+        self.sum_sq += sum_sq_ms2.round() as i128;
     }
 
-    #[test]
-    fn groups_by_method_operator_and_week() {
-        let entries = [
-            entry(
-                Method::ThreePoint,
-                3,
-                "ann",
-                "2025-01-06T08:00:00.000Z",
-                60.0,
-            ),
-            entry(
-                Method::ThreePoint,
-                3,
-                "bob",
-                "2025-01-12T23:59:00.000Z",
-                120.0,
-            ),
-            entry(Method::BestFit, 5, "ann", "2025-01-13T08:00:00.000Z", 200.0),
-        ];
-        let r = times_report(&entries);
-        assert_eq!(r.by_method.len(), 2);
-        let three = &r.by_method[1];
-        assert_eq!(three.method.label(), "three_point · 3 points");
-        assert_eq!((three.total_s.n, three.total_s.mean), (2, 120.0));
-        assert!((three.total_s.sd - 60.0 / 2f64.sqrt()).abs() < 1e-9);
-        let capture = three
-            .steps
-            .iter()
-            .find(|s| s.step == Step::Capture)
-            .unwrap();
-        assert_eq!(capture.seconds.mean, 90.0);
-        assert_eq!(r.by_operator.len(), 3);
-        let weeks: Vec<String> = r.by_week.iter().map(|w| w.week_start.to_string()).collect();
-        assert_eq!(weeks, ["2025-01-06", "2025-01-13"]);
-        assert_eq!(r.by_week[0].total_s.n, 2);
+    /// Mean and sample standard deviation in seconds; none for no sessions.
+    fn seconds(&self) -> Option<Summary> {
+        let n = usize::try_from(self.n).ok().filter(|&n| n > 0)?;
+        let mean = self.sum as f64 / n as f64 / 1000.0;
+        let sd = if n > 1 {
+            // n · Σ(x − mean)² = n · Σx² − (Σx)², in whole ms²: no cancellation.
+            let spread = (self.n as i128 * self.sum_sq - self.sum * self.sum).max(0);
+            (spread as f64 / (n as f64 * (n - 1) as f64)).sqrt() / 1000.0
+        } else {
+            0.0
+        };
+        Some(Summary { n, mean, sd })
     }
 }

@@ -30,6 +30,7 @@ mod database_faults;
 mod disk_full;
 mod forecast;
 mod frame_check;
+mod history_figures;
 mod hot_path;
 mod idempotency_release;
 mod iso9283;
