@@ -79,8 +79,10 @@ pub struct FrameDrift {
     pub robot: String,
     pub station: String,
     pub frame_name: String,
-    /// Oldest first; the last one is active.
+    /// The newest versions (at most [`VERSIONS_SHOWN`]), oldest first; the last one is active.
     pub versions: Vec<DriftVersion>,
+    /// Versions older than those, not in `versions` (every version is on the frame page).
+    pub older_versions: i64,
     /// Age of the active version, days.
     pub active_age_days: f64,
     /// Empty when the frame is not due.
@@ -127,7 +129,11 @@ pub struct DriftChecks<'a> {
     pub newest: &'a [FrameCheck],
 }
 
-/// The drift of every frame in the store, as of `now`.
+/// Versions of a frame that `/drift` shows: a line's history is years of re-calibrations,
+/// and what a supervisor reads there is the recent trend and the jumps in it.
+pub const VERSIONS_SHOWN: u32 = 30;
+
+/// The drift of every frame in the store, as of `now`: its newest [`VERSIONS_SHOWN`] versions.
 pub async fn drift(
     store: &Store,
     thresholds: &Thresholds,
@@ -139,12 +145,18 @@ pub async fn drift(
         failed: &failed,
         newest: &newest,
     };
-    Ok(drift_report(
-        &store.all_frame_versions().await?,
-        &checks,
-        thresholds,
-        now,
-    )?)
+    // One more than shown, so the oldest shown has the change from its predecessor.
+    let (versions, counts) = store.newest_frame_versions(VERSIONS_SHOWN + 1).await?;
+    let mut report = drift_report(&versions, &checks, thresholds, now)?;
+    // Both lists are sorted by robot, station and frame name, one entry per frame.
+    for (frame, count) in report.iter_mut().zip(&counts) {
+        let shown = VERSIONS_SHOWN as usize;
+        if frame.versions.len() > shown {
+            frame.versions.drain(..frame.versions.len() - shown);
+        }
+        frame.older_versions = count.versions - frame.versions.len() as i64;
+    }
+    Ok(report)
 }
 
 /// `versions` sorted by robot, station, frame name and version (as the store returns them).
@@ -238,6 +250,7 @@ fn frame_drift(
         station: active.station.clone(),
         frame_name: active.frame_name.clone(),
         versions,
+        older_versions: 0,
         active_age_days,
         due,
     })

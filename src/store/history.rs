@@ -526,9 +526,37 @@ impl Store {
             .await
     }
 
-    /// Every version of every frame, by robot, station, frame name and version: drift's input.
-    pub async fn all_frame_versions(&self) -> StoreResult<Vec<FrameVersion>> {
-        self.frame_versions_where(None).await
+    /// The newest `newest` versions of every frame, by robot, station, frame name and version,
+    /// with how many versions each frame has in all: drift's input. SQLite ranks them (a window
+    /// per frame), so a frame with thousands of versions costs what its newest ones cost.
+    pub async fn newest_frame_versions(
+        &self,
+        newest: u32,
+    ) -> StoreResult<(Vec<FrameVersion>, Vec<FrameVersionCount>)> {
+        let rows: Vec<super::frames::FrameRow> = sqlx::query_as(&format!(
+            "{} WHERE id IN (
+                SELECT id FROM (
+                    SELECT id, ROW_NUMBER() OVER (
+                        PARTITION BY robot, station, frame_name ORDER BY version DESC) AS newest
+                    FROM frame_versions)
+                WHERE newest <= ?)
+             ORDER BY robot, station, frame_name, version",
+            super::frames::FRAME_SELECT
+        ))
+        .bind(i64::from(newest))
+        .fetch_all(&self.pool)
+        .await?;
+        let counts = sqlx::query_as(
+            "SELECT robot, station, frame_name, COUNT(*) AS versions FROM frame_versions
+             GROUP BY robot, station, frame_name ORDER BY robot, station, frame_name",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let versions = rows
+            .into_iter()
+            .map(FrameVersion::try_from)
+            .collect::<StoreResult<_>>()?;
+        Ok((versions, counts))
     }
 
     async fn frame_versions_where(
@@ -549,6 +577,15 @@ impl Store {
         let rows: Vec<super::frames::FrameRow> = q.build_query_as().fetch_all(&self.pool).await?;
         rows.into_iter().map(FrameVersion::try_from).collect()
     }
+}
+
+/// How many versions a frame has.
+#[derive(Clone, Debug, PartialEq, sqlx::FromRow)]
+pub struct FrameVersionCount {
+    pub robot: String,
+    pub station: String,
+    pub frame_name: String,
+    pub versions: i64,
 }
 
 #[cfg(test)]

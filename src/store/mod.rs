@@ -49,7 +49,7 @@ pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSetti
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
 pub use history::{
-    CaptureRecord, Cursor, HistoryFilter, HistoryRow, SolutionRecord, TimeBound,
+    CaptureRecord, Cursor, FrameVersionCount, HistoryFilter, HistoryRow, SolutionRecord, TimeBound,
     VerificationSummary,
 };
 pub use history_rows::HistoryRows;

@@ -683,3 +683,49 @@ async fn a_wizard_session_in_detail() {
     let missing = w.admin.get("/history/999").await;
     assert_eq!(missing.status, StatusCode::NOT_FOUND);
 }
+
+/// `/drift` shows a frame's newest 30 versions and says where the older ones are, on the page
+/// and over the API, so years of re-calibrations stay readable and fast.
+#[tokio::test]
+async fn drift_shows_the_newest_versions_and_counts_the_older_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = crate::common::start_on_simulator(&db_path(&dir)).await;
+    let api = crate::common::api::writer(&base).await;
+    let markers: Vec<String> = FIVE.iter().map(|m| m.to_string()).collect();
+    for _ in 0..33 {
+        let (id, _) =
+            crate::common::api::create_session(&api, "sim-1", "iso5-close", "table-A").await;
+        crate::common::api::guide_and_capture(&api, id, &markers).await;
+        api.post(
+            &format!("/api/v1/sessions/{id}/solve"),
+            serde_json::json!({}),
+        )
+        .await;
+        // Some of 33 simulated fits come out red; the test needs versions, whatever they are.
+        let accepted = api
+            .post(
+                &format!("/api/v1/sessions/{id}/accept"),
+                serde_json::json!({"reason": "the drift test keeps every version"}),
+            )
+            .await;
+        assert_eq!(accepted.status, StatusCode::CREATED, "{}", accepted.json);
+    }
+    let admin = signed_in(&base).await;
+    let page = admin.get("/drift").await;
+    assert_eq!(page.status, StatusCode::OK, "{}", page.html);
+    assert_eq!(page.html.matches("<tr data-version=").count(), 30);
+    assert!(page.html.contains("data-version=\"33\""));
+    assert!(!page.html.contains("data-version=\"3\""));
+    assert!(
+        page.html.contains("The newest 30 versions; 3 older ones"),
+        "{}",
+        page.html
+    );
+    let report = api.get("/api/v1/stats/drift").await;
+    let frame = &report.json["frames"][0];
+    assert_eq!(frame["older_versions"], 3, "{}", report.json);
+    assert_eq!(frame["versions"].as_array().unwrap().len(), 30);
+    // The oldest shown still has its change from the version before it.
+    assert!(frame["versions"][0]["change"].is_object(), "{frame}");
+    server.stop().await.unwrap();
+}

@@ -208,6 +208,8 @@ struct FrameBlock {
     age: String,
     due: Vec<String>,
     versions: Vec<VersionLine>,
+    /// Versions older than those shown.
+    older_versions: i64,
     /// Failed checks: (check id, what it found), each a "moved or bumped" event.
     failed_checks: Vec<(i64, String)>,
     charts: Vec<String>,
@@ -319,6 +321,7 @@ pub async fn drift(
                     jump: v.jump,
                 })
                 .collect(),
+            older_versions: f.older_versions,
             robot: f.robot,
             station: f.station,
             frame_name: f.frame_name,
