@@ -17,6 +17,7 @@ use super::etag::conditional_json;
 use super::json::ApiJson;
 use super::path::ApiPath;
 use super::query::ApiQuery;
+use crate::calib::surface::SurfaceCorrection;
 use crate::calib::{Frame, Vendor, check_vector};
 use crate::contract::{CONVENTION, FrameView, frame_document};
 
@@ -104,6 +105,11 @@ pub struct TransformRequest {
     #[schema(schema_with = crate::contract::schema::points)]
     pub points: Vec<[f64; 3]>,
     pub from: Space,
+    /// Through the rigid frame and the surface correction the version's markers call for
+    /// (nine or more, on a table that is not flat): P_robot = M · (x, y, z + h(x, y)). Without
+    /// one, 422 `no_surface` says why.
+    #[serde(default)]
+    pub compensated: bool,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -114,6 +120,9 @@ pub struct TransformResponse {
     pub to: Space,
     /// The same points in the `to` frame, mm, in order.
     pub points: Vec<[f64; 3]>,
+    /// The height correction used, when `compensated` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface: Option<SurfaceCorrection>,
 }
 
 /// The view of a stored version, or 404.
@@ -243,7 +252,7 @@ pub async fn versions(
         (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "A coordinate that is not a finite number of mm; too many points", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A coordinate that is not a finite number of mm; too many points; `compensated` for a frame without a surface correction (`no_surface`)", body = Problem, content_type = "application/problem+json"),
     ),
     security(("bearer" = [])))]
 pub async fn transform(
@@ -265,6 +274,10 @@ pub async fn transform(
         .await?
         .ok_or_else(|| ApiError::not_found(format!("frame {id} does not exist")))?;
     let frame = stored.frame()?;
+    let surface = match request.compensated {
+        true => Some(state.sessions().surface(id).await?),
+        false => None,
+    };
     let (to, map): (Space, PointMap) = match request.from {
         Space::User => (Space::Robot, Frame::to_robot),
         Space::Robot => (Space::User, Frame::to_user),
@@ -276,7 +289,16 @@ pub async fn transform(
         .map(|(i, p)| {
             let v = Vector3::from(*p);
             check_vector(&format!("point {}", i + 1), &v)?;
-            Ok(map(&frame, &v).into())
+            let mapped = match (&surface, request.from) {
+                (Some(s), Space::User) => s.to_robot(&frame, &v),
+                // h depends on x and y only, so taking it off the rigid user point is exact.
+                (Some(s), Space::Robot) => {
+                    let u = frame.to_user(&v);
+                    Vector3::new(u.x, u.y, u.z - s.height_mm(u.x, u.y))
+                }
+                (None, _) => map(&frame, &v),
+            };
+            Ok(mapped.into())
         })
         .collect::<ApiResult<Vec<[f64; 3]>>>()?;
     Ok(Json(TransformResponse {
@@ -285,5 +307,6 @@ pub async fn transform(
         from: request.from,
         to,
         points,
+        surface,
     }))
 }

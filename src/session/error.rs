@@ -114,6 +114,9 @@ pub enum SessionError {
     },
     #[error("frame {0} does not exist")]
     FrameNotFound(i64),
+    /// A compensated transform of a frame without a surface correction.
+    #[error("frame {frame_id} has no surface correction: {why}; transform without \"compensated\"")]
+    NoSurface { frame_id: i64, why: String },
     #[error("the station's check settings were not changed: {0}")]
     BadCheckSettings(String),
     #[error("the simulator was not bumped: {0}")]
@@ -150,6 +153,7 @@ impl Failure for SessionError {
             // a client to retry once the state changes, and it never will.
             E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
             E::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
+            E::NoSurface { .. } => (FailureKind::Unprocessable, "no_surface"),
             E::BadCheckSettings(_) => (FailureKind::Unprocessable, "bad_check_settings"),
             E::BadBump(_) => (FailureKind::Unprocessable, "bad_bump"),
             E::BadTarget(_) => (FailureKind::Unprocessable, "bad_target"),

@@ -13,6 +13,7 @@ mod forecast;
 mod judgement;
 mod live_forecast;
 mod sim_bump;
+mod surface;
 mod targets;
 mod timing;
 mod verdict;

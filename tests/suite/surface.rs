@@ -97,3 +97,71 @@ async fn a_bowed_table_is_compensated_and_a_flat_one_is_not() {
         assert!(choice.correction.is_none(), "seed {seed}: {choice:?}");
     }
 }
+
+/// Over the API: `"compensated": true` maps through the correction the version's nine markers
+/// call for, both ways; a five-point frame has none and says why.
+#[tokio::test]
+async fn the_api_transforms_through_the_correction_and_refuses_a_frame_without_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = crate::common::settings(&crate::common::db_path(&dir));
+    settings.robots[0].sim.time_scale = 0.0;
+    settings.robots[0].sim.table_bow_mm = 0.6;
+    let (server, base, _fleet) = crate::common::start_with(settings).await;
+    let api = crate::common::api::writer(&base).await;
+    let nine = crate::common::api::accept_guided(&api, "grid9", "table-A").await;
+    let path = format!("/api/v1/frames/{nine}/transform");
+    let centre = serde_json::json!({"from": "user", "points": [[200.0, 150.0, 0.0]]});
+    let rigid = api.post(&path, centre.clone()).await;
+    assert_eq!(rigid.status, reqwest::StatusCode::OK, "{}", rigid.json);
+    assert!(rigid.json.get("surface").is_none());
+    let mut asked = centre;
+    asked["compensated"] = serde_json::json!(true);
+    let compensated = api.post(&path, asked).await;
+    assert_eq!(
+        compensated.status,
+        reqwest::StatusCode::OK,
+        "{}",
+        compensated.json
+    );
+    assert!(
+        compensated.json["surface"].is_object(),
+        "{}",
+        compensated.json
+    );
+    let z = |reply: &crate::common::api::Reply| reply.json["points"][0][2].as_f64().unwrap();
+    // The table bows up in the middle: the compensated point is higher there.
+    assert!(
+        z(&compensated) - z(&rigid) > 0.1,
+        "{} vs {}",
+        z(&compensated),
+        z(&rigid)
+    );
+    let back = api
+        .post(
+            &path,
+            serde_json::json!({"from": "robot", "points": compensated.json["points"], "compensated": true}),
+        )
+        .await;
+    let user = back.json["points"][0].as_array().unwrap();
+    let u: Vec<f64> = user.iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(
+        (u[0] - 200.0).abs() < 1e-9 && (u[1] - 150.0).abs() < 1e-9 && u[2].abs() < 1e-9,
+        "{u:?}"
+    );
+
+    let five = crate::common::api::accept_guided(&api, "iso5-close", "table-B").await;
+    let refused = api
+        .post(
+            &format!("/api/v1/frames/{five}/transform"),
+            serde_json::json!({"from": "user", "points": [[0.0, 0.0, 0.0]], "compensated": true}),
+        )
+        .await;
+    crate::common::api::assert_problem(
+        &refused,
+        reqwest::StatusCode::UNPROCESSABLE_ENTITY,
+        "no_surface",
+    );
+    let detail = refused.json["detail"].as_str().unwrap();
+    assert!(detail.contains("at least 9"), "{detail}");
+    server.stop().await.unwrap();
+}
