@@ -1,27 +1,15 @@
 //! The forecast again from the fourth capture: the capture noise the residual heights show,
 //! pooled with the one assumed, on the capture screen and in the session's API view.
 
-use reqwest::StatusCode;
-use serde_json::{Value, json};
+use serde_json::Value;
 
-use crate::common::api::{Api, create_session, guide_and_capture};
+use crate::common::api::{Api, capture_at, create_session, guide_and_capture};
 use crate::common::{self, signed_in};
 
 /// σ a capture's height is assumed to scatter by on `sim-1`: its touch σ (0.03 mm) and the
 /// robot's own (RP 0.08 mm over 2.607), mm.
 fn assumed_sigma_mm() -> f64 {
     0.03f64.hypot(0.08 / 2.607_289)
-}
-
-async fn capture_at(api: &Api, id: i64, marker: &str, robot: [f64; 3]) -> Value {
-    let r = api
-        .post(
-            &format!("/api/v1/sessions/{id}/captures"),
-            json!({"marker": marker, "robot": robot}),
-        )
-        .await;
-    assert_eq!(r.status, StatusCode::CREATED, "{marker}: {}", r.json);
-    r.json
 }
 
 #[tokio::test]

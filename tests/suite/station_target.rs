@@ -5,7 +5,7 @@
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use crate::common::api::{Api, assert_problem, create_session, create_token};
+use crate::common::api::{Api, assert_problem, capture_at, create_session, create_token};
 use crate::common::{self, Browser, field, signed_in};
 
 async fn put(api: &Api, station: &str, body: Value) -> common::api::Reply {
@@ -163,17 +163,6 @@ async fn placement_says_whether_the_layout_reaches_the_target_and_which_layouts_
         "{html}"
     );
     server.stop().await.unwrap();
-}
-
-async fn capture_at(api: &Api, id: i64, marker: &str, robot: [f64; 3]) -> Value {
-    let r = api
-        .post(
-            &format!("/api/v1/sessions/{id}/captures"),
-            json!({"marker": marker, "robot": robot}),
-        )
-        .await;
-    assert_eq!(r.status, StatusCode::CREATED, "{marker}: {}", r.json);
-    r.json
 }
 
 #[tokio::test]

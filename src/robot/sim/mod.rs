@@ -298,6 +298,27 @@ impl SimRobot {
         let _ = ticker.await;
     }
 
+    /// Stands in for the operator guiding the arm by hand to the user point `to` chooses
+    /// (with its own placing error): backlash shows up between the physical tip and the report.
+    async fn hand_guide(
+        &self,
+        to: impl FnOnce(&mut Inner) -> Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let duration = {
+            let mut inner = self.lock();
+            self.check_connected(&inner)?;
+            let inner = &mut *inner;
+            let user = to(inner);
+            let physical = inner.world.user_to_robot(&user);
+            let sigma = inner.world.repeatability_sigma(&physical);
+            let reported =
+                inner.world.reported(&physical) + inner.noise.normal3(&Vector3::repeat(sigma));
+            self.start_motion(inner, reported, physical, self.config.guide_time_s)?
+        };
+        self.run_motion(duration).await;
+        Ok(())
+    }
+
     /// The state, connected, with any motion whose time is up ended, and the time it is for.
     fn settled(&self) -> Result<(MutexGuard<'_, Inner>, Instant), RobotError> {
         let mut inner = self.lock();
@@ -510,25 +531,15 @@ impl SimControls for SimRobot {
         if !marker_user_mm.iter().all(|v| v.is_finite()) {
             return Err(self.invalid("the marker position is not a finite position".into()));
         }
-        let duration = {
-            let mut inner = self.lock();
-            self.check_connected(&inner)?;
-            let inner = &mut *inner;
+        self.hand_guide(|inner| {
             let top = inner.world.marker_top(&marker_user_mm.xy()) + marker_user_mm.z;
             let c = self.config.centering_sigma_mm;
             let error = inner
                 .noise
                 .normal3(&Vector3::new(c, c, self.config.contact_sigma_mm));
-            let on_marker = Vector3::new(marker_user_mm.x, marker_user_mm.y, top) + error;
-            let physical = inner.world.user_to_robot(&on_marker);
-            // While hand guided, backlash shows up between the physical tip and the report.
-            let sigma = inner.world.repeatability_sigma(&physical);
-            let reported =
-                inner.world.reported(&physical) + inner.noise.normal3(&Vector3::repeat(sigma));
-            self.start_motion(inner, reported, physical, self.config.guide_time_s)?
-        };
-        self.run_motion(duration).await;
-        Ok(())
+            Vector3::new(marker_user_mm.x, marker_user_mm.y, top) + error
+        })
+        .await
     }
 
     fn place_marker(&self, marker_user_mm: Vector3<f64>) {
@@ -553,22 +564,12 @@ impl SimControls for SimRobot {
         if !landmark_user_mm.iter().all(|v| v.is_finite()) {
             return Err(self.invalid("the landmark position is not a finite position".into()));
         }
-        let duration = {
-            let mut inner = self.lock();
-            self.check_connected(&inner)?;
-            let inner = &mut *inner;
+        self.hand_guide(|inner| {
             // Guided by eye over a printed landmark: centred within a few millimetres.
             let error = inner.noise.normal3(&Vector3::new(2.0, 2.0, 2.0));
-            let above =
-                landmark_user_mm + Vector3::new(0.0, 0.0, self.config.camera_standoff_mm) + error;
-            let physical = inner.world.user_to_robot(&above);
-            let sigma = inner.world.repeatability_sigma(&physical);
-            let reported =
-                inner.world.reported(&physical) + inner.noise.normal3(&Vector3::repeat(sigma));
-            self.start_motion(inner, reported, physical, self.config.guide_time_s)?
-        };
-        self.run_motion(duration).await;
-        Ok(())
+            landmark_user_mm + Vector3::new(0.0, 0.0, self.config.camera_standoff_mm) + error
+        })
+        .await
     }
 
     fn truth(&self) -> SimTruth {

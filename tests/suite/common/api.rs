@@ -192,6 +192,19 @@ pub async fn until_stopped(api: &Api, id: i64) -> Value {
     panic!("run {id} did not stop");
 }
 
+/// Captures `marker` of session `id` at `robot` (mm, measured elsewhere); asserts 201 and
+/// returns the session state the API answers.
+pub async fn capture_at(api: &Api, id: i64, marker: &str, robot: [f64; 3]) -> Value {
+    let r = api
+        .post(
+            &format!("/api/v1/sessions/{id}/captures"),
+            json!({"marker": marker, "robot": robot}),
+        )
+        .await;
+    assert_eq!(r.status, StatusCode::CREATED, "{marker}: {}", r.json);
+    r.json
+}
+
 /// Calibrates `layout` on `sim-1` through the API (each marker guided to with the simulator
 /// controls, then captured from the robot), accepts it and returns the frame version's id.
 pub async fn accept_guided(api: &Api, layout: &str, frame_name: &str) -> i64 {
