@@ -1,6 +1,6 @@
-//! Marker layouts: named sets of marker positions in user coordinates (mm). The built-in ones
-//! live here; supervisors' custom layouts are stored in the database (`store::layouts`) and
-//! come back as the same [`Layout`].
+//! Marker layouts: named sets of marker positions in user coordinates (mm), touched markers
+//! or vision landmarks. The built-in ones live here; supervisors' custom layouts (touched
+//! markers) are stored in the database (`store::layouts`) and come back as the same [`Layout`].
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -31,10 +31,22 @@ impl Marker {
     }
 }
 
+/// What is placed at a layout's markers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LayoutKind {
+    /// Markers the tool tip touches, one captured position each.
+    Touched,
+    /// Printed vision landmarks (the marker name is the landmark's id), lying flat with their
+    /// grid along user x, whose pose the wrist camera detects.
+    Landmarks,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Layout {
     pub name: String,
     pub description: String,
+    pub kind: LayoutKind,
     pub markers: Vec<Marker>,
     pub builtin: bool,
 }
@@ -49,6 +61,10 @@ impl Layout {
 /// 0.33 mm for three, and more points plateau near the robot's own repeatability.
 pub const RECOMMENDED: &str = "iso5-close";
 
+/// The study's close set-up, 200 × 150 mm, which the landmark layouts share with `iso5-close`
+/// so that `/methods` compares them over one work area.
+const CLOSE_MM: [f64; 2] = [200.0, 150.0];
+
 /// The built-in layouts, in the order the Start screen lists them.
 pub fn builtin() -> Vec<Layout> {
     vec![
@@ -56,6 +72,7 @@ pub fn builtin() -> Vec<Layout> {
             name: "three-point".into(),
             description: "Pendant method: P1 origin, P2 on +X, P3 on the +Y side (200 × 150 mm)"
                 .into(),
+            kind: LayoutKind::Touched,
             markers: vec![
                 Marker::new("P1", 0.0, 0.0),
                 Marker::new("P2", 200.0, 0.0),
@@ -78,12 +95,42 @@ pub fn builtin() -> Vec<Layout> {
         Layout {
             name: "grid9".into(),
             description: "3 × 3 grid over 400 × 300 mm".into(),
+            kind: LayoutKind::Touched,
             markers: (0..9)
                 .map(|i| {
                     let (col, row) = (f64::from(i % 3), f64::from(i / 3));
                     Marker::new(&format!("P{}", i + 1), col * 200.0, row * 150.0)
                 })
                 .collect(),
+            builtin: true,
+        },
+        Layout {
+            name: "landmark-one".into(),
+            description: format!(
+                "One vision landmark, the Sawyer's RPS: L1 mid-way along the far edge of a \
+                 {w} × {h} mm area, {x} mm along x and {h} mm along y from the user origin",
+                w = CLOSE_MM[0],
+                h = CLOSE_MM[1],
+                x = CLOSE_MM[0] / 2.0,
+            ),
+            kind: LayoutKind::Landmarks,
+            markers: vec![Marker::new("L1", CLOSE_MM[0] / 2.0, CLOSE_MM[1])],
+            builtin: true,
+        },
+        Layout {
+            name: "landmarks4".into(),
+            description: format!(
+                "Four vision landmarks at the corners of a {} × {} mm work area, fitted into one \
+                 frame; L1 at the user origin",
+                CLOSE_MM[0], CLOSE_MM[1]
+            ),
+            kind: LayoutKind::Landmarks,
+            markers: vec![
+                Marker::new("L1", 0.0, 0.0),
+                Marker::new("L2", CLOSE_MM[0], 0.0),
+                Marker::new("L3", CLOSE_MM[0], CLOSE_MM[1]),
+                Marker::new("L4", 0.0, CLOSE_MM[1]),
+            ],
             builtin: true,
         },
     ]
@@ -95,6 +142,7 @@ fn rectangle_with_centre(name: &str, description: &str, width: f64, height: f64)
     Layout {
         name: name.into(),
         description: description.into(),
+        kind: LayoutKind::Touched,
         markers: vec![
             Marker::new("P1", 0.0, 0.0),
             Marker::new("P2", width, 0.0),
@@ -260,6 +308,7 @@ pub fn parse_custom(
     Ok(Layout {
         name: name.to_string(),
         description: description.to_string(),
+        kind: LayoutKind::Touched,
         markers,
         builtin: false,
     })
@@ -355,5 +404,19 @@ mod tests {
         }
         assert_eq!(builtin_named(RECOMMENDED).map(|l| l.markers.len()), Some(5));
         assert_eq!(builtin_named("grid9").map(|l| l.markers.len()), Some(9));
+    }
+
+    #[test]
+    fn the_landmark_layouts_are_one_landmark_and_four_corners() {
+        let one = builtin_named("landmark-one").unwrap();
+        assert_eq!(one.kind, LayoutKind::Landmarks);
+        assert_eq!(one.markers, vec![Marker::new("L1", 100.0, 150.0)]);
+        let four = builtin_named("landmarks4").unwrap();
+        assert_eq!(four.kind, LayoutKind::Landmarks);
+        let corners: Vec<[f64; 2]> = four.markers.iter().map(|m| [m.x, m.y]).collect();
+        assert_eq!(
+            corners,
+            [[0.0, 0.0], [200.0, 0.0], [200.0, 150.0], [0.0, 150.0]]
+        );
     }
 }

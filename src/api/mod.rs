@@ -18,6 +18,7 @@ mod etag;
 mod frames;
 mod idempotency;
 mod json;
+mod landmark_captures;
 mod metrics;
 mod path;
 mod query;
@@ -104,6 +105,8 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(sessions::get))
         .routes(routes!(sessions::capture))
         .routes(routes!(sessions::sim_guide))
+        .routes(routes!(landmark_captures::capture))
+        .routes(routes!(landmark_captures::sim_camera_guide))
         .routes(routes!(sessions::solve))
         .routes(routes!(sessions::accept))
         .routes(routes!(sessions::discard))

@@ -87,6 +87,20 @@ pub struct SessionView {
     pub wrong_marker: Option<WrongMarkerView>,
     /// From four captures on: the forecast again with the capture noise the residuals show.
     pub expected: Option<LiveForecast>,
+    /// A landmark session: what the camera saw of each captured landmark (empty otherwise).
+    pub landmarks: Vec<SeenView>,
+}
+
+/// What the camera saw of one landmark; its centre is the marker's `capture.robot_mm`.
+#[derive(Serialize, ToSchema)]
+pub struct SeenView {
+    pub landmark: String,
+    /// The id the camera read; `null` from a detector that does not say.
+    pub seen_id: Option<String>,
+    /// Camera to landmark, mm (`null` for a detection sent by the API).
+    pub distance_mm: Option<f64>,
+    /// Between the camera's line of sight and the landmark's normal, degrees.
+    pub view_angle_deg: Option<f64>,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -144,6 +158,16 @@ impl From<&SessionState> for SessionView {
                 suspect: w.suspect.clone(),
             }),
             expected: s.expected.clone(),
+            landmarks: s
+                .seen()
+                .into_iter()
+                .map(|seen| SeenView {
+                    landmark: seen.marker,
+                    seen_id: seen.seen_id,
+                    distance_mm: seen.distance_mm,
+                    view_angle_deg: seen.view_angle_deg,
+                })
+                .collect(),
         }
     }
 }

@@ -25,6 +25,8 @@ impl Evidence {
         let needed = match method {
             Method::ThreePoint | Method::BestFit => 3,
             Method::Affine => 4,
+            // One landmark's pose is a whole frame; a second one is already more than needed.
+            Method::SingleLandmark | Method::MultiLandmark => 1,
         };
         if points <= needed {
             Evidence::Exact

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::frame::angle_between_deg;
 use super::point::check_vector;
-use super::{CalibError, Frame, Limits};
+use super::{CalibError, Frame, Limits, Method, Point, Solution, quality};
 
 /// Where the layout puts a landmark: its centre in user coordinates, mm, and the turn of its
 /// grid about user z, degrees. A printed landmark lies flat on the table, so its normal is
@@ -143,6 +143,50 @@ pub fn solve_landmarks(
         }),
         (LandmarkMethod::MultiLandmark, _) => landmark_fit(sightings, limits),
     }
+}
+
+/// A landmark frame as a calibration session keeps it: the frame with the quality report of
+/// the detected positions (residuals, leave-one-out from four landmarks on, the distance
+/// check, flatness, outlier), as touched points have it, plus each landmark's orientation
+/// residual, degrees.
+pub fn landmark_solution(
+    method: LandmarkMethod,
+    sightings: &[Sighting],
+    limits: &Limits,
+) -> Result<Solution, CalibError> {
+    let fit = solve_landmarks(method, sightings, limits)?;
+    let points: Vec<Point> = sightings
+        .iter()
+        .map(|s| Point {
+            name: s.placed.id.clone(),
+            user: s.placed.user_mm,
+            robot: s.detected.position_mm,
+        })
+        .collect();
+    let method = Method::from(method);
+    let mut quality = quality::assess(method, &points, &fit.frame, limits, |subset| {
+        let rest: Vec<Sighting> = sightings
+            .iter()
+            .filter(|s| subset.iter().any(|p| p.name == s.placed.id))
+            .cloned()
+            .collect();
+        (rest.len() >= 2).then(|| fit_unchecked(&rest))
+    });
+    quality.rotation_residuals_deg = Some(fit.residuals.iter().map(|r| r.rotation_deg).collect());
+    if method == Method::SingleLandmark {
+        quality.notes.push(
+            "One landmark defines the frame by its detected pose alone: nothing checks it, and \
+             its tilt acts through the lever arm, so the error grows with the distance from the \
+             landmark (the study's RPS: RP 1.42 mm in z). Use four landmarks for a fitted frame."
+                .to_string(),
+        );
+    }
+    Ok(Solution {
+        method,
+        frame: fit.frame,
+        affine: None,
+        quality,
+    })
 }
 
 /// The frame from one landmark: M · L_user = D, so R = D · Lᵀ and t = p − R · u.

@@ -46,6 +46,10 @@ pub enum Method {
     BestFit,
     /// The study's 12-parameter affine fit, for comparison only.
     Affine,
+    /// One vision landmark's detected pose is the frame (the Sawyer's RPS).
+    SingleLandmark,
+    /// Two or more vision landmarks fitted into one frame.
+    MultiLandmark,
 }
 
 impl Method {
@@ -54,6 +58,27 @@ impl Method {
             Method::ThreePoint => "three_point",
             Method::BestFit => "best_fit",
             Method::Affine => "affine",
+            Method::SingleLandmark => "single_landmark",
+            Method::MultiLandmark => "multi_landmark",
+        }
+    }
+
+    /// The landmark method this is, for a frame computed from camera detections rather than
+    /// touched points.
+    pub fn landmark(self) -> Option<landmark::LandmarkMethod> {
+        match self {
+            Method::SingleLandmark => Some(landmark::LandmarkMethod::SingleLandmark),
+            Method::MultiLandmark => Some(landmark::LandmarkMethod::MultiLandmark),
+            Method::ThreePoint | Method::BestFit | Method::Affine => None,
+        }
+    }
+}
+
+impl From<landmark::LandmarkMethod> for Method {
+    fn from(method: landmark::LandmarkMethod) -> Self {
+        match method {
+            landmark::LandmarkMethod::SingleLandmark => Method::SingleLandmark,
+            landmark::LandmarkMethod::MultiLandmark => Method::MultiLandmark,
         }
     }
 }
@@ -165,6 +190,11 @@ pub fn solve(method: Method, points: &[Point], limits: &Limits) -> Result<Soluti
                 quality,
             })
         }
+        Method::SingleLandmark | Method::MultiLandmark => Err(CalibError::InvalidInput(format!(
+            "{} computes a frame from landmark detections (position and orientation), not from \
+             touched points; use the landmark solve (POST /api/v1/solve/landmarks)",
+            method.name()
+        ))),
     }
 }
 

@@ -69,6 +69,11 @@ pub fn height_weights(
     match method {
         Method::ThreePoint => barycentric(markers, at),
         Method::BestFit | Method::Affine => plane_fit_weights(markers, at),
+        Method::SingleLandmark | Method::MultiLandmark => Err(CalibError::InvalidInput(format!(
+            "the forecast models touched markers; {} sees landmarks, whose errors are tilts, \
+             not heights (uframe simulate measures them)",
+            method.name()
+        ))),
     }
 }
 

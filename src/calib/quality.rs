@@ -77,6 +77,10 @@ pub struct Quality {
     pub outlier: Option<Outlier>,
     /// Plain-language remarks, e.g. that three points define the frame exactly ([`Evidence`]).
     pub notes: Vec<String>,
+    /// A landmark frame only: per landmark, the angle between its placed orientation carried
+    /// by the frame and its detected one, degrees, in input order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_residuals_deg: Option<Vec<f64>>,
 }
 
 /// A fitted map from user to robot coordinates, as quality needs it: its predictions, and how
@@ -125,7 +129,9 @@ pub(crate) fn assess<F: Fitted>(
     }
 
     let mut notes = Vec::new();
-    notes.extend(Evidence::of(method, points.len()).note(points.len()));
+    if method.landmark().is_none() {
+        notes.extend(Evidence::of(method, points.len()).note(points.len()));
+    }
     if method == Method::Affine {
         notes.push(
             "The affine fit absorbs noise into scale and shear; it is offered for comparison \
@@ -143,6 +149,7 @@ pub(crate) fn assess<F: Fitted>(
         singular_values: geometry::spread(&users).singular_values,
         outlier,
         notes,
+        rotation_residuals_deg: None,
     }
 }
 

@@ -2,7 +2,7 @@
 //! in, the frame (with every vendor format) and how well each landmark agrees with it, out.
 //! For a line whose own vision system detects the landmarks (`POST /api/v1/solve/landmarks`).
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::calib::landmark::{
@@ -59,18 +59,50 @@ pub struct LandmarkSolveResponse {
     pub formats: Formats,
 }
 
+/// A detection made by the line's own vision system, for a landmark session's capture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionInput {
+    /// The id the detector read off the landmark; absent when it does not say.
+    #[serde(default)]
+    #[schema(min_length = 1, max_length = 40)]
+    pub id: Option<String>,
+    /// The landmark's detected centre in the robot base frame, mm.
+    #[schema(min_items = 3, max_items = 3)]
+    pub position: [f64; 3],
+    /// Its detected axes in the robot base frame, a unit quaternion (ROS order x, y, z, w).
+    #[schema(min_items = 4, max_items = 4)]
+    pub orientation_xyzw: [f64; 4],
+}
+
+impl DetectionInput {
+    /// The detection as the core takes it; `marker` names it in a refusal.
+    pub fn detected(&self, marker: &str) -> Result<DetectedLandmark, CalibError> {
+        Ok(DetectedLandmark {
+            id: self.id.clone(),
+            position_mm: Vector3::from(self.position),
+            rotation: rotation_of(marker, self.orientation_xyzw)?,
+        })
+    }
+}
+
+/// The rotation of a unit quaternion given as x, y, z, w; refused when it is not one.
+fn rotation_of(landmark: &str, [x, y, z, w]: [f64; 4]) -> Result<Matrix3<f64>, CalibError> {
+    let q = Quaternion::new(w, x, y, z);
+    let norm = q.norm();
+    if !(norm.is_finite() && (norm - 1.0).abs() < 1e-3) {
+        return Err(CalibError::InvalidInput(format!(
+            "landmark {landmark}: orientation_xyzw is not a unit quaternion (norm {norm:.4}); \
+             give x, y, z, w of the detected rotation"
+        )));
+    }
+    Ok(*UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .matrix())
+}
+
 impl LandmarkInput {
     fn sighting(&self) -> Result<Sighting, CalibError> {
-        let [x, y, z, w] = self.orientation_xyzw;
-        let q = Quaternion::new(w, x, y, z);
-        let norm = q.norm();
-        if !(norm.is_finite() && (norm - 1.0).abs() < 1e-3) {
-            return Err(CalibError::InvalidInput(format!(
-                "landmark {}: orientation_xyzw is not a unit quaternion (norm {norm:.4}); give \
-                 x, y, z, w of the detected rotation",
-                self.id
-            )));
-        }
         let defaults = DetectionSigma::default();
         Ok(Sighting {
             placed: PlacedLandmark {
@@ -81,9 +113,7 @@ impl LandmarkInput {
             detected: DetectedLandmark {
                 id: Some(self.id.clone()),
                 position_mm: Vector3::from(self.position),
-                rotation: *UnitQuaternion::from_quaternion(q)
-                    .to_rotation_matrix()
-                    .matrix(),
+                rotation: rotation_of(&self.id, self.orientation_xyzw)?,
             },
             sigma: DetectionSigma {
                 position_mm: self.sigma_position_mm.unwrap_or(defaults.position_mm),

@@ -16,7 +16,9 @@ pub use check::CheckView;
 pub use convert::{ConvertRequest, FrameFormats, convert};
 pub use error::{ErrorBody, ErrorDetail};
 pub use frame::{CONVENTION, FrameView, frame_document};
-pub use landmarks::{LandmarkInput, LandmarkSolveRequest, LandmarkSolveResponse, landmarks};
+pub use landmarks::{
+    DetectionInput, LandmarkInput, LandmarkSolveRequest, LandmarkSolveResponse, landmarks,
+};
 pub use repeatability::{
     Kind, PoseInput, PoseResult, RepeatabilityRequest, RepeatabilityResponse, Sample, repeatability,
 };

@@ -129,6 +129,28 @@ pub enum SessionError {
          hand, then capture"
     )]
     ApproachStopped { marker: String, source: RobotError },
+    /// A landmark layout on a robot without a camera.
+    #[error(
+        "layout {layout} places vision landmarks, and robot {robot} has no landmark camera \
+         (the simulator's has_camera, or a landmark_topic for ROS): choose a layout of touched \
+         markers"
+    )]
+    NoCamera { robot: String, layout: String },
+    /// A touched capture in a landmark session.
+    #[error(
+        "session {id} sees landmarks: capture {marker} with the camera (its position and \
+         orientation), not by touching it"
+    )]
+    LandmarkSession { id: i64, marker: String },
+    /// A landmark capture in a session of touched markers.
+    #[error("session {id} (layout {layout}) touches markers: capture positions, not landmarks")]
+    TouchedSession { id: i64, layout: String },
+    /// The camera reads another landmark's id than the one to capture.
+    #[error(
+        "the camera sees landmark {seen}, not {marker}: move the camera above {marker}, then \
+         capture"
+    )]
+    WrongLandmark { marker: String, seen: String },
     #[error(transparent)]
     Robot(#[from] RobotError),
     #[error(transparent)]
@@ -148,6 +170,10 @@ impl Failure for SessionError {
             E::Robot(robot) | E::ApproachStopped { source: robot, .. } => robot.failure(),
             E::Calib(calib) => calib.failure(),
             E::NotFound(_) => (FailureKind::NotFound, "session_not_found"),
+            E::NoCamera { .. } => (FailureKind::Unprocessable, "no_camera"),
+            E::LandmarkSession { .. } => (FailureKind::Unprocessable, "landmark_session"),
+            E::TouchedSession { .. } => (FailureKind::Unprocessable, "touched_session"),
+            E::WrongLandmark { .. } => (FailureKind::Conflict, "wrong_landmark"),
             // The simulator's extra actions (its guide) do not exist for a real robot: as for a
             // route that is not there, 404, which the API has always answered. A 409 would tell
             // a client to retry once the state changes, and it never will.

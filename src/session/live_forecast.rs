@@ -41,6 +41,10 @@ impl Context<'_> {
         let (Some(fit), Some(_)) = (&analysis.fit, self.fleet.get(&session.robot)) else {
             return Ok(None);
         };
+        // The forecast models touched markers' heights; a landmark errs by its tilt.
+        if session.method.landmark().is_some() {
+            return Ok(None);
+        }
         let points = analysis::points(&session.markers, captures);
         let noise = self.noise(&session.robot).await?;
         let Some(estimate) = noise::estimate(noise.capture_sigma_mm, &fit.frame, &points) else {

@@ -11,6 +11,7 @@ mod check;
 mod error;
 mod forecast;
 mod judgement;
+mod landmarks;
 mod live_forecast;
 mod sim_bump;
 mod surface;
@@ -23,10 +24,11 @@ use nalgebra::Vector3;
 use crate::calib::{self, Method, Point, Solution};
 use crate::config::Settings;
 use crate::fleet::{Fleet, FleetRobot};
-use crate::layouts::{self, Layout, Marker};
+use crate::layouts::{self, Layout, LayoutKind, Marker};
 use crate::robot::BurstSpec;
 use crate::store::{
-    CalibSession, CaptureRow, FrameVersion, NewCalibSession, NewCapture, SessionChange, Store,
+    CalibSession, CaptureRow, FrameVersion, LandmarkCaptureRow, NewCalibSession, NewCapture,
+    SessionChange, Store,
 };
 use crate::text;
 
@@ -37,6 +39,7 @@ pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};
 pub use error::SessionError;
 pub use forecast::LayoutForecast;
+pub use landmarks::{CAMERA_HEIGHT_MM, Seen};
 pub use live_forecast::LiveForecast;
 pub use targets::{LayoutReach, TARGET_MAX_MM, TargetAdvice};
 pub use timing::{StepDuration, StepTimes};
@@ -96,6 +99,8 @@ pub struct Acceptor<'a> {
 pub struct SessionState {
     pub session: CalibSession,
     pub captures: Vec<CaptureRow>,
+    /// A landmark session: the detection of each active capture (empty for touched ones).
+    pub landmarks: Vec<LandmarkCaptureRow>,
     pub analysis: CaptureAnalysis,
     /// What the captures so far say the finished calibration will give (from four on).
     pub expected: Option<LiveForecast>,
@@ -171,7 +176,7 @@ impl<'a> Context<'a> {
     /// Starts a session; it stands at Placement. Refused while the robot has an open session
     /// or a verification run: captures from two jobs on one robot would mix.
     pub async fn start(&self, user_id: i64, req: StartRequest<'_>) -> Result<i64, SessionError> {
-        self.robot(req.robot)?;
+        let robot = self.robot(req.robot)?;
         if self.settings.station(req.station).is_none() {
             return Err(SessionError::UnknownStation(req.station.into()));
         }
@@ -180,6 +185,7 @@ impl<'a> Context<'a> {
             return Err(SessionError::BadFrameName(req.frame_name.into()));
         }
         let layout = self.layout(req.layout).await?;
+        landmarks::check_robot_sees(&layout, robot)?;
         let method = method_for(&layout);
         let now = Timestamp::now();
         let opened = req
@@ -229,9 +235,11 @@ impl<'a> Context<'a> {
             }),
         );
         let expected = self.live_forecast(&session, &captures, &analysis).await?;
+        let landmarks = self.landmark_rows(&session).await?;
         Ok(SessionState {
             session,
             captures,
+            landmarks,
             analysis,
             expected,
         })
@@ -258,7 +266,8 @@ impl<'a> Context<'a> {
     /// The operator confirmed that the markers are placed as drawn.
     pub async fn confirm_placement(&self, edit: Edit, id: i64) -> Result<(), SessionError> {
         self.step_change(edit, id, Step::Placement, Step::Capture)
-            .await
+            .await?;
+        self.place_on_simulator(&self.session(id).await?)
     }
 
     /// Captures `marker` from the robot: a burst, refused while the robot moves, at another
@@ -334,6 +343,7 @@ impl<'a> Context<'a> {
     ) -> Result<(), SessionError> {
         check_position(marker, robot_mm)?;
         let state = self.state(id).await?;
+        landmarks::check_touched(&state.session, marker)?;
         let limit_mm = self.settings.thresholds.far_from_prediction_mm;
         capture_check::vet(&state, marker, robot_mm, limit_mm, far)
     }
@@ -510,6 +520,9 @@ impl<'a> Context<'a> {
         if !missing.is_empty() {
             return Err(SessionError::Incomplete { missing });
         }
+        if let Some(method) = state.session.method.landmark() {
+            return landmarks::solve(state, method, &self.limits());
+        }
         let points = analysis::points(&state.session.markers, &state.captures);
         Ok(calib::solve(state.session.method, &points, &self.limits())?)
     }
@@ -594,12 +607,14 @@ async fn check_no_run(store: &Store, robot: &str) -> Result<(), SessionError> {
     })
 }
 
-/// Three markers are the pendant method (origin, +X, XY side); more are fitted by least squares.
+/// Three touched markers are the pendant method (origin, +X, XY side), more are fitted by
+/// least squares; one landmark's pose is the frame, more landmarks are fitted together.
 fn method_for(layout: &Layout) -> Method {
-    if layout.markers.len() == 3 {
-        Method::ThreePoint
-    } else {
-        Method::BestFit
+    match (layout.kind, layout.markers.len()) {
+        (LayoutKind::Touched, 3) => Method::ThreePoint,
+        (LayoutKind::Touched, _) => Method::BestFit,
+        (LayoutKind::Landmarks, 1) => Method::SingleLandmark,
+        (LayoutKind::Landmarks, _) => Method::MultiLandmark,
     }
 }
 

@@ -1,4 +1,4 @@
-use sqlx::FromRow;
+use sqlx::{FromRow, Sqlite, Transaction};
 
 use super::revisions::{Change, Edit, revise};
 use super::{Store, StoreResult};
@@ -45,35 +45,8 @@ impl Store {
     /// Commits a capture at once, so a lost tablet or a restart keeps it. Only for an open
     /// session, and only from the revision the capturing screen showed.
     pub async fn insert_capture(&self, new: NewCapture<'_>) -> StoreResult<i64> {
-        let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
-        revise(
-            &mut tx,
-            new.session_id,
-            new.edit,
-            Change::Captured(new.marker),
-            at,
-        )
-        .await?;
-        let [x, y, z] = new.robot_mm;
-        let id = sqlx::query(
-            "INSERT INTO captures (session_id, marker, x, y, z, spread_mm, burst_json, source,
-                captured_by, captured_at)
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-        )
-        .bind(new.session_id)
-        .bind(new.marker)
-        .bind(x)
-        .bind(y)
-        .bind(z)
-        .bind(new.spread_mm)
-        .bind(new.burst_json)
-        .bind(new.source)
-        .bind(new.edit.by)
-        .bind(at)
-        .execute(&mut *tx)
-        .await?
-        .last_insert_rowid();
+        let id = insert_capture_in(&mut tx, new).await?;
         tx.commit().await?;
         Ok(id)
     }
@@ -105,4 +78,41 @@ impl Store {
             })
             .collect()
     }
+}
+
+/// The capture's row, with the session's revision raised, inside `tx` (a landmark capture
+/// adds its detection in the same transaction).
+pub(super) async fn insert_capture_in(
+    tx: &mut Transaction<'_, Sqlite>,
+    new: NewCapture<'_>,
+) -> StoreResult<i64> {
+    let at = Timestamp::now();
+    revise(
+        tx,
+        new.session_id,
+        new.edit,
+        Change::Captured(new.marker),
+        at,
+    )
+    .await?;
+    let [x, y, z] = new.robot_mm;
+    let id = sqlx::query(
+        "INSERT INTO captures (session_id, marker, x, y, z, spread_mm, burst_json, source,
+            captured_by, captured_at)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(new.session_id)
+    .bind(new.marker)
+    .bind(x)
+    .bind(y)
+    .bind(z)
+    .bind(new.spread_mm)
+    .bind(new.burst_json)
+    .bind(new.source)
+    .bind(new.edit.by)
+    .bind(at)
+    .execute(&mut **tx)
+    .await?
+    .last_insert_rowid();
+    Ok(id)
 }

@@ -1,6 +1,6 @@
 use super::{Store, StoreError, StoreResult};
 use crate::kinds::Timestamp;
-use crate::layouts::{Layout, Marker};
+use crate::layouts::{Layout, LayoutKind, Marker};
 
 impl Store {
     pub async fn custom_layout(&self, name: &str) -> StoreResult<Option<Layout>> {
@@ -84,6 +84,7 @@ impl Store {
         Ok(Layout {
             name,
             description,
+            kind: LayoutKind::Touched,
             markers: markers
                 .into_iter()
                 .map(|(name, x, y, z)| Marker { name, x, y, z })

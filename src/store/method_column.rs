@@ -1,4 +1,5 @@
-//! A fit's method is stored as its name (`three_point`, `best_fit`, `affine`). The calibration
+//! A fit's method is stored as its name (`three_point`, `best_fit`, `affine`,
+//! `single_landmark`, `multi_landmark`). The calibration
 //! core knows nothing of SQL, so its `Method` learns to be a column here.
 
 use sqlx::encode::IsNull;
@@ -7,11 +8,17 @@ use sqlx::sqlite::{Sqlite, SqliteArgumentValue, SqliteTypeInfo, SqliteValueRef};
 
 use crate::calib::Method;
 
-const METHODS: [Method; 3] = [Method::ThreePoint, Method::BestFit, Method::Affine];
+const METHODS: [Method; 5] = [
+    Method::ThreePoint,
+    Method::BestFit,
+    Method::Affine,
+    Method::SingleLandmark,
+    Method::MultiLandmark,
+];
 
 /// A stored name that is no method.
 #[derive(Debug, thiserror::Error)]
-#[error("{0:?} is not a method (three_point, best_fit or affine)")]
+#[error("{0:?} is not a method (three_point, best_fit, affine, single_landmark or multi_landmark)")]
 struct UnknownMethod(String);
 
 impl sqlx::Type<Sqlite> for Method {

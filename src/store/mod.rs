@@ -16,6 +16,7 @@ mod frames;
 mod history;
 mod history_rows;
 mod idempotency;
+mod landmark_captures;
 mod layouts;
 mod logins;
 mod method_column;
@@ -54,6 +55,7 @@ pub use history::{
 };
 pub use history_rows::HistoryRows;
 pub use idempotency::{IdempotencyClaim, StoredResponse};
+pub use landmark_captures::{LandmarkCaptureRow, LandmarkDetection};
 pub use logins::Login;
 pub use open::Integrity;
 pub use revisions::{Edit, SessionChange};

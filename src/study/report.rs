@@ -98,6 +98,9 @@ impl MethodReport {
             StudyMethod::Touched(Method::ThreePoint) => "three-point".to_string(),
             StudyMethod::Touched(Method::BestFit) => format!("{}-point best fit", self.points),
             StudyMethod::Touched(Method::Affine) => format!("{}-point affine", self.points),
+            StudyMethod::Touched(method @ (Method::SingleLandmark | Method::MultiLandmark)) => {
+                method.name().to_string()
+            }
             StudyMethod::Seen(LandmarkMethod::SingleLandmark) => "single landmark (RPS)".into(),
             StudyMethod::Seen(LandmarkMethod::MultiLandmark) => {
                 format!("{} landmarks, one fit", self.points)

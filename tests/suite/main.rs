@@ -8,6 +8,7 @@ mod common;
 
 mod api_calibration;
 mod api_contract;
+mod api_landmark_session;
 mod api_landmarks;
 mod api_openapi;
 mod api_routes;
