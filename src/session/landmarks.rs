@@ -47,6 +47,40 @@ impl From<&LandmarkCaptureRow> for Seen {
     }
 }
 
+/// Where a detection comes from: the robot's own camera, with how it saw the landmark, or
+/// the line's vision system through the API.
+#[derive(Clone, Copy)]
+enum Origin {
+    Camera {
+        distance_mm: f64,
+        view_angle_deg: f64,
+    },
+    Sent,
+}
+
+impl Origin {
+    fn source(self) -> CaptureSource {
+        match self {
+            Origin::Camera { .. } => CaptureSource::Backend,
+            Origin::Sent => CaptureSource::Manual,
+        }
+    }
+
+    fn distance_mm(self) -> Option<f64> {
+        match self {
+            Origin::Camera { distance_mm, .. } => Some(distance_mm),
+            Origin::Sent => None,
+        }
+    }
+
+    fn view_angle_deg(self) -> Option<f64> {
+        match self {
+            Origin::Camera { view_angle_deg, .. } => Some(view_angle_deg),
+            Origin::Sent => None,
+        }
+    }
+}
+
 /// A landmark layout needs a robot with a camera; said before the session starts.
 pub(super) fn check_robot_sees(layout: &Layout, robot: &FleetRobot) -> Result<(), SessionError> {
     if layout.kind == LayoutKind::Landmarks && !robot.backend.capabilities().landmarks {
@@ -181,18 +215,12 @@ impl Context<'_> {
         let camera = robot.backend.tcp().await?.position_mm;
         let sight = detected.position_mm - camera;
         let normal = detected.rotation.column(2).into_owned();
-        let distance_mm = Some(sight.norm());
-        let view_angle_deg = Some((-sight).angle(&normal).to_degrees());
-        self.store_detection(
-            edit,
-            id,
-            marker,
-            &detected,
-            (distance_mm, view_angle_deg),
-            CaptureSource::Backend,
-            far,
-        )
-        .await
+        let origin = Origin::Camera {
+            distance_mm: sight.norm(),
+            view_angle_deg: (-sight).angle(&normal).to_degrees(),
+        };
+        self.store_detection(edit, id, marker, &detected, origin, far)
+            .await
     }
 
     /// Records a detection made elsewhere (the line's own vision system, through the API)
@@ -206,16 +234,8 @@ impl Context<'_> {
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
         self.landmark_session_at_capture(id, edit, marker).await?;
-        self.store_detection(
-            edit,
-            id,
-            marker,
-            detected,
-            (None, None),
-            CaptureSource::Manual,
-            far,
-        )
-        .await
+        self.store_detection(edit, id, marker, detected, Origin::Sent, far)
+            .await
     }
 
     async fn store_detection(
@@ -224,8 +244,7 @@ impl Context<'_> {
         id: i64,
         marker: &str,
         detected: &DetectedLandmark,
-        (distance_mm, view_angle_deg): (Option<f64>, Option<f64>),
-        source: CaptureSource,
+        origin: Origin,
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
         if let Some(seen) = detected.id.as_ref().filter(|seen| *seen != marker) {
@@ -254,14 +273,14 @@ impl Context<'_> {
                     robot_mm: [p.x, p.y, p.z],
                     spread_mm: None,
                     burst_json: None,
-                    source,
+                    source: origin.source(),
                     edit: edit.into(),
                 },
                 &LandmarkDetection {
                     seen_id: detected.id.clone(),
                     rotation: std::array::from_fn(|row| std::array::from_fn(|col| r[(row, col)])),
-                    distance_mm,
-                    view_angle_deg,
+                    distance_mm: origin.distance_mm(),
+                    view_angle_deg: origin.view_angle_deg(),
                 },
             )
             .await?;
