@@ -12,6 +12,9 @@ impl Context<'_> {
     pub async fn approach_next(&self, id: i64) -> Result<Option<String>, SessionError> {
         let state = self.state(id).await?;
         let session = &state.session;
+        if session.method.landmark().is_some() {
+            return self.approach_next_landmark(id).await;
+        }
         if session.status != SessionStatus::Open || session.step != Step::Capture {
             return Ok(None);
         }

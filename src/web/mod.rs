@@ -71,6 +71,15 @@ fn wizard_routes() -> Router<AppState> {
             "/wizard/{id}/capture",
             get(wizard::capture::page).post(wizard::capture::capture),
         )
+        .route(
+            "/wizard/{id}/landmarks",
+            get(wizard::landmarks::page).post(wizard::landmarks::capture),
+        )
+        .route(
+            "/wizard/{id}/camera-approach",
+            post(wizard::landmarks::approach),
+        )
+        .route("/wizard/{id}/camera-guide", post(wizard::landmarks::guide))
         .route("/wizard/{id}/guide", post(wizard::capture::guide))
         .route("/wizard/{id}/move", post(wizard::capture::move_near))
         .route("/wizard/{id}/finish", post(wizard::capture::finish))

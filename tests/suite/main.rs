@@ -19,6 +19,7 @@ mod architecture;
 mod backup_restore;
 mod browser_check;
 mod browser_forecast;
+mod browser_landmarks;
 mod browser_truth;
 mod browser_wizard;
 mod calib_properties;

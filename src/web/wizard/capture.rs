@@ -282,6 +282,10 @@ pub async fn page(
         return Ok(redirect.into_response());
     }
     let s = state.sessions().state(id).await?;
+    if s.session.method.landmark().is_some() {
+        let marker = query.marker.as_deref();
+        return Ok(super::landmarks::screen(id, marker).into_response());
+    }
     let chrome = chrome(&state, &user, id, query.changed).await?;
     let page = build(
         chrome,
@@ -523,7 +527,7 @@ pub async fn finish(
 }
 
 /// Fits the frame from the captures a screen at revision `seen` showed, then its result.
-async fn compute(
+pub(super) async fn compute(
     state: &AppState,
     user: &CurrentUser,
     id: i64,

@@ -5,6 +5,7 @@
 pub mod capture;
 mod heat_map;
 mod key_figures;
+pub mod landmarks;
 pub mod placement;
 pub mod result;
 pub mod start;

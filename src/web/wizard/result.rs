@@ -21,6 +21,8 @@ struct PointRow {
     name: String,
     residual: String,
     loo: String,
+    /// A landmark's orientation residual, degrees.
+    tilt: String,
 }
 
 struct VendorView {
@@ -54,6 +56,8 @@ struct ResultPage {
     residual_heading: &'static str,
     /// More points than the method needs: RMS, max and leave-one-out judge the fit.
     fitted: bool,
+    /// A landmark frame: each landmark's orientation residual is shown too.
+    tilted: bool,
     /// The frame's summary figure in the words every screen uses.
     summary: String,
     max: String,
@@ -107,6 +111,12 @@ pub async fn page(
             .loo_mm
             .as_ref()
             .and_then(|loo| loo.get(i).copied().flatten())
+    };
+    let tilt_of = |i: usize| {
+        quality
+            .rotation_residuals_deg
+            .as_ref()
+            .and_then(|tilts| tilts.get(i).copied())
     };
     let outlier = quality.outlier.as_ref().map(|o| o.name.clone());
     let drawing = Drawing::new(
@@ -163,8 +173,10 @@ pub async fn page(
                 name: m.name.clone(),
                 residual: residual_of(&m.name).map_or("—".into(), mm),
                 loo: loo_of(i).map_or("—".into(), mm),
+                tilt: tilt_of(i).map_or("—".into(), |deg| format!("{deg:.2}")),
             })
             .collect(),
+        tilted: quality.rotation_residuals_deg.is_some(),
         residual_heading: evidence.residual_heading(),
         fitted: evidence == Evidence::Fitted,
         summary: evidence.summary(points as i64, Some(quality.rms_mm)),
