@@ -121,6 +121,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(verifications::start_reference))
         .routes(routes!(verifications::get))
         .routes(routes!(stats::times))
+        .routes(routes!(stats::methods))
         .routes(routes!(stats::drift))
         .routes(routes!(deliveries::list))
         .routes(routes!(openapi_json))

@@ -1,5 +1,5 @@
-//! The supervisor's figures as JSON: `/stats/times` is what `/times` shows and
-//! `/stats/drift` what `/drift` shows, from the same `review` functions with the same filter.
+//! The supervisor's figures as JSON: `/stats/times` is what `/times` shows, `/stats/methods`
+//! what `/methods` shows and `/stats/drift` what `/drift` shows, from the same `review` functions with the same filter.
 
 use crate::kinds::Timestamp;
 use axum::Json;
@@ -11,7 +11,7 @@ use super::auth::Supervisor;
 use super::error::{ApiResult, Problem};
 use super::query::ApiQuery;
 use crate::gateway::AppState;
-use crate::reports::{self, FrameDrift, HistoryFilter, TimesReport};
+use crate::reports::{self, FrameDrift, HistoryFilter, LayoutComparison, TimesReport};
 
 /// Calibration time (seconds) of accepted sessions per method and step, per operator and
 /// per week; the history's filters apply (`outcome` is ignored: only accepted sessions count).
@@ -29,6 +29,25 @@ pub async fn times(
     ApiQuery(filter): ApiQuery<HistoryFilter>,
 ) -> ApiResult<Json<TimesReport>> {
     Ok(Json(reports::times(&state.store, &filter).await?))
+}
+
+/// The methods compared, as `/methods` shows them: per layout, per method (touched points and
+/// vision landmarks), the accepted sessions' mean RMS residual, the mean RP_all of the
+/// verified frames, and the mean time; the history's filters apply (`outcome` is ignored).
+#[utoipa::path(get, path = "/stats/methods", tag = "stats", params(HistoryFilter),
+    responses(
+        (status = 200, description = "Per layout, one row per method", body = [LayoutComparison]),
+        (status = 400, description = "A bad filter", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "A signed-in operator: these are the supervisor's figures", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn methods(
+    State(state): State<AppState>,
+    _caller: Supervisor,
+    ApiQuery(filter): ApiQuery<HistoryFilter>,
+) -> ApiResult<Json<Vec<LayoutComparison>>> {
+    Ok(Json(reports::methods(&state.store, &filter).await?))
 }
 
 #[derive(Serialize, ToSchema)]

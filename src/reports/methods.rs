@@ -9,7 +9,7 @@ use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
 use crate::store::{HistoryFilter, MethodFigures, Store};
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct MethodRow {
     pub method: MethodKey,
     /// Accepted sessions.
@@ -25,7 +25,7 @@ pub struct MethodRow {
     pub mean_time_s: Option<f64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LayoutComparison {
     pub layout: String,
     pub rows: Vec<MethodRow>,

@@ -9,6 +9,7 @@ use chrono::NaiveDate;
 use serde::Serialize;
 
 use super::{ReviewResult, Summary};
+use crate::calib::Method;
 use crate::kinds::Timestamp;
 use crate::session::{SessionStatus, Step};
 use crate::store::{FrameCheck, HistoryFilter, Store, StoreError};
@@ -21,9 +22,17 @@ pub struct MethodKey {
 }
 
 impl MethodKey {
-    /// E.g. "best_fit · 5 points".
+    /// E.g. "best_fit · 5 points"; the vision methods as the study names them, e.g.
+    /// "multi-landmark fit · 4 landmarks".
     pub fn label(&self) -> String {
-        format!("{} · {} points", self.method, self.points)
+        let method = self.method.as_str();
+        if method == Method::SingleLandmark.name() {
+            "single landmark (RPS) · 1 landmark".into()
+        } else if method == Method::MultiLandmark.name() {
+            format!("multi-landmark fit · {} landmarks", self.points)
+        } else {
+            format!("{method} · {} points", self.points)
+        }
     }
 }
 

@@ -155,6 +155,61 @@ async fn one_landmark_gives_the_rps_frame_with_nothing_to_check_it() {
     server.stop().await.unwrap();
 }
 
+/// `/methods` and `/api/v1/stats/methods` show the landmark methods beside the touched ones.
+#[tokio::test]
+async fn methods_compares_the_landmark_methods_with_the_touched_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = server_on(&dir, Arc::new(seeded(5))).await;
+    let api = writer(&base).await;
+    for (layout, frame, landmarks) in [
+        ("landmarks4", "table-M4", &["L1", "L2", "L3", "L4"][..]),
+        ("landmark-one", "table-M1", &["L1"][..]),
+    ] {
+        let (id, _) = create_session(&api, "sim-1", layout, frame).await;
+        for landmark in landmarks {
+            guide_and_detect(&api, id, landmark).await;
+        }
+        solve_and_accept(&api, id).await;
+    }
+    crate::common::api::accept_guided(&api, "iso5-close", "table-M5").await;
+
+    let stats = api.get("/api/v1/stats/methods").await;
+    assert_eq!(stats.status, StatusCode::OK, "{}", stats.json);
+    let method_of = |layout: &str| -> Value {
+        let found = stats
+            .json
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["layout"] == layout);
+        found.unwrap_or_else(|| panic!("no {layout}: {}", stats.json))["rows"][0]["method"].clone()
+    };
+    assert_eq!(
+        method_of("landmarks4"),
+        json!({"method": "multi_landmark", "points": 4})
+    );
+    assert_eq!(
+        method_of("landmark-one"),
+        json!({"method": "single_landmark", "points": 1})
+    );
+    assert_eq!(
+        method_of("iso5-close"),
+        json!({"method": "best_fit", "points": 5})
+    );
+
+    let page = common::signed_in(&base).await.get("/methods").await;
+    assert_eq!(page.status, StatusCode::OK);
+    for words in [
+        "data-testid=\"layout-landmarks4\"",
+        "multi-landmark fit · 4 landmarks",
+        "single landmark (RPS) · 1 landmark",
+        "best_fit · 5 points",
+    ] {
+        assert!(page.html.contains(words), "no {words} on /methods");
+    }
+    server.stop().await.unwrap();
+}
+
 #[tokio::test]
 async fn wrong_landmark_steps_are_refused_with_a_reason() {
     let dir = tempfile::tempdir().unwrap();
