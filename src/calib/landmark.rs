@@ -38,6 +38,15 @@ pub struct PlacedLandmark {
 }
 
 impl PlacedLandmark {
+    /// A landmark of a layout: flat on the table, its grid along user x.
+    pub fn along_x(id: &str, user_mm: Vector3<f64>) -> Self {
+        Self {
+            id: id.to_owned(),
+            user_mm,
+            yaw_deg: 0.0,
+        }
+    }
+
     /// The landmark's axes in user coordinates.
     pub fn orientation(&self) -> Matrix3<f64> {
         *Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_deg.to_radians()).matrix()
@@ -460,6 +469,46 @@ mod tests {
             .unwrap();
         assert_eq!(worst.0, 2, "{loo:?}");
         assert!(*worst.1 > 2.5);
+    }
+
+    #[test]
+    fn a_session_solution_reports_positions_like_touched_points_and_orientations_beside() {
+        let truth = truth();
+        let tilts = [0.3f64, -0.2, 0.25, -0.35].map(f64::to_radians);
+        let mut sightings: Vec<Sighting> = corners()
+            .iter()
+            .zip(tilts)
+            .map(|(p, t)| seen(&truth, p, t))
+            .collect();
+        let limits = Limits::default();
+        let multi = LandmarkMethod::MultiLandmark;
+        let solution = landmark_solution(multi, &sightings, &limits).unwrap();
+        assert_eq!(solution.method, Method::MultiLandmark);
+        assert_eq!(solution.quality.residuals_mm.len(), 4);
+        let turns = solution.quality.rotation_residuals_deg.unwrap();
+        assert!((turns[3] - 0.35).abs() < 0.02, "{turns:?}");
+
+        // A landmark seen 3 mm off has the largest leave-one-out error.
+        sightings[2].detected.position_mm += Vector3::new(0.0, 0.0, 3.0);
+        let moved = landmark_solution(multi, &sightings, &limits).unwrap();
+        let loo: Vec<f64> = moved
+            .quality
+            .loo_mm
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .collect();
+        assert_eq!(loo.len(), 4);
+        let worst = (0..4).max_by(|&a, &b| loo[a].total_cmp(&loo[b]));
+        assert_eq!(worst, Some(2), "{loo:?}");
+
+        let single = LandmarkMethod::SingleLandmark;
+        let one = landmark_solution(single, &sightings[..1], &limits).unwrap();
+        assert_eq!(one.method, Method::SingleLandmark);
+        assert!(one.quality.loo_mm.is_none());
+        let notes = one.quality.notes.join(" ");
+        assert!(notes.contains("grows with the distance"), "{notes}");
+        assert!(landmark_solution(single, &sightings, &limits).is_err());
     }
 
     #[test]

@@ -103,13 +103,9 @@ pub(super) fn check_touched(session: &CalibSession, marker: &str) -> Result<(), 
     }
 }
 
-/// Where the layout puts a landmark: a printed landmark lies flat, its grid along user x.
+/// Where the layout puts a landmark.
 fn placed(marker: &Marker) -> PlacedLandmark {
-    PlacedLandmark {
-        id: marker.name.clone(),
-        user_mm: marker.user_mm(),
-        yaw_deg: 0.0,
-    }
+    PlacedLandmark::along_x(&marker.name, marker.user_mm())
 }
 
 /// The captured landmarks in layout order, as the core takes them.

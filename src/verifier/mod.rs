@@ -21,6 +21,7 @@ pub use error::VerificationError;
 pub use report::{Reference, RunReport, RunVerdict, RunView};
 
 use crate::calib::Limits;
+use crate::calib::landmark::PlacedLandmark;
 use crate::fleet::{Fleet, FleetRobot};
 use crate::iso9283::{
     self, Marker, Measurement, Offer, PROBE_STANDOFF_MM, Pose, Progress, RunControl, RunKind,
@@ -187,10 +188,21 @@ impl Verifier {
             Mode::FrameFixed => RunKind::FrameFixed {
                 frame: frame_version.frame()?,
             },
-            Mode::Reteach => RunKind::ReteachPerCycle {
-                method: frame_version.method,
-                markers: markers.clone(),
-                limits: Limits::default(),
+            // A landmark frame is re-taught the way it was taught: by the camera.
+            Mode::Reteach => match frame_version.method.landmark() {
+                Some(method) => RunKind::LandmarksPerCycle {
+                    method,
+                    landmarks: markers
+                        .iter()
+                        .map(|m| PlacedLandmark::along_x(&m.name, m.user))
+                        .collect(),
+                    limits: Limits::default(),
+                },
+                None => RunKind::ReteachPerCycle {
+                    method: frame_version.method,
+                    markers: markers.clone(),
+                    limits: Limits::default(),
+                },
             },
         };
         let spec = RunSpec {

@@ -12,7 +12,7 @@ use uframe::fleet::{Fleet, FleetRobot};
 use uframe::robot::sim::SimRobot;
 use uframe::server;
 
-use crate::common::api::{Api, assert_problem, create_session, writer};
+use crate::common::api::{Api, assert_problem, create_session, until_stopped, writer};
 use crate::common::{self, simulator::seeded};
 
 /// The server on the simulator `robot`, kept by the test for its truth.
@@ -129,6 +129,25 @@ async fn four_landmarks_through_the_api_recover_the_true_frame() {
         let miss = miss_mm(&robot, &m, x, y);
         println!("four landmarks: ({x}, {y}) mm missed by {miss:.3} mm");
         assert!(miss < 0.33, "({x}, {y}): {miss} mm");
+    }
+
+    // Verified as a touched frame is, and re-taught the way it was taught: by the camera.
+    let frame_id = frame["id"].as_i64().unwrap();
+    for mode in ["fixed", "reteach"] {
+        let started = api
+            .post(
+                &format!("/api/v1/frames/{frame_id}/verifications"),
+                json!({"cycles": 2, "mode": mode}),
+            )
+            .await;
+        assert_eq!(
+            started.status,
+            StatusCode::ACCEPTED,
+            "{mode}: {}",
+            started.json
+        );
+        let run = until_stopped(&api, started.json["id"].as_i64().unwrap()).await;
+        assert_eq!(run["state"], "completed", "{mode}: {run}");
     }
     server.stop().await.unwrap();
 }
