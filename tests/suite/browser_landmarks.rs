@@ -52,10 +52,12 @@ async fn four_landmark_calibration_by_taps_at_tablet_size() {
         );
         if i == 0 {
             // Nothing places the first landmark yet: the operator guides the camera there.
+            find(&client, "guide-by-hand").await;
             screenshot(&client, "landmarks-3-first").await;
             tap(&client, "camera-guide").await;
         } else {
             // The robot brought the camera above this one by itself after the last capture.
+            find(&client, "robot-places").await;
             let seen = text_of(&client, "last-seen").await;
             assert!(seen.contains("mm from the landmark"), "{seen}");
             assert_eq!(text_of(&client, "seen-id").await, ["L1", "L2", "L3"][i - 1]);
@@ -96,6 +98,27 @@ async fn four_landmark_calibration_by_taps_at_tablet_size() {
     assert_eq!(text_of(&client, "frame-version").await, "1");
     screenshot(&client, "landmarks-6-accepted").await;
     println!("four landmarks: {taps_beyond_guide} captures, one camera guide, verdict {level}");
+
+    // Re-taught: the accepted frame places L1 too, so no landmark is guided to by hand.
+    tap(&client, "new-calibration").await;
+    choose(&client, "layout-landmarks4").await;
+    tap(&client, "start").await;
+    tap(&client, "confirm-placement").await;
+    for landmark in ["L1", "L2", "L3", "L4"] {
+        let current = find(&client, "current-marker").await;
+        assert_eq!(
+            current.attr("data-marker").await.unwrap().as_deref(),
+            Some(landmark)
+        );
+        find(&client, "robot-places").await;
+        wait_until_still(&client).await;
+        if landmark == "L1" {
+            screenshot(&client, "landmarks-7-reteach-first").await;
+        }
+        tap(&client, "capture").await;
+    }
+    find(&client, "verdict").await;
+    println!("re-taught by four captures alone");
     client.close().await.unwrap();
     server.stop().await.unwrap();
 }

@@ -72,7 +72,9 @@ struct LandmarkPage {
     last: Option<(String, SeenText)>,
     captured: usize,
     total: usize,
-    can_move: bool,
+    /// The robot brings the camera above the next landmark by itself: it can move, and a
+    /// captured landmark or the frame's previous version places it.
+    robot_places: bool,
     simulated: bool,
     camera_height: String,
     error: Option<String>,
@@ -159,7 +161,8 @@ fn build(
         last,
         captured: s.captures.len(),
         total: session.markers.len(),
-        can_move: capabilities.can_move && !s.captures.is_empty(),
+        robot_places: capabilities.can_move
+            && (!s.captures.is_empty() || !s.analysis.predictions.is_empty()),
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
         camera_height: format!("{CAMERA_HEIGHT_MM:.0}"),
         error,
