@@ -14,7 +14,7 @@ use crate::failure::Failure;
 use crate::gateway::{AppState, WebResult, status_of};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::kinds::Timestamp;
-use crate::layouts::{Layout, RECOMMENDED};
+use crate::layouts::{Layout, LayoutKind, RECOMMENDED};
 use crate::session::{SessionError, StartRequest, Step, frame_name_rule};
 
 /// What the form shows as chosen: the defaults, or what was sent.
