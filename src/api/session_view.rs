@@ -18,7 +18,8 @@ pub struct SessionSummary {
     pub station: String,
     pub frame_name: String,
     pub layout: String,
-    /// `three_point` for three markers, `best_fit` for more.
+    /// `three_point` for three markers, `best_fit` for more; on a landmark layout
+    /// `single_landmark` for one landmark, `multi_landmark` for more.
     #[schema(value_type = String)]
     pub method: Method,
     pub status: SessionStatus,
