@@ -234,6 +234,21 @@ async fn wrong_landmark_steps_are_refused_with_a_reason() {
     let dir = tempfile::tempdir().unwrap();
     let (server, base) = server_on(&dir, Arc::new(seeded(5))).await;
     let api = writer(&base).await;
+    let forecast = api
+        .get("/api/v1/layouts/landmarks4/forecast?robot=sim-1")
+        .await;
+    assert_problem(&forecast, StatusCode::UNPROCESSABLE_ENTITY, "invalid_input");
+    assert!(forecast.json["detail"].as_str().unwrap().contains("tilts"));
+    let layouts = api.get("/api/v1/layouts").await;
+    let kinds: Vec<(&str, &str)> = layouts
+        .json
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| (l["name"].as_str().unwrap(), l["kind"].as_str().unwrap()))
+        .collect();
+    assert!(kinds.contains(&("landmarks4", "landmarks")), "{kinds:?}");
+    assert!(kinds.contains(&("iso5-close", "touched")), "{kinds:?}");
     let (id, _) = create_session(&api, "sim-1", "landmarks4", "table-W").await;
     let path = format!("/api/v1/sessions/{id}/landmark-captures");
 
