@@ -47,6 +47,10 @@ impl Evidence {
     /// fitted frame, mm; for an exact one, that nothing but the distances checks it.
     pub fn summary(self, points: i64, rms_mm: Option<f64>) -> String {
         match (self, rms_mm) {
+            // Only a landmark's pose is a frame from one point.
+            (Evidence::Exact, _) if points == 1 => {
+                "one landmark's pose (1 point): nothing checks it".into()
+            }
             (Evidence::Exact, _) => {
                 format!("exact by construction ({points} points): checked by distances only")
             }

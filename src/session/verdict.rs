@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::CaptureAnalysis;
-use crate::calib::{self, Evidence, Solution};
+use crate::calib::{self, Evidence, Method, Solution};
 use crate::config::Thresholds;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -67,6 +67,19 @@ impl Verdict {
         }
         let points = quality.residuals_mm.len();
         let evidence = Evidence::of(solution.method, points);
+        if solution.method == Method::SingleLandmark {
+            return Self {
+                level: Level::Amber,
+                headline: "Usable, but nothing checks this frame".into(),
+                explanation: "One landmark's detected pose is the frame: nothing checks it, and \
+                    its tilt acts through the lever arm, so the error grows with the distance \
+                    from the landmark (the study's RPS: 1.42 mm in z, against 0.33 mm with three \
+                    touched points). Verify it, or use four landmarks for a fitted frame."
+                    .into(),
+                expected_error_mm: None,
+                ratio: None,
+            };
+        }
         if let Some(note) = evidence.note(points) {
             let mismatch_mm = analysis
                 .distance_check
@@ -134,7 +147,7 @@ impl Verdict {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::{Limits, Method, Point, solve};
+    use crate::calib::{Limits, Point, solve};
 
     /// A five-point fit with P5 lifted by `lift_mm`; the others exact.
     fn verdict_with(lift_mm: f64, noise_mm: f64) -> (Verdict, Option<String>) {

@@ -163,6 +163,16 @@ async fn one_landmark_gives_the_rps_frame_with_nothing_to_check_it() {
     guide_and_detect(&api, id, "L1").await;
     let (solved, frame) = solve_and_accept(&api, id).await;
     assert_eq!(solved["evidence"], "exact");
+    assert_eq!(solved["verdict"]["level"], "amber");
+    assert_eq!(
+        solved["summary"],
+        "one landmark's pose (1 point): nothing checks it"
+    );
+    let why = solved["verdict"]["explanation"].as_str().unwrap();
+    assert!(
+        why.contains("grows with the distance from the landmark"),
+        "{why}"
+    );
     assert_eq!(frame["method"], "single_landmark");
     let notes = solved["solution"]["quality"]["notes"].to_string();
     assert!(notes.contains("grows with the distance"), "{notes}");
