@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{ConfigError, invalid};
 use crate::robot::ros::config::validate_topic;
-use crate::robot::ros::{RosConfig, RosTransport, RosTuning};
+use crate::robot::ros::{RosConfig, RosTransport, RosTuning, RosVersion};
 use crate::robot::sim::SimConfig;
 
 /// ROS's own default master.
@@ -65,6 +65,10 @@ pub struct RobotSettings {
     pub master_uri: Option<String>,
     /// rosbridge websocket (`backend = "rosbridge"`), e.g. `ws://127.0.0.1:9090`.
     pub url: Option<String>,
+    /// rosbridge: the ROS version behind the server, `"1"` (the default) or `"2"`; ROS 2
+    /// has other type names, no header `seq` and times of `{sec, nanosec}`.
+    #[serde(default)]
+    pub ros_version: RosVersion,
     /// ROS backends: `geometry_msgs/PoseStamped`, the TCP in the robot base frame (metres).
     pub pose_topic: Option<String>,
     /// ROS backends: `geometry_msgs/PoseStamped` motion targets; without it uframe cannot move
@@ -118,6 +122,7 @@ impl RobotSettings {
             approach_speed_mm_s: default_approach_speed_mm_s(),
             master_uri: None,
             url: None,
+            ros_version: RosVersion::default(),
             pose_topic: None,
             goal_topic: None,
             probe_topic: None,
@@ -149,6 +154,7 @@ impl RobotSettings {
                         "a rosbridge robot needs url = \"ws://host:9090\"".into(),
                     )
                 })?,
+                version: self.ros_version,
             },
         };
         match &transport {
@@ -158,7 +164,7 @@ impl RobotSettings {
                     format!("{master_uri:?} is not an http:// URI like {DEFAULT_MASTER_URI}"),
                 ));
             }
-            RosTransport::Rosbridge { url }
+            RosTransport::Rosbridge { url, .. }
                 if !(url.starts_with("ws://") || url.starts_with("wss://")) =>
             {
                 return Err(fail("url", format!("{url:?} is not a ws:// or wss:// URL")));

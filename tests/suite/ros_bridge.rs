@@ -10,12 +10,13 @@ use crate::common::rosbridge_server::{
     ArmSetup, FLOAT64_TYPE, POSE_TYPE, RosbridgeServer, goal_orientation,
 };
 use crate::common::{self, signed_in};
+use futures::FutureExt;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uframe::config::{BackendKind, RobotSettings};
 use uframe::fleet::Fleet;
-use uframe::robot::ros::{RosConfig, RosRobot, RosTransport, RosTuning};
+use uframe::robot::ros::{RosConfig, RosRobot, RosTransport, RosTuning, RosVersion};
 use uframe::robot::{BurstSpec, ConnectionState, RobotBackend, RobotError};
 
 const POSE: &str = "/arm/tcp_pose";
@@ -61,7 +62,10 @@ fn arm(start_m: Vector3<f64>, speed_m_s: f64) -> ArmSetup {
 fn ros_config(url: String) -> RosConfig {
     RosConfig {
         name: "ur-ros".into(),
-        transport: RosTransport::Rosbridge { url },
+        transport: RosTransport::Rosbridge {
+            url,
+            version: RosVersion::Ros1,
+        },
         pose_topic: POSE.into(),
         goal_topic: Some(GOAL.into()),
         probe_topic: Some(PROBE.into()),
@@ -213,9 +217,16 @@ async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same
         first != ConnectionState::Connected
     })
     .await;
+    // The closed websocket is what it says, at once, not a silent robot's driver.
     assert!(
-        matches!(&first, ConnectionState::Lost { reason } if reason.contains(POSE)),
+        matches!(&first, ConnectionState::Reconnecting { attempt: 1, reason }
+            if reason.contains(&url) && reason.contains("websocket")),
         "{first:?}"
+    );
+    assert!(
+        down_at.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        down_at.elapsed()
     );
     for err in [
         robot.capture(BurstSpec::default()).await.unwrap_err(),
@@ -228,7 +239,7 @@ async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same
         assert!(matches!(err, RobotError::NotConnected { .. }), "{err}");
     }
 
-    // The link gives up on the silent connection, then retries with backoff and says where.
+    // The link retries with backoff and says where.
     wait_until(
         "a reconnection attempt fails on the server that is down",
         Duration::from_secs(4),
@@ -238,10 +249,6 @@ async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same
         },
     )
     .await;
-    assert!(
-        down_at.elapsed() >= Duration::from_secs(1),
-        "not before reconnect_after_s"
-    );
     assert!(matches!(
         robot.capture(BurstSpec::default()).await.unwrap_err(),
         RobotError::NotConnected { .. }
@@ -270,9 +277,8 @@ async fn after_an_outage_the_robot_says_why_and_reconnects_by_itself_on_the_same
         "subscribed to the pose again after the outage"
     );
 
-    // The client the link dropped during the outage comes back too (roslibrust's own
-    // reconnect holds it until the server answers), re-subscribes, then unsubscribes: in the
-    // end one pose subscription and one connection remain.
+    // The client the link dropped during the outage does not come back by itself: one pose
+    // subscription and one connection remain.
     wait_until("stale clients let go", Duration::from_secs(3), || {
         server.subscribers(POSE) == 1 && server.open_connections() == 1
     })
@@ -428,10 +434,80 @@ async fn five_point_calibration_through_the_api_on_a_rosbridge_robot() {
         "{shown}"
     );
     assert!(
-        shown["reason"].as_str().is_some_and(|r| r.contains(POSE)),
+        shown["reason"]
+            .as_str()
+            .is_some_and(|r| r.contains("websocket")),
         "{shown}"
     );
     let (id, _) = create_session(&api, "ur-ros", "iso5-close", "table-R").await;
     capture_refused_offline(&api, id, "P1").await;
     web.stop().await.unwrap();
+}
+
+/// A real rosbridge server turns NaN and ±inf into JSON `null`: such a probe reading reads as
+/// out of range and such a pose is refused, each saying why, instead of vanishing (which made a
+/// verification run end "reading 4.7 s old").
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_null_from_rosbridge_is_a_refused_reading_with_its_reason() {
+    let server = RosbridgeServer::start(arm(Vector3::new(0.3, 0.1, 0.02), 0.2)).await;
+    let robot = RosRobot::connect(ros_config(server.url()));
+    connected(&robot).await;
+    wait_until("the probe reads", Duration::from_secs(1), || {
+        robot
+            .read_probe()
+            .now_or_never()
+            .is_some_and(|r| r.is_ok_and(|mm| (mm - 12.3).abs() < 1e-9))
+    })
+    .await;
+
+    server.set_probe_m(f64::NAN);
+    let mut refused = None;
+    wait_until(
+        "the null probe reading arrives",
+        Duration::from_secs(1),
+        || {
+            refused = robot.read_probe().now_or_never().and_then(Result::err);
+            refused.is_some()
+        },
+    )
+    .await;
+    let refused = refused.unwrap();
+    assert!(
+        matches!(refused, RobotError::ProbeOutOfRange { .. }),
+        "{refused}"
+    );
+    let said = refused.to_string();
+    assert!(
+        said.contains(PROBE) && said.contains("data is null") && said.contains("NaN"),
+        "{said}"
+    );
+
+    server.set_position_m(Vector3::new(f64::NAN, 0.1, 0.02));
+    let mut lost = ConnectionState::Connected;
+    wait_until(
+        "the robot shows the refused poses",
+        Duration::from_secs(2),
+        || {
+            lost = connection(&robot);
+            lost != ConnectionState::Connected
+        },
+    )
+    .await;
+    assert!(
+        matches!(&lost, ConnectionState::Lost { reason }
+            if reason.contains("no usable pose") && reason.contains("pose.position.x is null")),
+        "{lost:?}"
+    );
+    let capture = robot.capture(BurstSpec::default()).await.unwrap_err();
+    assert!(
+        matches!(capture, RobotError::NotConnected { .. }),
+        "{capture}"
+    );
+    assert!(capture.to_string().contains("null"), "{capture}");
+
+    // A number again, and the robot is back without reconnecting.
+    server.set_position_m(Vector3::new(0.3, 0.1, 0.02));
+    connected(&robot).await;
+    assert!(robot.capture(BurstSpec::default()).await.is_ok());
+    assert_eq!(server.connections_accepted(), 1);
 }

@@ -4,6 +4,7 @@ use std::time::Duration;
 
 use serde::Deserialize;
 
+pub use super::dialect::RosVersion;
 use crate::robot::saturating_duration;
 
 /// How the robot is reached.
@@ -11,8 +12,9 @@ use crate::robot::saturating_duration;
 pub enum RosTransport {
     /// Native ROS 1 (TCPROS) through the ROS master at this URI, e.g. `http://127.0.0.1:11311`.
     Ros1 { master_uri: String },
-    /// The rosbridge v2 websocket protocol at this URL, e.g. `ws://127.0.0.1:9090`.
-    Rosbridge { url: String },
+    /// The rosbridge v2 websocket protocol at this URL, e.g. `ws://127.0.0.1:9090`, to a
+    /// server in front of ROS `version`.
+    Rosbridge { url: String, version: RosVersion },
 }
 
 impl RosTransport {
@@ -20,7 +22,7 @@ impl RosTransport {
     pub fn describe(&self) -> String {
         match self {
             Self::Ros1 { master_uri } => format!("the ROS master at {master_uri}"),
-            Self::Rosbridge { url } => format!("the rosbridge server at {url}"),
+            Self::Rosbridge { url, .. } => format!("the rosbridge server at {url}"),
         }
     }
 }

@@ -41,9 +41,18 @@ pub struct PoseSample {
 }
 
 /// The latest probe reading, mm, with when it arrived.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct ProbeSample {
-    pub mm: f64,
+    /// The reading, or why the message carried none (rosbridge's `null` for NaN).
+    pub mm: Result<f64, String>,
+    pub received: Instant,
+}
+
+/// The latest pose message that was refused, and why: while no usable pose follows it, the
+/// robot's reason says this rather than only that poses stopped.
+#[derive(Clone, Debug)]
+pub struct Refusal {
+    pub why: String,
     pub received: Instant,
 }
 
@@ -70,6 +79,7 @@ pub struct Shared {
     pub config: RosConfig,
     pub state: watch::Sender<RobotState>,
     pub pose: watch::Sender<Option<PoseSample>>,
+    pub pose_refused: watch::Sender<Option<Refusal>>,
     pub probe: watch::Sender<Option<ProbeSample>>,
     pub landmark: watch::Sender<Option<LandmarkSample>>,
     pub goal: watch::Sender<Option<Goal>>,
@@ -86,10 +96,20 @@ impl Shared {
                 moving: false,
             }),
             pose: watch::Sender::new(None),
+            pose_refused: watch::Sender::new(None),
             probe: watch::Sender::new(None),
             landmark: watch::Sender::new(None),
             goal: watch::Sender::new(None),
         }
+    }
+
+    /// Why the latest pose message was refused, if it came after the latest usable pose.
+    pub fn pose_refusal(&self) -> Option<String> {
+        let refused = self.pose_refused.borrow().clone()?;
+        let usable = self.pose.borrow().as_ref().map(|p| p.received);
+        usable
+            .is_none_or(|at| refused.received > at)
+            .then_some(refused.why)
     }
 
     fn set_connection(&self, connection: ConnectionState) {
@@ -115,7 +135,7 @@ pub async fn run<T: Transport>(transport: T, shared: Arc<Shared>) {
             ),
             Ok(Err(refused)) => refused.to_string(),
             Ok(Ok(ros)) => {
-                let (reason, had_poses) = serve(&ros, &shared).await;
+                let (reason, had_poses) = serve::<T>(&ros, &shared).await;
                 if had_poses {
                     attempt = 0;
                 }
@@ -133,45 +153,53 @@ pub async fn run<T: Transport>(transport: T, shared: Arc<Shared>) {
 }
 
 /// Serves one connection until it fails; returns why, and whether any pose arrived.
-async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool) {
+async fn serve<T: Transport>(ros: &T::Ros, shared: &Arc<Shared>) -> (String, bool) {
     let config = &shared.config;
     let tuning = &config.tuning;
     let mut drains = JoinSet::new();
 
-    let poses =
-        match subscribe::<R, geometry_msgs::PoseStamped>(ros, shared, &config.pose_topic).await {
-            Ok(subscriber) => subscriber,
-            Err(reason) => return (reason, false),
-        };
+    let poses = match subscribe::<T::Ros, geometry_msgs::PoseStamped>(
+        ros,
+        shared,
+        &config.pose_topic,
+    )
+    .await
+    {
+        Ok(subscriber) => subscriber,
+        Err(reason) => return (reason, false),
+    };
     let pose_shared = shared.clone();
     let mut history = VecDeque::new();
     drains.spawn(drain(
         poses,
         shared.clone(),
         config.pose_topic.clone(),
-        move |msg| record_pose(&pose_shared, &mut history, &msg),
+        move |msg| record_pose(&pose_shared, &mut history, msg),
     ));
 
     if let Some(topic) = &config.probe_topic {
-        let probes = match subscribe::<R, std_msgs::Float64>(ros, shared, topic).await {
+        let probes = match subscribe::<T::Ros, std_msgs::Float64>(ros, shared, topic).await {
             Ok(subscriber) => subscriber,
             Err(reason) => return (reason, false),
         };
         let probe_shared = shared.clone();
         drains.spawn(drain(probes, shared.clone(), topic.clone(), move |msg| {
+            let mm = msg.map(|msg| convert::probe_from_msg(&msg));
             probe_shared.probe.send_replace(Some(ProbeSample {
-                mm: convert::probe_from_msg(&msg),
+                mm: mm.clone(),
                 received: Instant::now(),
             }));
-            Ok(())
+            // Kept as the latest reading, so reading the probe says why; logged too.
+            mm.map(|_| ())
         }));
     }
 
     if let Some(topic) = &config.landmark_topic {
-        let landmarks = match subscribe::<R, geometry_msgs::PoseStamped>(ros, shared, topic).await {
-            Ok(subscriber) => subscriber,
-            Err(reason) => return (reason, false),
-        };
+        let landmarks =
+            match subscribe::<T::Ros, geometry_msgs::PoseStamped>(ros, shared, topic).await {
+                Ok(subscriber) => subscriber,
+                Err(reason) => return (reason, false),
+            };
         let landmark_shared = shared.clone();
         drains.spawn(drain(
             landmarks,
@@ -179,11 +207,14 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
             topic.clone(),
             move |msg| {
                 let base = &landmark_shared.config.tuning.base_frame;
+                let landmark = msg.and_then(|msg| {
+                    convert::landmark_from_msg(&msg, base).map_err(|e| e.to_string())
+                });
                 landmark_shared.landmark.send_replace(Some(LandmarkSample {
-                    landmark: convert::landmark_from_msg(&msg, base).map_err(|e| e.to_string()),
+                    landmark: landmark.clone(),
                     received: Instant::now(),
                 }));
-                Ok(())
+                landmark.map(|_| ())
             },
         ));
     }
@@ -214,6 +245,16 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
             _ = ticker.tick() => {}
             _ = goal_changes.changed() => {}
         }
+        let had_poses = || {
+            shared
+                .pose
+                .borrow()
+                .as_ref()
+                .is_some_and(|p| p.received >= linked_at)
+        };
+        if let Some(reason) = T::lost(ros) {
+            return (reason, had_poses());
+        }
         let last_pose = shared.pose.borrow().as_ref().map(|p| p.received);
         // Whether to rebuild the link counts only poses of this connection; the operator is
         // told how long the robot has been silent across reconnections.
@@ -222,20 +263,30 @@ async fn serve<R: TopicProvider>(ros: &R, shared: &Arc<Shared>) -> (String, bool
             .unwrap_or(linked_at)
             .elapsed();
         let silent_s = last_pose.unwrap_or(linked_at).elapsed().as_secs_f64();
+        let refusal = shared.pose_refusal();
         if link_silent_for > tuning.reconnect_after() {
-            return (
-                format!(
+            let reason = match refusal {
+                Some(why) => format!(
+                    "no usable pose on {} for {silent_s:.1} s: {why}",
+                    config.pose_topic
+                ),
+                None => format!(
                     "no pose on {} for {silent_s:.1} s: is the robot's driver running and \
                      publishing geometry_msgs/PoseStamped there?",
                     config.pose_topic
                 ),
-                last_pose.is_some_and(|at| at >= linked_at),
-            );
+            };
+            return (reason, had_poses());
         }
         if link_silent_for > tuning.max_pose_age() {
-            shared.set_connection(ConnectionState::Lost {
-                reason: format!("no pose on {} for {silent_s:.1} s", config.pose_topic),
-            });
+            let reason = match refusal {
+                Some(why) => format!(
+                    "no usable pose on {} for {silent_s:.1} s: {why}",
+                    config.pose_topic
+                ),
+                None => format!("no pose on {} for {silent_s:.1} s", config.pose_topic),
+            };
+            shared.set_connection(ConnectionState::Lost { reason });
         }
 
         let goal = shared.goal.borrow().clone();
@@ -283,12 +334,14 @@ async fn subscribe<R: TopicProvider, M: RosMessageType>(
 }
 
 /// Reads a subscription for as long as the connection lives, handing each message to
-/// `accept`. Errors (a lagging reader, a message that does not decode) are warnings.
+/// `accept`, or why it could not be read (a `null` where a number belongs): such a reading is
+/// refused with its reason, never silently dropped. Other errors (a lagging reader) and the
+/// refusals `accept` returns are warnings.
 async fn drain<M, S, F>(mut subscriber: S, shared: Arc<Shared>, topic: String, mut accept: F)
 where
     M: RosMessageType,
     S: Subscribe<M>,
-    F: FnMut(M) -> Result<(), convert::PoseError>,
+    F: FnMut(Result<M, String>) -> Result<(), String>,
 {
     let mut last_warning: Option<Instant> = None;
     let mut warn = |what: String| {
@@ -298,28 +351,40 @@ where
         }
     };
     loop {
-        match subscriber.next().await {
-            Ok(msg) => {
-                if let Err(why) = accept(msg) {
-                    warn(format!("ignored a message: {why}"));
-                }
-            }
+        let read = match subscriber.next().await {
+            Ok(msg) => Ok(msg),
+            Err(roslibrust::Error::SerializationError(why)) => Err(why),
             Err(e) => {
                 warn(format!("subscription error: {e}"));
                 tokio::time::sleep(ERROR_PAUSE).await;
+                continue;
             }
+        };
+        if let Err(why) = accept(read) {
+            warn(format!("refused a message: {why}"));
         }
     }
 }
 
 /// Stores a pose as the latest one and updates the live state: connected, where, moving.
+/// A pose that cannot be used is kept as the latest refusal.
 fn record_pose(
     shared: &Shared,
     history: &mut VecDeque<(Instant, Vector3<f64>)>,
-    msg: &geometry_msgs::PoseStamped,
-) -> Result<(), convert::PoseError> {
-    let (position_mm, orientation) = convert::pose_from_msg(msg)?;
+    msg: Result<geometry_msgs::PoseStamped, String>,
+) -> Result<(), String> {
     let now = Instant::now();
+    let pose = msg.and_then(|msg| convert::pose_from_msg(&msg).map_err(|e| e.to_string()));
+    let (position_mm, orientation) = match pose {
+        Ok(pose) => pose,
+        Err(why) => {
+            shared.pose_refused.send_replace(Some(Refusal {
+                why: why.clone(),
+                received: now,
+            }));
+            return Err(why);
+        }
+    };
     while history
         .front()
         .is_some_and(|(at, _)| now.duration_since(*at) > STILL_WINDOW)

@@ -8,8 +8,10 @@
 //! wrist camera sees, in the base frame). ROS is in metres (REP 103); `convert.rs` turns them into the mm
 //! used everywhere else.
 
+mod bridge;
 pub mod config;
 mod convert;
+mod dialect;
 mod link;
 pub mod msgs;
 mod transport;
@@ -22,7 +24,7 @@ use async_trait::async_trait;
 use nalgebra::Vector3;
 use tokio::sync::watch;
 
-pub use config::{RosConfig, RosTransport, RosTuning};
+pub use config::{RosConfig, RosTransport, RosTuning, RosVersion};
 use link::{Goal, PoseSample, Shared};
 pub use transport::Transport;
 
@@ -104,6 +106,15 @@ impl RosRobot {
     fn check_age(&self, sample: PoseSample) -> Result<PoseSample, RobotError> {
         let age = sample.received.elapsed();
         let limit = self.config().tuning.max_pose_age();
+        if age > limit
+            && let Some(why) = self.shared.pose_refusal()
+        {
+            return Err(self.not_connected(format!(
+                "the poses on {} are refused ({why}), the latest usable one is {:.2} s old",
+                self.config().pose_topic,
+                age.as_secs_f64(),
+            )));
+        }
         if age > limit {
             return Err(self.not_connected(format!(
                 "the latest pose on {} is {:.2} s old (limit {:.2} s), so it is not captured",
@@ -317,7 +328,7 @@ impl RobotBackend for RosRobot {
                 self.unsupported("read a probe", "no probe_topic is configured for it".into())
             );
         };
-        let latest = *self.shared.probe.borrow();
+        let latest = self.shared.probe.borrow().clone();
         let Some(sample) = latest else {
             return Err(self.not_connected(format!("no probe reading yet on {topic}")));
         };
@@ -331,14 +342,19 @@ impl RobotBackend for RosRobot {
             )));
         }
         let [min_mm, max_mm] = tuning.probe_range_mm;
-        if !(sample.mm.is_finite() && (min_mm..=max_mm).contains(&sample.mm)) {
-            return Err(RobotError::ProbeOutOfRange {
-                reading: format!("{:.3} mm", sample.mm),
+        match sample.mm {
+            Ok(mm) if mm.is_finite() && (min_mm..=max_mm).contains(&mm) => Ok(mm),
+            Ok(mm) => Err(RobotError::ProbeOutOfRange {
+                reading: format!("{mm:.3} mm"),
                 min_mm,
                 max_mm,
-            });
+            }),
+            Err(why) => Err(RobotError::ProbeOutOfRange {
+                reading: format!("no number on {topic}: {why}"),
+                min_mm,
+                max_mm,
+            }),
         }
-        Ok(sample.mm)
     }
 
     /// The latest detection on `landmark_topic`, taken with the robot standing still: a

@@ -36,7 +36,9 @@ impl Transport for Refusing {
         self.0.fetch_add(1, Ordering::SeqCst);
         Err(transport::ConnectError::Bridge {
             url: "ws://127.0.0.1:9".into(),
-            source: roslibrust::Error::IoError(std::io::ErrorKind::ConnectionRefused.into()),
+            source: tokio_tungstenite::tungstenite::Error::Io(
+                std::io::ErrorKind::ConnectionRefused.into(),
+            ),
         })
     }
 }
@@ -399,7 +401,8 @@ async fn probe_readings_are_millimetres_and_out_of_range_is_said() {
             .shared
             .probe
             .borrow()
-            .is_some_and(|p| p.mm.is_infinite())
+            .as_ref()
+            .is_some_and(|p| p.mm.as_ref().is_ok_and(|mm| mm.is_infinite()))
     })
     .await;
     let err = robot.read_probe().await.unwrap_err();

@@ -1,11 +1,13 @@
-//! The two ways to reach a ROS robot. Both give a roslibrust [`TopicProvider`], and the link
+//! The ways to reach a ROS robot. Each gives a roslibrust [`TopicProvider`], and the link
 //! (`link.rs`) is written once against that trait; tests plug in roslibrust's mock.
 
 use std::future::Future;
 
 use roslibrust::TopicProvider;
 
+use super::bridge::BridgeClient;
 use super::config::{RosConfig, RosTransport};
+use super::dialect::RosVersion;
 
 /// Something that can open a connection to the ROS graph.
 pub trait Transport: Send + Sync + 'static {
@@ -15,6 +17,12 @@ pub trait Transport: Send + Sync + 'static {
 
     /// Connects once. The caller bounds it with the configured timeout.
     fn connect(&self) -> impl Future<Output = Result<Self::Ros, ConnectError>> + Send;
+
+    /// Why a connection that was made is gone, when the transport can tell (a closed
+    /// websocket); `None` while it is up or when only the silence of the poses can show it.
+    fn lost(_ros: &Self::Ros) -> Option<String> {
+        None
+    }
 }
 
 /// Why a connection to the ROS graph was not made; the robot shows it as its reason.
@@ -25,12 +33,10 @@ pub enum ConnectError {
         master_uri: String,
         source: roslibrust::ros1::NodeError,
     },
-    #[error("the rosbridge server at {url} did not answer within {seconds:.1} s")]
-    BridgeSilent { url: String, seconds: f64 },
     #[error("the rosbridge server at {url}: {source}")]
     Bridge {
         url: String,
-        source: roslibrust::Error,
+        source: tokio_tungstenite::tungstenite::Error,
     },
 }
 
@@ -53,32 +59,26 @@ impl Transport for Ros1 {
     }
 }
 
-/// rosbridge v2 over a websocket.
+/// rosbridge v2 over a websocket, to a server in front of ROS `version`.
 pub struct Rosbridge {
     pub url: String,
-    /// roslibrust's client would otherwise wait for ever on a server that does not answer.
-    pub timeout: std::time::Duration,
+    pub version: RosVersion,
 }
 
 impl Transport for Rosbridge {
-    type Ros = roslibrust::rosbridge::ClientHandle;
+    type Ros = BridgeClient;
 
     async fn connect(&self) -> Result<Self::Ros, ConnectError> {
-        let options =
-            roslibrust::rosbridge::ClientHandleOptions::new(self.url.clone()).timeout(self.timeout);
-        roslibrust::rosbridge::ClientHandle::new_with_options(options)
+        BridgeClient::connect(&self.url, self.version)
             .await
-            .map_err(|e| match e {
-                // roslibrust retries a refused connection until its timeout.
-                roslibrust::Error::Timeout(_) => ConnectError::BridgeSilent {
-                    url: self.url.clone(),
-                    seconds: self.timeout.as_secs_f64(),
-                },
-                source => ConnectError::Bridge {
-                    url: self.url.clone(),
-                    source,
-                },
+            .map_err(|source| ConnectError::Bridge {
+                url: self.url.clone(),
+                source,
             })
+    }
+
+    fn lost(ros: &BridgeClient) -> Option<String> {
+        ros.lost()
     }
 }
 
@@ -105,9 +105,9 @@ impl Configured {
                 master_uri: master_uri.clone(),
                 node_name: node_name(&config.name),
             }),
-            RosTransport::Rosbridge { url } => Self::Rosbridge(Rosbridge {
+            RosTransport::Rosbridge { url, version } => Self::Rosbridge(Rosbridge {
                 url: url.clone(),
-                timeout: config.tuning.connect_timeout(),
+                version: *version,
             }),
         }
     }

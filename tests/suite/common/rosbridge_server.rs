@@ -158,6 +158,14 @@ impl RosbridgeServer {
         lock(&self.shared.arm).probe_m = probe_m;
     }
 
+    /// Puts the arm at `position_m`, as a goal would; NaN goes out as `null`, as a real
+    /// rosbridge server sends it.
+    pub fn set_position_m(&self, position_m: Vector3<f64>) {
+        let mut arm = lock(&self.shared.arm);
+        arm.position_m = position_m;
+        arm.target_m = None;
+    }
+
     /// Every op received so far, in order.
     pub fn ops(&self) -> Vec<ReceivedOp> {
         lock(&self.shared.ops).clone()
