@@ -40,6 +40,7 @@ mod login_abuse;
 mod middleware_stack;
 mod no_silent_mistakes;
 mod roles;
+mod ros2_bridge;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;

@@ -4,6 +4,8 @@
 pub mod api;
 pub mod fake_robot;
 pub mod ros;
+pub mod ros2;
+pub mod ros_graph;
 pub mod rosbridge_server;
 pub mod simulator;
 

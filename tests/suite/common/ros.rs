@@ -81,10 +81,6 @@ impl RobotNode {
         Self { child }
     }
 
-    pub fn stop(mut self) {
-        self.kill();
-    }
-
     fn kill(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
