@@ -264,6 +264,14 @@ mod tests {
                 "backend = \"ros1\"\npose_topic = \"/p\"\n[robots.ros]\nmax_pose_age_s = -1",
                 "ros",
             ),
+            (
+                "backend = \"ros2\"\ndomain_id = 233\npose_topic = \"/p\"",
+                "domain_id",
+            ),
+            (
+                "backend = \"rosbridge\"\nurl = \"ws://x\"\nros_version = \"3\"\npose_topic = \"/p\"",
+                "ros_version",
+            ),
         ] {
             let toml = format!("[[robots]]\nname = \"r\"\n{robot}\n");
             let err = match Settings::from_toml(&toml) {
@@ -272,6 +280,31 @@ mod tests {
             };
             assert!(err.contains(key), "{toml}: {err}");
         }
+    }
+
+    #[test]
+    fn a_ros2_robot_joins_its_domain_and_a_rosbridge_one_names_its_ros_version() {
+        let toml = "[[robots]]\nname = \"ur\"\nbackend = \"ros2\"\ndomain_id = 42\npose_topic = \"/ur/tcp_pose\"\n\
+                    [[robots]]\nname = \"ur-bridge\"\nbackend = \"rosbridge\"\nurl = \"ws://cell:9090\"\n\
+                    ros_version = \"2\"\npose_topic = \"/ur/tcp_pose\"\n";
+        let settings = Settings::from_toml(toml).expect("parses");
+        settings.validate().expect("valid");
+        let transports: Vec<_> = settings
+            .robots
+            .iter()
+            .map(|r| r.ros_config().unwrap().unwrap().transport)
+            .collect();
+        use crate::robot::ros::{RosTransport, RosVersion};
+        assert_eq!(
+            transports,
+            [
+                RosTransport::Ros2 { domain_id: 42 },
+                RosTransport::Rosbridge {
+                    url: "ws://cell:9090".into(),
+                    version: RosVersion::Ros2
+                },
+            ]
+        );
     }
 
     #[test]

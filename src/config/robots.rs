@@ -9,6 +9,8 @@ use crate::robot::sim::SimConfig;
 
 /// ROS's own default master.
 const DEFAULT_MASTER_URI: &str = "http://127.0.0.1:11311";
+/// The highest DDS domain ROS 2 can use on Linux (its port arithmetic runs out above it).
+const MAX_DOMAIN_ID: u16 = 232;
 
 /// The vendor whose frame format the result screen shows for this robot.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, utoipa::ToSchema)]
@@ -29,6 +31,8 @@ pub enum BackendKind {
     Sim,
     /// Native ROS 1 through the ROS master at `master_uri`.
     Ros1,
+    /// Native ROS 2 (DDS) on the domain `domain_id`.
+    Ros2,
     /// rosbridge v2 over the websocket at `url`.
     Rosbridge,
 }
@@ -63,6 +67,9 @@ pub struct RobotSettings {
     pub approach_speed_mm_s: f64,
     /// ROS 1 master (`backend = "ros1"`), e.g. `http://127.0.0.1:11311`.
     pub master_uri: Option<String>,
+    /// ROS 2's DDS domain (`backend = "ros2"`), as `ROS_DOMAIN_ID`: 0 (ROS 2's default) to
+    /// 232.
+    pub domain_id: Option<u16>,
     /// rosbridge websocket (`backend = "rosbridge"`), e.g. `ws://127.0.0.1:9090`.
     pub url: Option<String>,
     /// rosbridge: the ROS version behind the server, `"1"` (the default) or `"2"`; ROS 2
@@ -121,6 +128,7 @@ impl RobotSettings {
             approach_height_mm: default_approach_height_mm(),
             approach_speed_mm_s: default_approach_speed_mm_s(),
             master_uri: None,
+            domain_id: None,
             url: None,
             ros_version: RosVersion::default(),
             pose_topic: None,
@@ -146,6 +154,17 @@ impl RobotSettings {
                     .master_uri
                     .clone()
                     .unwrap_or_else(|| DEFAULT_MASTER_URI.into()),
+            },
+            BackendKind::Ros2 => match self.domain_id.unwrap_or(0) {
+                domain_id @ 0..=MAX_DOMAIN_ID => RosTransport::Ros2 { domain_id },
+                other => {
+                    return Err(fail(
+                        "domain_id",
+                        format!(
+                            "{other} is not a ROS 2 domain: 0 to {MAX_DOMAIN_ID}, as ROS_DOMAIN_ID"
+                        ),
+                    ));
+                }
             },
             BackendKind::Rosbridge => RosTransport::Rosbridge {
                 url: self.url.clone().ok_or_else(|| {

@@ -41,6 +41,7 @@ mod middleware_stack;
 mod no_silent_mistakes;
 mod roles;
 mod ros2_bridge;
+mod ros2_native;
 mod ros_bridge;
 mod ros_native;
 mod ros_unreachable;

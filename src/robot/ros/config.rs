@@ -12,6 +12,8 @@ use crate::robot::saturating_duration;
 pub enum RosTransport {
     /// Native ROS 1 (TCPROS) through the ROS master at this URI, e.g. `http://127.0.0.1:11311`.
     Ros1 { master_uri: String },
+    /// Native ROS 2 (DDS) on this domain (`ROS_DOMAIN_ID`).
+    Ros2 { domain_id: u16 },
     /// The rosbridge v2 websocket protocol at this URL, e.g. `ws://127.0.0.1:9090`, to a
     /// server in front of ROS `version`.
     Rosbridge { url: String, version: RosVersion },
@@ -22,6 +24,7 @@ impl RosTransport {
     pub fn describe(&self) -> String {
         match self {
             Self::Ros1 { master_uri } => format!("the ROS master at {master_uri}"),
+            Self::Ros2 { domain_id } => format!("ROS 2 DDS domain {domain_id}"),
             Self::Rosbridge { url, .. } => format!("the rosbridge server at {url}"),
         }
     }

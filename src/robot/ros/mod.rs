@@ -1,5 +1,5 @@
-//! A robot driven through ROS 1: natively (TCPROS to a ROS master) or over rosbridge's
-//! websocket, chosen per robot in the config. The wizard, verification runs and the API use
+//! A robot driven through ROS: natively on ROS 1 (TCPROS to a ROS master) or ROS 2 (DDS), or
+//! over rosbridge's websocket to a ROS 1 or ROS 2 graph, chosen per robot in the config. The wizard, verification runs and the API use
 //! it through [`RobotBackend`] exactly as they use the simulator.
 //!
 //! Topics: `pose_topic` (`geometry_msgs/PoseStamped`, the TCP in the robot base frame),
@@ -11,9 +11,11 @@
 mod bridge;
 pub mod config;
 mod convert;
+mod dds;
 mod dialect;
 mod link;
 pub mod msgs;
+mod ros2_msgs;
 mod transport;
 
 use std::sync::Arc;
@@ -58,6 +60,7 @@ impl RosRobot {
     pub fn connect(config: RosConfig) -> Self {
         match transport::Configured::from_config(&config) {
             transport::Configured::Ros1(t) => Self::with_transport(config, t),
+            transport::Configured::Ros2(t) => Self::with_transport(config, t),
             transport::Configured::Rosbridge(t) => Self::with_transport(config, t),
         }
     }

@@ -7,6 +7,7 @@ use roslibrust::TopicProvider;
 
 use super::bridge::BridgeClient;
 use super::config::{RosConfig, RosTransport};
+use super::dds::{NodeError, Ros2Node};
 use super::dialect::RosVersion;
 
 /// Something that can open a connection to the ROS graph.
@@ -33,6 +34,8 @@ pub enum ConnectError {
         master_uri: String,
         source: roslibrust::ros1::NodeError,
     },
+    #[error("ROS 2: {source}")]
+    Dds { source: NodeError },
     #[error("the rosbridge server at {url}: {source}")]
     Bridge {
         url: String,
@@ -82,6 +85,21 @@ impl Transport for Rosbridge {
     }
 }
 
+/// Native ROS 2: a node of its own on DDS domain `domain_id`.
+pub struct Ros2 {
+    pub domain_id: u16,
+    pub node_name: String,
+}
+
+impl Transport for Ros2 {
+    type Ros = Ros2Node;
+
+    async fn connect(&self) -> Result<Self::Ros, ConnectError> {
+        Ros2Node::start(self.domain_id, self.node_name.trim_start_matches('/'))
+            .map_err(|source| ConnectError::Dds { source })
+    }
+}
+
 /// The ROS node name of robot `robot`: `uframe_` and the name with anything ROS does not allow
 /// in a name replaced by `_`.
 pub fn node_name(robot: &str) -> String {
@@ -95,6 +113,7 @@ pub fn node_name(robot: &str) -> String {
 /// Which transport a configuration asks for.
 pub enum Configured {
     Ros1(Ros1),
+    Ros2(Ros2),
     Rosbridge(Rosbridge),
 }
 
@@ -103,6 +122,10 @@ impl Configured {
         match &config.transport {
             RosTransport::Ros1 { master_uri } => Self::Ros1(Ros1 {
                 master_uri: master_uri.clone(),
+                node_name: node_name(&config.name),
+            }),
+            RosTransport::Ros2 { domain_id } => Self::Ros2(Ros2 {
+                domain_id: *domain_id,
                 node_name: node_name(&config.name),
             }),
             RosTransport::Rosbridge { url, version } => Self::Rosbridge(Rosbridge {

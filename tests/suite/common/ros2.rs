@@ -13,7 +13,7 @@ use std::process::{Child, Command, Stdio};
 pub struct Ros2Graph {
     pub python: String,
     /// The DDS domain of the graph, from `ROS_DOMAIN_ID` (ROS 2's default 0 without it).
-    pub domain_id: u32,
+    pub domain_id: u16,
 }
 
 fn required() -> bool {
