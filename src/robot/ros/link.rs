@@ -263,29 +263,29 @@ async fn serve<T: Transport>(ros: &T::Ros, shared: &Arc<Shared>) -> (String, boo
             .unwrap_or(linked_at)
             .elapsed();
         let silent_s = last_pose.unwrap_or(linked_at).elapsed().as_secs_f64();
-        let refusal = shared.pose_refusal();
+        // A refused pose is why there is none; without one, the driver may be gone.
+        let silence = match shared.pose_refusal() {
+            Some(why) => Err(format!(
+                "no usable pose on {} for {silent_s:.1} s: {why}",
+                config.pose_topic
+            )),
+            None => Ok(format!(
+                "no pose on {} for {silent_s:.1} s",
+                config.pose_topic
+            )),
+        };
         if link_silent_for > tuning.reconnect_after() {
-            let reason = match refusal {
-                Some(why) => format!(
-                    "no usable pose on {} for {silent_s:.1} s: {why}",
-                    config.pose_topic
-                ),
-                None => format!(
-                    "no pose on {} for {silent_s:.1} s: is the robot's driver running and \
-                     publishing geometry_msgs/PoseStamped there?",
-                    config.pose_topic
+            let reason = match silence {
+                Err(refused) => refused,
+                Ok(silent) => format!(
+                    "{silent}: is the robot's driver running and publishing \
+                     geometry_msgs/PoseStamped there?"
                 ),
             };
             return (reason, had_poses());
         }
         if link_silent_for > tuning.max_pose_age() {
-            let reason = match refusal {
-                Some(why) => format!(
-                    "no usable pose on {} for {silent_s:.1} s: {why}",
-                    config.pose_topic
-                ),
-                None => format!("no pose on {} for {silent_s:.1} s", config.pose_topic),
-            };
+            let (Ok(reason) | Err(reason)) = silence;
             shared.set_connection(ConnectionState::Lost { reason });
         }
 
