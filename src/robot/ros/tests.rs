@@ -212,6 +212,30 @@ async fn a_stale_pose_is_not_captured_and_the_robot_shows_as_lost() {
     assert!(robot.capture(BurstSpec::default()).await.is_ok());
 }
 
+/// A NaN pose on native ROS is refused, and the robot says so rather than only that the
+/// poses stopped; a stale good pose is not captured meanwhile.
+#[tokio::test]
+async fn a_nan_pose_is_refused_and_the_robot_says_why() {
+    let ros = MockRos::new();
+    let robot = RosRobot::with_transport(config(false, false), Mock(ros.clone()));
+    let driver = FakeDriver::start(&ros, Vector3::new(0.4, 0.0, 0.0)).await;
+    wait_until("the robot connects", || connected(&robot)).await;
+
+    *driver.position_m.lock().await = Vector3::new(0.4, f64::NAN, 0.0);
+    wait_until("the robot shows the refused poses", || !connected(&robot)).await;
+    let shown = robot.watch().borrow().connection.clone();
+    assert!(
+        matches!(&shown, ConnectionState::Lost { reason }
+            if reason.contains("no usable pose") && reason.contains("non-finite")),
+        "{shown:?}"
+    );
+    let err = robot.capture(BurstSpec::default()).await.unwrap_err();
+    assert!(
+        matches!(&err, RobotError::NotConnected { reason, .. } if reason.contains("refused")),
+        "{err}"
+    );
+}
+
 #[tokio::test]
 async fn a_lost_first_goal_is_sent_again_until_the_robot_takes_it() {
     let ros = MockRos::new();
