@@ -4,11 +4,13 @@ use serde::{Deserialize, Serialize};
 
 use super::{ConfigError, invalid};
 use crate::robot::ros::config::validate_topic;
-use crate::robot::ros::{RosConfig, RosTransport, RosTuning};
+use crate::robot::ros::{RosConfig, RosTransport, RosTuning, RosVersion};
 use crate::robot::sim::SimConfig;
 
 /// ROS's own default master.
 const DEFAULT_MASTER_URI: &str = "http://127.0.0.1:11311";
+/// The highest DDS domain ROS 2 can use on Linux (its port arithmetic runs out above it).
+const MAX_DOMAIN_ID: u16 = 232;
 
 /// The vendor whose frame format the result screen shows for this robot.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, utoipa::ToSchema)]
@@ -29,6 +31,8 @@ pub enum BackendKind {
     Sim,
     /// Native ROS 1 through the ROS master at `master_uri`.
     Ros1,
+    /// Native ROS 2 (DDS) on the domain `domain_id`.
+    Ros2,
     /// rosbridge v2 over the websocket at `url`.
     Rosbridge,
 }
@@ -63,8 +67,15 @@ pub struct RobotSettings {
     pub approach_speed_mm_s: f64,
     /// ROS 1 master (`backend = "ros1"`), e.g. `http://127.0.0.1:11311`.
     pub master_uri: Option<String>,
+    /// ROS 2's DDS domain (`backend = "ros2"`), as `ROS_DOMAIN_ID`: 0 (ROS 2's default) to
+    /// 232.
+    pub domain_id: Option<u16>,
     /// rosbridge websocket (`backend = "rosbridge"`), e.g. `ws://127.0.0.1:9090`.
     pub url: Option<String>,
+    /// rosbridge: the ROS version behind the server, `"1"` (the default) or `"2"`; ROS 2
+    /// has other type names, no header `seq` and times of `{sec, nanosec}`.
+    #[serde(default)]
+    pub ros_version: RosVersion,
     /// ROS backends: `geometry_msgs/PoseStamped`, the TCP in the robot base frame (metres).
     pub pose_topic: Option<String>,
     /// ROS backends: `geometry_msgs/PoseStamped` motion targets; without it uframe cannot move
@@ -117,7 +128,9 @@ impl RobotSettings {
             approach_height_mm: default_approach_height_mm(),
             approach_speed_mm_s: default_approach_speed_mm_s(),
             master_uri: None,
+            domain_id: None,
             url: None,
+            ros_version: RosVersion::default(),
             pose_topic: None,
             goal_topic: None,
             probe_topic: None,
@@ -142,6 +155,17 @@ impl RobotSettings {
                     .clone()
                     .unwrap_or_else(|| DEFAULT_MASTER_URI.into()),
             },
+            BackendKind::Ros2 => match self.domain_id.unwrap_or(0) {
+                domain_id @ 0..=MAX_DOMAIN_ID => RosTransport::Ros2 { domain_id },
+                other => {
+                    return Err(fail(
+                        "domain_id",
+                        format!(
+                            "{other} is not a ROS 2 domain: 0 to {MAX_DOMAIN_ID}, as ROS_DOMAIN_ID"
+                        ),
+                    ));
+                }
+            },
             BackendKind::Rosbridge => RosTransport::Rosbridge {
                 url: self.url.clone().ok_or_else(|| {
                     fail(
@@ -149,6 +173,7 @@ impl RobotSettings {
                         "a rosbridge robot needs url = \"ws://host:9090\"".into(),
                     )
                 })?,
+                version: self.ros_version,
             },
         };
         match &transport {
@@ -158,7 +183,7 @@ impl RobotSettings {
                     format!("{master_uri:?} is not an http:// URI like {DEFAULT_MASTER_URI}"),
                 ));
             }
-            RosTransport::Rosbridge { url }
+            RosTransport::Rosbridge { url, .. }
                 if !(url.starts_with("ws://") || url.starts_with("wss://")) =>
             {
                 return Err(fail("url", format!("{url:?} is not a ws:// or wss:// URL")));

@@ -36,7 +36,9 @@ impl Transport for Refusing {
         self.0.fetch_add(1, Ordering::SeqCst);
         Err(transport::ConnectError::Bridge {
             url: "ws://127.0.0.1:9".into(),
-            source: roslibrust::Error::IoError(std::io::ErrorKind::ConnectionRefused.into()),
+            source: tokio_tungstenite::tungstenite::Error::Io(
+                std::io::ErrorKind::ConnectionRefused.into(),
+            ),
         })
     }
 }
@@ -208,6 +210,30 @@ async fn a_stale_pose_is_not_captured_and_the_robot_shows_as_lost() {
     driver.publishing.store(true, Ordering::SeqCst);
     wait_until("the robot is back", || connected(&robot)).await;
     assert!(robot.capture(BurstSpec::default()).await.is_ok());
+}
+
+/// A NaN pose on native ROS is refused, and the robot says so rather than only that the
+/// poses stopped; a stale good pose is not captured meanwhile.
+#[tokio::test]
+async fn a_nan_pose_is_refused_and_the_robot_says_why() {
+    let ros = MockRos::new();
+    let robot = RosRobot::with_transport(config(false, false), Mock(ros.clone()));
+    let driver = FakeDriver::start(&ros, Vector3::new(0.4, 0.0, 0.0)).await;
+    wait_until("the robot connects", || connected(&robot)).await;
+
+    *driver.position_m.lock().await = Vector3::new(0.4, f64::NAN, 0.0);
+    wait_until("the robot shows the refused poses", || !connected(&robot)).await;
+    let shown = robot.watch().borrow().connection.clone();
+    assert!(
+        matches!(&shown, ConnectionState::Lost { reason }
+            if reason.contains("no usable pose") && reason.contains("non-finite")),
+        "{shown:?}"
+    );
+    let err = robot.capture(BurstSpec::default()).await.unwrap_err();
+    assert!(
+        matches!(&err, RobotError::NotConnected { reason, .. } if reason.contains("refused")),
+        "{err}"
+    );
 }
 
 #[tokio::test]
@@ -399,7 +425,8 @@ async fn probe_readings_are_millimetres_and_out_of_range_is_said() {
             .shared
             .probe
             .borrow()
-            .is_some_and(|p| p.mm.is_infinite())
+            .as_ref()
+            .is_some_and(|p| p.mm.as_ref().is_ok_and(|mm| mm.is_infinite()))
     })
     .await;
     let err = robot.read_probe().await.unwrap_err();
