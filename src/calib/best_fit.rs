@@ -10,6 +10,12 @@ use super::{CalibError, Frame, Limits, Point, geometry, point::check_points};
 /// D = diag(1, 1, sign det(V Uᵀ)) keeps R proper. Near-collinear user points are rejected,
 /// because the rotation about their line is then undetermined.
 pub fn best_fit(points: &[Point], limits: &Limits) -> Result<Frame, CalibError> {
+    check(points, limits)?;
+    Ok(fit_unchecked(points))
+}
+
+/// What a best fit needs of its points: three or more, valid, not on one line.
+pub(crate) fn check(points: &[Point], limits: &Limits) -> Result<(), CalibError> {
     if points.len() < 3 {
         return Err(CalibError::PointCount {
             method: "best_fit",
@@ -18,8 +24,7 @@ pub fn best_fit(points: &[Point], limits: &Limits) -> Result<Frame, CalibError> 
         });
     }
     check_points(points, limits)?;
-    check_not_collinear(points, limits)?;
-    Ok(fit_unchecked(points))
+    check_not_collinear(points, limits)
 }
 
 /// Rejects user points whose second singular value is below `collinear_ratio` of the first.
@@ -38,15 +43,22 @@ pub(crate) fn check_not_collinear(points: &[Point], limits: &Limits) -> Result<(
 
 /// The Kabsch solution for points already checked.
 pub(crate) fn fit_unchecked(points: &[Point]) -> Frame {
-    let n = points.len() as f64;
-    let (su, sr) = points
-        .iter()
-        .fold((Vector3::zeros(), Vector3::zeros()), |(su, sr), p| {
-            (su + p.user, sr + p.robot)
-        });
-    let (u_bar, r_bar) = (su / n, sr / n);
+    fit_weighted(points, |_| 1.0)
+}
+
+/// The Kabsch solution with a weight per point: Σ w_i |R u_i + t − r_i|². A marker touched k
+/// times at its mean position with weight k is the same fit as every touch with weight 1.
+pub(crate) fn fit_weighted(points: &[Point], weight: impl Fn(&Point) -> f64) -> Frame {
+    let (sw, su, sr) = points.iter().fold(
+        (0.0, Vector3::zeros(), Vector3::zeros()),
+        |(sw, su, sr), p| {
+            let w = weight(p);
+            (sw + w, su + p.user * w, sr + p.robot * w)
+        },
+    );
+    let (u_bar, r_bar) = (su / sw, sr / sw);
     let h = points.iter().fold(Matrix3::zeros(), |acc, p| {
-        acc + (p.user - u_bar) * (p.robot - r_bar).transpose()
+        acc + (p.user - u_bar) * (p.robot - r_bar).transpose() * weight(p)
     });
     let svd = h.svd(true, true);
     // Both are requested above, so both are present.

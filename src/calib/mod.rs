@@ -3,6 +3,7 @@
 //! Convention everywhere: P_robot = M · P_user, lengths in millimetres, M a proper rigid
 //! transform (right-handed). The CLI, the wizard and the REST API all call [`solve`].
 
+pub mod advice;
 mod affine;
 mod best_fit;
 pub mod box_stats;
@@ -20,6 +21,7 @@ mod quality;
 pub mod repeatability;
 pub mod surface;
 mod three_point;
+pub mod touches;
 
 pub use affine::{AffineFit, affine_fit};
 pub use best_fit::best_fit;
@@ -139,20 +141,7 @@ pub fn solve(method: Method, points: &[Point], limits: &Limits) -> Result<Soluti
                 quality,
             })
         }
-        Method::BestFit => {
-            let frame = best_fit(points, limits)?;
-            let quality = quality::assess(method, points, &frame, limits, |subset| {
-                best_fit::check_not_collinear(subset, limits)
-                    .ok()
-                    .map(|()| best_fit::fit_unchecked(subset))
-            });
-            Ok(Solution {
-                method,
-                frame,
-                affine: None,
-                quality,
-            })
-        }
+        Method::BestFit => best_fit_solution(points, |_| 1.0, limits),
         Method::Affine => {
             let fit = affine_fit(points, limits)?;
             let quality = quality::assess(method, points, &fit, limits, |subset| {
@@ -166,6 +155,28 @@ pub fn solve(method: Method, points: &[Point], limits: &Limits) -> Result<Soluti
             })
         }
     }
+}
+
+/// The best fit with a weight per point (a marker's touch count, [`touches`]), and its quality:
+/// every leave-one-out refit keeps the other points' weights.
+fn best_fit_solution(
+    points: &[Point],
+    weight: impl Fn(&Point) -> f64 + Copy,
+    limits: &Limits,
+) -> Result<Solution, CalibError> {
+    best_fit::check(points, limits)?;
+    let frame = best_fit::fit_weighted(points, weight);
+    let quality = quality::assess(Method::BestFit, points, &frame, limits, |subset| {
+        best_fit::check_not_collinear(subset, limits)
+            .ok()
+            .map(|()| best_fit::fit_weighted(subset, weight))
+    });
+    Ok(Solution {
+        method: Method::BestFit,
+        frame,
+        affine: None,
+        quality,
+    })
 }
 
 /// The rotation nearest to the affine 3 × 3 part (polar decomposition), with the translation
