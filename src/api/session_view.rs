@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 use crate::calib::{Method, PairDistance};
 use crate::kinds::Timestamp;
 use crate::reports::HistoryEntry;
-use crate::session::{CaptureSource, LiveForecast, SessionState, SessionStatus, Step};
+use crate::session::{Advice, CaptureSource, LiveForecast, SessionState, SessionStatus, Step};
 use crate::store::CalibSession;
 
 /// A session without its captures, as lists show it.
@@ -87,6 +87,10 @@ pub struct SessionView {
     pub wrong_marker: Option<WrongMarkerView>,
     /// From four captures on: the forecast again with the capture noise the residuals show.
     pub expected: Option<LiveForecast>,
+    /// From the fourth touch: `compute` (the station's target is reached, even with markers
+    /// untouched), or the marker to `touch` or `touch_again`, the one that lowers the expected
+    /// worst RP over the work area most (mm, now and after it).
+    pub advice: Option<Advice>,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -95,17 +99,22 @@ pub struct MarkerView {
     /// Where the marker is in the user frame, mm.
     pub user_mm: [f64; 3],
     pub capture: Option<CaptureView>,
+    /// How many touches of the marker the fit uses (0: not captured).
+    pub touches: usize,
     /// From three captures on: where the robot should find this marker (M · u), robot frame, mm.
     pub predicted_robot_mm: Option<[f64; 3]>,
 }
 
 #[derive(Serialize, ToSchema)]
 pub struct CaptureView {
-    /// The captured TCP position, robot frame, mm.
+    /// The captured TCP position, robot frame, mm: the mean of the marker's touches.
     pub robot_mm: [f64; 3],
-    /// Largest distance of a burst reading from the mean, mm (backend captures only).
+    /// Largest distance of a burst reading from the mean, mm (backend captures only; of the
+    /// newest touch).
     pub spread_mm: Option<f64>,
+    /// Of the newest touch.
     pub source: CaptureSource,
+    /// When the newest touch was taken.
     #[schema(value_type = String)]
     pub captured_at: Timestamp,
 }
@@ -131,6 +140,7 @@ impl From<&SessionState> for SessionView {
                     source: c.source,
                     captured_at: c.captured_at,
                 }),
+                touches: s.touch_count(&m.name),
                 predicted_robot_mm: s.analysis.prediction(&m.name).map(|p| p.robot_mm.into()),
             })
             .collect();
@@ -144,6 +154,7 @@ impl From<&SessionState> for SessionView {
                 suspect: w.suspect.clone(),
             }),
             expected: s.expected.clone(),
+            advice: s.advice.clone(),
         }
     }
 }

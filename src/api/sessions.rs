@@ -19,7 +19,7 @@ use crate::contract::FrameView;
 use crate::contract::SolveResponse;
 use crate::gateway::AppState;
 use crate::reports::{self, Cursor, DEFAULT_PAGE_SIZE, HistoryFilter};
-use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Verdict, check_owner};
+use crate::session::{Acceptor, FarCapture, StartRequest, StepTimes, Touch, Verdict, check_owner};
 
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -52,6 +52,11 @@ pub struct CaptureRequest {
     #[serde(default)]
     #[schema(min_items = 3, max_items = 3)]
     pub robot: Option<[f64; 3]>,
+    /// `true`: one more touch of a captured marker, fitted with its touches so far (409
+    /// `not_touched_yet` without one). Absent or `false`: the capture replaces every touch
+    /// of the marker (a recapture).
+    #[serde(default)]
+    pub again: bool,
 }
 
 #[derive(Deserialize, ToSchema)]
@@ -246,7 +251,8 @@ pub async fn get(
 }
 
 /// Captures a marker: from the robot (`{"marker"}`), or a position measured elsewhere
-/// (`{"marker", "robot": [x, y, z]}`, mm). A recapture replaces the marker's capture.
+/// (`{"marker", "robot": [x, y, z]}`, mm). A recapture replaces the marker's touches;
+/// `"again": true` adds one more touch of it.
 #[utoipa::path(post, path = "/sessions/{id}/captures", tag = "sessions", request_body = CaptureRequest,
     params(("id" = i64, Path, description = "Session id")),
     responses(
@@ -255,7 +261,7 @@ pub async fn get(
         (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "A read token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such session", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The session is closed or not capturing; the robot is moving; `not_moved`: the position is where another marker was captured", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The session is closed or not capturing; the robot is moving; `not_moved`: the position is where another marker was captured; `not_touched_yet`: `again` on a marker without a capture", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Unknown marker; coordinates not finite", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "The robot is not connected", body = Problem, content_type = "application/problem+json"),
     ),
@@ -270,13 +276,19 @@ pub async fn capture(
     // A machine is not asked about a capture far from its prediction (it has no one to ask);
     // the distance check and the verdict still judge it, and the session shows the prediction.
     let far = FarCapture::Confirmed;
+    let touch = if request.again {
+        Touch::Again
+    } else {
+        Touch::Replace
+    };
+    let marker = (request.marker.as_str(), touch);
     let after = match request.robot {
         Some(robot_mm) => {
-            ctx.capture_manual(caller.edit(), id, &request.marker, robot_mm, far)
+            ctx.capture_manual(caller.edit(), id, marker, robot_mm, far)
                 .await?
         }
         None => {
-            ctx.capture_from_robot(caller.edit(), id, &request.marker, far)
+            ctx.capture_from_robot(caller.edit(), id, marker, far)
                 .await?
         }
     };

@@ -41,6 +41,7 @@ pub enum Action {
 /// The advice with the figures it rests on.
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Advice {
+    #[serde(flatten)]
     pub action: Action,
     /// The expected worst RP over the work area of a frame computed from the touches so far,
     /// mm; null while they cannot define one.

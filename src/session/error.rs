@@ -112,6 +112,12 @@ pub enum SessionError {
         limit_mm: f64,
         predicted_by: String,
     },
+    /// "Touch again" on a marker without a touch to add to.
+    #[error(
+        "{marker} has no touch to add to yet: capture it first (touch again adds one more \
+         touch to a marker's touches)"
+    )]
+    NotTouchedYet { marker: String },
     #[error("frame {0} does not exist")]
     FrameNotFound(i64),
     /// A compensated transform of a frame without a surface correction.
@@ -173,6 +179,7 @@ impl Failure for SessionError {
             E::RedVerdict { .. } => (FailureKind::Conflict, "red_verdict"),
             E::NotMoved { .. } => (FailureKind::Conflict, "not_moved"),
             E::FarFromPrediction { .. } => (FailureKind::Conflict, "far_from_prediction"),
+            E::NotTouchedYet { .. } => (FailureKind::Conflict, "not_touched_yet"),
             E::ReasonNeeded { .. } => (FailureKind::Unprocessable, "reason_needed"),
             // The same code as a second verification run on the robot: a run holds it.
             E::RobotVerifying { .. } => (FailureKind::Conflict, "robot_busy"),

@@ -130,7 +130,7 @@ pub(super) struct Noise {
 }
 
 /// `markers` captured with height σ `sigma_mm` each.
-pub(super) fn noisy(markers: &[Marker], sigma_mm: f64) -> Vec<prediction::NoisyMarker> {
+fn noisy(markers: &[Marker], sigma_mm: f64) -> Vec<prediction::NoisyMarker> {
     markers
         .iter()
         .map(|m| prediction::NoisyMarker {

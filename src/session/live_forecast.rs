@@ -5,17 +5,18 @@
 
 use serde::Serialize;
 
-use super::analysis::{self, CaptureAnalysis};
-use super::forecast::{noisy, re_taught};
+use super::forecast::re_taught;
+use super::touches::{count_of, touch_points};
 use super::{Context, SessionError};
-use crate::calib::error_map;
 use crate::calib::noise::{self, NoiseEstimate};
+use crate::calib::touches::{noisy_touches, solve_touched};
+use crate::calib::{Method, error_map};
 use crate::store::{CalibSession, CaptureRow};
 
 /// What the captures so far say the finished calibration will give.
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LiveForecast {
-    /// The captures the estimate is from.
+    /// The touches the estimate is from (a marker touched again counts each touch).
     pub captures: usize,
     /// σ of a capture's height: assumed, observed, and the two pooled, mm.
     pub noise: NoiseEstimate,
@@ -35,18 +36,27 @@ impl Context<'_> {
     pub(super) async fn live_forecast(
         &self,
         session: &CalibSession,
-        captures: &[CaptureRow],
-        analysis: &CaptureAnalysis,
+        touches: &[CaptureRow],
     ) -> Result<Option<LiveForecast>, SessionError> {
-        let (Some(fit), Some(_)) = (&analysis.fit, self.fleet.get(&session.robot)) else {
+        if self.fleet.get(&session.robot).is_none() {
+            return Ok(None);
+        }
+        let points = touch_points(&session.markers, touches);
+        // The best fit through every touch, whatever the session's method (as predictions).
+        let Ok(fit) = solve_touched(Method::BestFit, &points, &self.limits()) else {
             return Ok(None);
         };
-        let points = analysis::points(&session.markers, captures);
         let noise = self.noise(&session.robot).await?;
         let Some(estimate) = noise::estimate(noise.capture_sigma_mm, &fit.frame, &points) else {
             return Ok(None);
         };
-        let markers = noisy(&session.markers, estimate.sigma_mm);
+        // Every marker with the touches it has, at least one: the calibration once finished.
+        let plan: Vec<_> = session
+            .markers
+            .iter()
+            .map(|m| (m.user_mm(), count_of(touches, &m.name).max(1)))
+            .collect();
+        let markers = noisy_touches(session.method, &plan, estimate.sigma_mm);
         let forecast = re_taught(
             session.method,
             &session.markers,

@@ -16,6 +16,7 @@ mod sim_bump;
 mod surface;
 mod targets;
 mod timing;
+mod touches;
 mod verdict;
 
 use nalgebra::Vector3;
@@ -30,6 +31,7 @@ use crate::store::{
 };
 use crate::text;
 
+pub use crate::calib::advice::{Action, Advice};
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 use crate::kinds::{ChangeKind, Role, Timestamp};
 pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
@@ -40,6 +42,7 @@ pub use forecast::LayoutForecast;
 pub use live_forecast::LiveForecast;
 pub use targets::{LayoutReach, TARGET_MAX_MM, TargetAdvice};
 pub use timing::{StepDuration, StepTimes};
+pub use touches::Touch;
 pub use verdict::{Level, Verdict};
 
 /// A start time older than this is not believed (a stale Start form).
@@ -95,10 +98,15 @@ pub struct Acceptor<'a> {
 /// A session with its active captures and what they show so far.
 pub struct SessionState {
     pub session: CalibSession,
+    /// One row per captured marker: the mean of its touches ([`Touch`]).
     pub captures: Vec<CaptureRow>,
+    /// Every touch the fit uses, oldest first.
+    pub touches: Vec<CaptureRow>,
     pub analysis: CaptureAnalysis,
     /// What the captures so far say the finished calibration will give (from four on).
     pub expected: Option<LiveForecast>,
+    /// From the fourth touch: compute now, or which marker to touch next.
+    pub advice: Option<Advice>,
 }
 
 impl SessionState {
@@ -216,7 +224,8 @@ impl<'a> Context<'a> {
     /// The session with its active captures, distance check and predictions.
     pub async fn state(&self, id: i64) -> Result<SessionState, SessionError> {
         let session = self.session(id).await?;
-        let captures = self.store.active_captures(id).await?;
+        let touches = self.store.active_touches(id).await?;
+        let captures = touches::per_marker(&touches);
         let previous = self.previous_frame(&session).await?;
         let analysis = CaptureAnalysis::new(
             &session.markers,
@@ -228,12 +237,18 @@ impl<'a> Context<'a> {
                 version: version.version,
             }),
         );
-        let expected = self.live_forecast(&session, &captures, &analysis).await?;
+        let expected = self.live_forecast(&session, &touches).await?;
+        let advice = match &expected {
+            Some(expected) => self.advice(&session, &touches, expected).await?,
+            None => None,
+        };
         Ok(SessionState {
             session,
             captures,
+            touches,
             analysis,
             expected,
+            advice,
         })
     }
 
@@ -262,12 +277,13 @@ impl<'a> Context<'a> {
     }
 
     /// Captures `marker` from the robot: a burst, refused while the robot moves, at another
-    /// marker's place, or (unless confirmed) far from where the marker is predicted.
+    /// marker's place, or (unless confirmed) far from where the marker is predicted (for a
+    /// touch again: from its touches so far).
     pub async fn capture_from_robot(
         &self,
         edit: Edit,
         id: i64,
-        marker: &str,
+        (marker, touch): (&str, Touch),
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
         let session = self.open_at(id, Step::Capture, Some(edit)).await?;
@@ -276,12 +292,14 @@ impl<'a> Context<'a> {
         // A run's poses are not a marker (sessions opened before one robot, one job).
         check_no_run(self.store, &session.robot).await?;
         let capture = robot.backend.capture(BurstSpec::default()).await?;
-        self.vet_capture(id, marker, &capture.position_mm, far)
+        self.vet_capture(id, (marker, touch), &capture.position_mm, far)
             .await?;
         let burst_json = serde_json::to_string(&capture.readings).ok();
         let p = capture.position_mm;
-        self.store
-            .insert_capture(NewCapture {
+        touches::store_touch(
+            self.store,
+            touch,
+            NewCapture {
                 session_id: id,
                 marker,
                 robot_mm: [p.x, p.y, p.z],
@@ -289,9 +307,10 @@ impl<'a> Context<'a> {
                 burst_json,
                 source: CaptureSource::Backend,
                 edit: edit.into(),
-            })
-            .await?;
-        tracing::info!(session = id, marker, "captured from the robot");
+            },
+        )
+        .await?;
+        tracing::info!(session = id, marker, ?touch, "captured from the robot");
         self.state(id).await
     }
 
@@ -301,16 +320,18 @@ impl<'a> Context<'a> {
         &self,
         edit: Edit,
         id: i64,
-        marker: &str,
+        (marker, touch): (&str, Touch),
         robot_mm: [f64; 3],
         far: FarCapture,
     ) -> Result<SessionState, SessionError> {
         let session = self.open_at(id, Step::Capture, Some(edit)).await?;
         find_marker(&session, marker)?;
-        self.vet_capture(id, marker, &Vector3::from(robot_mm), far)
+        self.vet_capture(id, (marker, touch), &Vector3::from(robot_mm), far)
             .await?;
-        self.store
-            .insert_capture(NewCapture {
+        touches::store_touch(
+            self.store,
+            touch,
+            NewCapture {
                 session_id: id,
                 marker,
                 robot_mm,
@@ -318,24 +339,29 @@ impl<'a> Context<'a> {
                 burst_json: None,
                 source: CaptureSource::Manual,
                 edit: edit.into(),
-            })
-            .await?;
+            },
+        )
+        .await?;
         self.state(id).await
     }
 
     /// The checks a capture passes before it is stored: the core's limits, then
-    /// [`capture_check::vet`] against the session's captures and predictions.
+    /// [`capture_check::vet`] against the session's captures and predictions (a touch again:
+    /// against the marker's touches so far).
     async fn vet_capture(
         &self,
         id: i64,
-        marker: &str,
+        (marker, touch): (&str, Touch),
         robot_mm: &Vector3<f64>,
         far: FarCapture,
     ) -> Result<(), SessionError> {
         check_position(marker, robot_mm)?;
         let state = self.state(id).await?;
         let limit_mm = self.settings.thresholds.far_from_prediction_mm;
-        capture_check::vet(&state, marker, robot_mm, limit_mm, far)
+        match touch {
+            Touch::Replace => capture_check::vet(&state, marker, robot_mm, limit_mm, far),
+            Touch::Again => touches::vet_again(&state, marker, robot_mm, limit_mm, far),
+        }
     }
 
     /// Simulator only: stands in for hand guiding the tip onto the marker.
@@ -498,7 +524,8 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// Fits the session's method to its active captures; every marker must be captured.
+    /// Fits the session's method to every touch in force. While capturing, every marker must
+    /// be captured, unless the advice says the station's target is reached already.
     fn solve(&self, state: &SessionState) -> Result<Solution, SessionError> {
         let missing: Vec<String> = state
             .session
@@ -507,11 +534,16 @@ impl<'a> Context<'a> {
             .filter(|m| state.capture_of(&m.name).is_none())
             .map(|m| m.name.clone())
             .collect();
-        if !missing.is_empty() {
+        let reached = matches!(&state.advice, Some(a) if a.action == Action::Compute);
+        if !missing.is_empty() && state.session.step == Step::Capture && !reached {
             return Err(SessionError::Incomplete { missing });
         }
-        let points = analysis::points(&state.session.markers, &state.captures);
-        Ok(calib::solve(state.session.method, &points, &self.limits())?)
+        let points = touches::touch_points(&state.session.markers, &state.touches);
+        Ok(calib::touches::solve_touched(
+            state.session.method,
+            &points,
+            &self.limits(),
+        )?)
     }
 
     /// The session, when it is open at `step` and, for an `edit`, still at the revision its

@@ -43,8 +43,19 @@ struct CaptureDbRow {
 
 impl Store {
     /// Commits a capture at once, so a lost tablet or a restart keeps it. Only for an open
-    /// session, and only from the revision the capturing screen showed.
+    /// session, and only from the revision the capturing screen showed. It replaces every
+    /// earlier touch of its marker (a first capture, or a recapture).
     pub async fn insert_capture(&self, new: NewCapture<'_>) -> StoreResult<i64> {
+        self.insert_touch(new, Touch::Replaces).await
+    }
+
+    /// Commits one more touch of a marker, fitted with its touches since its newest
+    /// replacing capture; otherwise as [`Store::insert_capture`].
+    pub async fn insert_touch_again(&self, new: NewCapture<'_>) -> StoreResult<i64> {
+        self.insert_touch(new, Touch::Adds).await
+    }
+
+    async fn insert_touch(&self, new: NewCapture<'_>, touch: Touch) -> StoreResult<i64> {
         let at = Timestamp::now();
         let mut tx = self.pool.begin().await?;
         revise(
@@ -58,8 +69,8 @@ impl Store {
         let [x, y, z] = new.robot_mm;
         let id = sqlx::query(
             "INSERT INTO captures (session_id, marker, x, y, z, spread_mm, burst_json, source,
-                captured_by, captured_at)
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                captured_by, captured_at, touch)
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         )
         .bind(new.session_id)
         .bind(new.marker)
@@ -71,6 +82,7 @@ impl Store {
         .bind(new.source)
         .bind(new.edit.by)
         .bind(at)
+        .bind(touch.stored())
         .execute(&mut *tx)
         .await?
         .last_insert_rowid();
@@ -78,31 +90,48 @@ impl Store {
         Ok(id)
     }
 
-    /// The active capture of each marker: the newest row per marker.
-    pub async fn active_captures(&self, session_id: i64) -> StoreResult<Vec<CaptureRow>> {
+    /// Every touch in force, oldest first: per marker, its newest replacing capture and the
+    /// touches added after it (migration 0019).
+    pub async fn active_touches(&self, session_id: i64) -> StoreResult<Vec<CaptureRow>> {
         let rows: Vec<CaptureDbRow> = sqlx::query_as(
             "SELECT c.id, c.marker, c.x, c.y, c.z, c.spread_mm, c.source, c.captured_by,
                     c.captured_at
              FROM captures c
-             WHERE c.session_id = ? AND c.id = (
-                SELECT MAX(id) FROM captures WHERE session_id = c.session_id AND marker = c.marker)
+             WHERE c.session_id = ? AND c.id >= (
+                SELECT MAX(id) FROM captures
+                WHERE session_id = c.session_id AND marker = c.marker AND touch = 'replaces')
              ORDER BY c.id",
         )
         .bind(session_id)
         .fetch_all(&self.pool)
         .await?;
-        rows.into_iter()
-            .map(|r| {
-                Ok(CaptureRow {
-                    id: r.id,
-                    marker: r.marker,
-                    robot_mm: [r.x, r.y, r.z],
-                    spread_mm: r.spread_mm,
-                    source: r.source,
-                    captured_by: r.captured_by,
-                    captured_at: r.captured_at,
-                })
+        Ok(rows
+            .into_iter()
+            .map(|r| CaptureRow {
+                id: r.id,
+                marker: r.marker,
+                robot_mm: [r.x, r.y, r.z],
+                spread_mm: r.spread_mm,
+                source: r.source,
+                captured_by: r.captured_by,
+                captured_at: r.captured_at,
             })
-            .collect()
+            .collect())
+    }
+}
+
+/// Whether a capture replaces its marker's earlier touches or adds one (`captures.touch`).
+#[derive(Clone, Copy)]
+enum Touch {
+    Replaces,
+    Adds,
+}
+
+impl Touch {
+    fn stored(self) -> &'static str {
+        match self {
+            Touch::Replaces => "replaces",
+            Touch::Adds => "adds",
+        }
     }
 }

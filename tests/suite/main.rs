@@ -50,6 +50,7 @@ mod station_target;
 mod study;
 mod supervisor_views;
 mod surface;
+mod touch_again;
 mod transport;
 mod verifier_server;
 mod wizard_flow;

@@ -9,10 +9,13 @@ use serde::Deserialize;
 
 use super::super::drawing::{Drawing, MarkerLook};
 use super::super::pages::{Chrome, StepMark, duration, mm, step_marks, typed_number};
+use super::advice_note::AdviceNote;
 use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, sentence};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
-use crate::session::{FarCapture, LiveForecast, SessionError, SessionState, SessionStatus, Step};
+use crate::session::{
+    FarCapture, LiveForecast, SessionError, SessionState, SessionStatus, Step, Touch,
+};
 
 /// One row of the marker list.
 struct MarkerRow {
@@ -21,6 +24,8 @@ struct MarkerRow {
     robot: Option<String>,
     /// Where the robot should find the marker, while it has no capture.
     predicted: Option<String>,
+    /// How many touches the fit uses (the robot position is their mean).
+    touches: usize,
     current: bool,
 }
 
@@ -49,6 +54,8 @@ struct CapturePage {
     wrong: Option<WrongMarkerNote>,
     /// From the fourth capture: what the captures so far say the calibration will give.
     expected: Option<ExpectedNow>,
+    /// From the fourth touch: compute now, or the touch that helps most.
+    advice: Option<AdviceNote>,
     can_move: bool,
     simulated: bool,
     error: Option<String>,
@@ -56,6 +63,8 @@ struct CapturePage {
     busy: Option<(i64, String)>,
     /// Offer "Capture anyway" with the refusal (a capture far from its prediction).
     confirm_far: bool,
+    /// The refused capture was a touch again (kept by "Capture anyway").
+    confirm_again: bool,
     approach_mm: String,
     revision: i64,
     /// What was typed into the manual entry, kept when it was refused (the entry stays open).
@@ -93,6 +102,8 @@ struct CurrentMarker {
     name: String,
     user: String,
     recapture: bool,
+    /// Its touches so far.
+    touches: usize,
     /// Predicted robot position, mm, as text and as numbers for the live distance in JS, and
     /// what predicts it.
     predicted: Option<(String, [f64; 3], String)>,
@@ -112,6 +123,8 @@ struct Refusal {
     typed: [String; 3],
     /// The capture was far from its prediction: offer to store it anyway.
     far: bool,
+    /// The refused capture was a touch again.
+    again: bool,
 }
 
 async fn build(
@@ -168,6 +181,7 @@ async fn build(
                 let r = p.robot_mm;
                 format!("{}, {}, {}", mm(r.x), mm(r.y), mm(r.z))
             }),
+            touches: s.touch_count(&m.name),
             current: Some(&m.name) == current_name.as_ref(),
         })
         .collect();
@@ -187,6 +201,7 @@ async fn build(
                 name: name.to_owned(),
                 user: format!("X {} · Y {} mm", mm(marker.x), mm(marker.y)),
                 recapture: s.capture_of(name).is_some(),
+                touches: s.touch_count(name),
                 predicted,
             })
         })
@@ -233,10 +248,12 @@ async fn build(
         total: session.markers.len(),
         wrong,
         expected,
+        advice: s.advice.as_ref().map(AdviceNote::new),
         can_move: capabilities.can_move,
         simulated: capabilities.simulated && robot.backend.sim().is_some(),
         error: refusal.reason,
         confirm_far: refusal.far,
+        confirm_again: refusal.again,
         approach_mm: mm(robot.settings.approach_height_mm),
         revision: session.revision,
         manual_open: refusal.typed.iter().any(|t| !t.trim().is_empty()),
@@ -303,7 +320,7 @@ async fn refused(
     marker: Option<&str>,
     error: WebError,
     typed: [String; 3],
-    far: bool,
+    (far, again): (bool, bool),
 ) -> WebResult<Response> {
     let s = state.sessions().state(id).await?;
     if s.session.status != crate::session::SessionStatus::Open || s.session.step != Step::Capture {
@@ -315,6 +332,7 @@ async fn refused(
         reason: Some(sentence(&error.reason())),
         typed,
         far,
+        again,
     };
     let page = build(Chrome::from(user), state, &s, known, refusal).await?;
     Ok((error.status(), Html(page.render()?)).into_response())
@@ -327,11 +345,12 @@ async fn refused_session(
     id: i64,
     (seen, marker): (Option<i64>, Option<&str>),
     error: SessionError,
-    typed: [String; 3],
+    (typed, touch): ([String; 3], Touch),
 ) -> WebResult<Response> {
     let far = matches!(error, SessionError::FarFromPrediction { .. });
+    let again = touch == Touch::Again;
     match refused_change(state, id, seen, error).await {
-        Err(error) => refused(state, user, id, marker, error, typed, far).await,
+        Err(error) => refused(state, user, id, marker, error, typed, (far, again)).await,
         redirect => redirect,
     }
 }
@@ -362,6 +381,9 @@ pub struct CaptureForm {
     /// Present when the operator confirmed a capture far from the marker's prediction.
     #[serde(default)]
     confirm_far: Option<String>,
+    /// `again`: one more touch of the marker; otherwise the capture replaces its touches.
+    #[serde(default)]
+    touch: Option<String>,
     /// A position measured elsewhere, mm (all three, or none for a capture from the robot).
     #[serde(default)]
     x: String,
@@ -397,6 +419,13 @@ impl CaptureForm {
         }
     }
 
+    fn touch(&self) -> Touch {
+        match self.touch.as_deref() {
+            Some("again") => Touch::Again,
+            _ => Touch::Replace,
+        }
+    }
+
     fn typed(&self) -> [String; 3] {
         [self.x.clone(), self.y.clone(), self.z.clone()]
     }
@@ -427,6 +456,7 @@ pub async fn capture(
 ) -> WebResult<Response> {
     let sessions = state.sessions();
     let edit = edit_by(&user, form.revision);
+    let marker = (form.marker.as_str(), form.touch());
     let outcome = match form.manual() {
         Err(e) => {
             return refused(
@@ -436,24 +466,26 @@ pub async fn capture(
                 Some(&form.marker),
                 e,
                 form.typed(),
-                false,
+                (false, form.touch() == Touch::Again),
             )
             .await;
         }
         Ok(Some(robot_mm)) => {
             sessions
-                .capture_manual(edit, id, &form.marker, robot_mm, form.far())
+                .capture_manual(edit, id, marker, robot_mm, form.far())
                 .await
         }
         Ok(None) => {
             sessions
-                .capture_from_robot(edit, id, &form.marker, form.far())
+                .capture_from_robot(edit, id, marker, form.far())
                 .await
         }
     };
     match outcome {
         // A failed distance check keeps the screen on the capture just taken, with the pair named.
         Ok(s) if s.analysis.wrong.is_some() => Ok(back_to(id, Some(&form.marker)).into_response()),
+        // After a touch again the screen shows the new advice: compute, or touch more.
+        Ok(_) if form.touch() == Touch::Again => Ok(back_to(id, None).into_response()),
         // The last marker: compute at once (one tap less). The result screen recaptures any
         // point, so nothing is lost by not stopping on "every marker is captured".
         Ok(s) if s.next_marker().is_none() => {
@@ -462,7 +494,8 @@ pub async fn capture(
         Ok(_) => approach_next(&state, &user, id).await,
         Err(e) => {
             let marker = Some(form.marker.as_str());
-            refused_session(&state, &user, id, (form.revision, marker), e, form.typed()).await
+            let typed = (form.typed(), form.touch());
+            refused_session(&state, &user, id, (form.revision, marker), e, typed).await
         }
     }
 }
@@ -476,7 +509,17 @@ pub(super) async fn approach_next(
 ) -> WebResult<Response> {
     match state.sessions().approach_next(id).await {
         Ok(_) => Ok(back_to(id, None).into_response()),
-        Err(e) => refused_session(state, user, id, (None, None), e, Default::default()).await,
+        Err(e) => {
+            refused_session(
+                state,
+                user,
+                id,
+                (None, None),
+                e,
+                (Default::default(), Touch::Replace),
+            )
+            .await
+        }
     }
 }
 
@@ -489,7 +532,15 @@ pub async fn guide(
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
         Err(e) => {
             let at = (form.revision, Some(form.marker.as_str()));
-            refused_session(&state, &user, id, at, e, Default::default()).await
+            refused_session(
+                &state,
+                &user,
+                id,
+                at,
+                e,
+                (Default::default(), Touch::Replace),
+            )
+            .await
         }
     }
 }
@@ -503,7 +554,15 @@ pub async fn move_near(
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
         Err(e) => {
             let at = (form.revision, Some(form.marker.as_str()));
-            refused_session(&state, &user, id, at, e, Default::default()).await
+            refused_session(
+                &state,
+                &user,
+                id,
+                at,
+                e,
+                (Default::default(), Touch::Replace),
+            )
+            .await
         }
     }
 }
@@ -535,6 +594,16 @@ async fn compute(
         .await
     {
         Ok(()) => Ok(Redirect::to(&format!("/wizard/{id}/result")).into_response()),
-        Err(e) => refused_session(state, user, id, (seen, None), e, Default::default()).await,
+        Err(e) => {
+            refused_session(
+                state,
+                user,
+                id,
+                (seen, None),
+                e,
+                (Default::default(), Touch::Replace),
+            )
+            .await
+        }
     }
 }

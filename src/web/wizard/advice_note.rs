@@ -1,0 +1,66 @@
+//! The capture screen's advice from the fourth touch, in words with its figures (mm): compute
+//! now when the station's target is reached, or the one touch that lowers the worst expected
+//! RP over the table the most.
+
+use crate::session::{Action, Advice};
+
+/// What the advice banner shows.
+pub(super) struct AdviceNote {
+    /// "compute", "touch" or "touch_again", for the banner's colour and the tests.
+    pub action: &'static str,
+    /// The sentence the operator reads.
+    pub text: String,
+    /// The marker to select for the advised touch.
+    pub marker: Option<String>,
+}
+
+/// Worst-case RP figures need three decimals: a target is often a tenth of a millimetre.
+fn rp(mm: f64) -> String {
+    format!("{mm:.3}")
+}
+
+impl AdviceNote {
+    pub(super) fn new(advice: &Advice) -> Self {
+        let now = advice
+            .worst_now_mm
+            .map_or_else(|| "no frame yet".to_string(), |mm| format!("{} mm", rp(mm)));
+        let after = advice.worst_after_mm.map(rp).unwrap_or_default();
+        let target = advice
+            .target_mm
+            .map(|t| {
+                format!(
+                    "Target {} mm not reached yet ({now} expected at worst over the table). ",
+                    rp(t)
+                )
+            })
+            .unwrap_or_default();
+        match &advice.action {
+            Action::Compute => Self {
+                action: "compute",
+                text: format!(
+                    "Target reached: compute. {now} expected at worst over the table with the \
+                     touches so far; the station's target is {} mm.",
+                    advice.target_mm.map(rp).unwrap_or_default()
+                ),
+                marker: None,
+            },
+            Action::Touch { marker, x_mm, y_mm } => Self {
+                action: "touch",
+                text: format!(
+                    "{target}Touch {marker} next, at ({x_mm:.1}, {y_mm:.1}) mm: the worst \
+                     expected RP over the table goes from {now} to {after} mm."
+                ),
+                marker: Some(marker.clone()),
+            },
+            Action::TouchAgain { marker, touches } => Self {
+                action: "touch_again",
+                text: format!(
+                    "{target}Touch {marker} again (it has {touches} touch{}): the worst expected \
+                     RP over the table goes from {now} to {after} mm.",
+                    if *touches == 1 { "" } else { "es" }
+                ),
+                marker: Some(marker.clone()),
+            },
+        }
+    }
+}
