@@ -2,7 +2,8 @@
 //! quality report (with leave-one-out) under 30 µs. The forecast before the first capture
 //! (five markers checked at five poses), its heat map over the work area and the noise
 //! estimate from the captures are timed too: each is drawn on every Start, placement or
-//! capture screen.
+//! capture screen. So is the advice from the fourth touch (one heat map per marker) and the
+//! best fit through repeated touches.
 
 // A panic in a test or a bench is its failure, with the place it failed.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -11,7 +12,9 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Rotation3, Vector3};
+use uframe::calib::advice::{self, PlannedMarker};
 use uframe::calib::prediction::{self, CheckPose, NoisyMarker};
+use uframe::calib::touches::solve_touched;
 use uframe::calib::{
     Frame, Limits, Method, Point, best_fit, error_map, noise, repeatability, solve,
 };
@@ -118,11 +121,46 @@ fn bench_prediction(c: &mut Criterion) {
     });
 }
 
+fn bench_touches(c: &mut Criterion) {
+    let pts = points(9);
+    // Nine markers, the first four touched twice.
+    let mut touches = pts.clone();
+    touches.extend(pts[..4].iter().cloned());
+    c.bench_function("solve_touched_with_quality/9+4", |b| {
+        b.iter(|| solve_touched(Method::BestFit, black_box(&touches), &Limits::default()).unwrap())
+    });
+    let plan: Vec<PlannedMarker<'_>> = pts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| PlannedMarker {
+            name: &p.name,
+            user: p.user,
+            touches: usize::from(i < 7),
+        })
+        .collect();
+    let users: Vec<_> = pts.iter().map(|p| p.user).collect();
+    let area = error_map::WorkArea::around(&users);
+    c.bench_function("advice/9", |b| {
+        b.iter(|| {
+            advice::advise(
+                Method::BestFit,
+                black_box(&plan),
+                0.043,
+                0.031,
+                area,
+                Some(0.0),
+            )
+            .unwrap()
+        })
+    });
+}
+
 criterion_group!(
     benches,
     bench_best_fit,
     bench_quality,
     bench_repeatability,
-    bench_prediction
+    bench_prediction,
+    bench_touches
 );
 criterion_main!(benches);

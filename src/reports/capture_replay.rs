@@ -1,5 +1,5 @@
-//! A session's captures replayed in the order they were taken: which one of each marker the
-//! session used and which a later capture superseded, and whether the distance check failed
+//! A session's captures replayed in the order they were taken: which ones of each marker the
+//! session used and which a later recapture superseded (a touch again adds to them), and whether the distance check failed
 //! right after each one. Replayed with the same pure check the capture screen runs
 //! ([`calib::distance_check`]), so nothing about it needs storing.
 
@@ -13,8 +13,8 @@ use crate::store::CaptureRecord;
 /// What became of one capture.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaptureFate {
-    /// The later capture of the same marker that replaced it (id, time); none: it is the one
-    /// used.
+    /// The later recapture of the same marker that replaced it (id, time); none: it is used
+    /// (alone, or with the touches added to it).
     pub superseded_by: Option<(i64, Timestamp)>,
     /// The pairs that failed the distance check right after this capture, among the captures
     /// standing then; empty when it passed.
@@ -32,23 +32,30 @@ pub fn replay(
         .iter()
         .enumerate()
         .map(|(i, capture)| {
-            standing.retain(|c| c.marker != capture.marker);
+            if !capture.adds {
+                standing.retain(|c| c.marker != capture.marker);
+            }
             standing.push(capture);
+            // Each marker at the mean of its standing touches, as the fit takes it.
             let points: Vec<Point> = markers
                 .iter()
                 .filter_map(|m| {
-                    let c = standing.iter().find(|c| c.marker == m.name)?;
-                    Some(Point {
+                    let touches: Vec<Vector3<f64>> = standing
+                        .iter()
+                        .filter(|c| c.marker == m.name)
+                        .map(|c| Vector3::from(c.robot_mm))
+                        .collect();
+                    (!touches.is_empty()).then(|| Point {
                         name: m.name.clone(),
                         user: m.user_mm(),
-                        robot: Vector3::from(c.robot_mm),
+                        robot: touches.iter().sum::<Vector3<f64>>() / touches.len() as f64,
                     })
                 })
                 .collect();
             CaptureFate {
                 superseded_by: captures[i + 1..]
                     .iter()
-                    .find(|later| later.marker == capture.marker)
+                    .find(|later| later.marker == capture.marker && !later.adds)
                     .map(|later| (later.id, later.captured_at)),
                 failing: calib::distance_check(&points, tolerance_mm)
                     .into_iter()
@@ -83,7 +90,38 @@ mod tests {
             source: CaptureSource::Manual,
             captured_by: "op".into(),
             captured_at: format!("2025-01-31T10:0{id}:00.000Z").parse().unwrap(),
+            adds: false,
         }
+    }
+
+    #[test]
+    fn a_touch_again_is_used_with_the_touch_it_adds_to() {
+        let markers = [
+            marker("P1", 0.0, 0.0),
+            marker("P2", 200.0, 0.0),
+            marker("P3", 0.0, 150.0),
+        ];
+        let again = CaptureRecord {
+            adds: true,
+            ..capture(4, "P1", [500.0, 0.0, 0.4])
+        };
+        let fates = replay(
+            &markers,
+            &[
+                capture(1, "P1", [500.0, 0.0, 0.0]),
+                capture(2, "P2", [700.0, 0.0, 0.0]),
+                capture(3, "P3", [500.0, 150.0, 0.0]),
+                again,
+                capture(5, "P2", [700.0, 0.0, 0.1]),
+            ],
+            1.0,
+        );
+        let superseded: Vec<Option<i64>> = fates
+            .iter()
+            .map(|f| f.superseded_by.map(|(id, _)| id))
+            .collect();
+        // P1's first touch stays in use beside the one added; P2's first is recaptured.
+        assert_eq!(superseded, [None, Some(5), None, None, None]);
     }
 
     #[test]

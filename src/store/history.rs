@@ -389,6 +389,8 @@ pub struct CaptureRecord {
     pub source: CaptureSource,
     pub captured_by: String,
     pub captured_at: Timestamp,
+    /// One more touch of its marker (migration 0019); otherwise it replaced the earlier ones.
+    pub adds: bool,
 }
 
 #[derive(FromRow)]
@@ -403,6 +405,7 @@ struct CaptureRecordRow {
     source: CaptureSource,
     captured_by: String,
     captured_at: Timestamp,
+    adds: bool,
 }
 
 /// A stored fit of a session.
@@ -459,7 +462,7 @@ impl Store {
     pub async fn capture_records(&self, session_id: i64) -> StoreResult<Vec<CaptureRecord>> {
         let rows: Vec<CaptureRecordRow> = sqlx::query_as(
             "SELECT c.id, c.marker, c.x, c.y, c.z, c.spread_mm, c.burst_json, c.source,
-                    u.name AS captured_by, c.captured_at
+                    u.name AS captured_by, c.captured_at, c.touch = 'adds' AS adds
              FROM captures c JOIN users u ON u.id = c.captured_by
              WHERE c.session_id = ? ORDER BY c.id",
         )
@@ -477,6 +480,7 @@ impl Store {
                 burst_json: r.burst_json,
                 captured_by: r.captured_by,
                 captured_at: r.captured_at,
+                adds: r.adds,
             })
             .collect())
     }
