@@ -1,10 +1,13 @@
 //! What to do next during capture (docs/calibration-math.md, "Advice from the fourth
 //! touch"): compute now, when a frame from the touches so far is expected to reach the
-//! station's target everywhere on the work area; else the one touch (a marker not touched yet,
-//! or one touched again) that lowers the expected **worst** RP over the work area the most,
-//! since a target is a promise for every point of the table, not for its average. Each
+//! station's target everywhere on the work area (its **worst** expected RP, since a target is a
+//! promise for every point of the table); else the one touch (a marker not touched yet, or one
+//! touched again) that lowers the **mean** expected RP over the work area the most. Ranked by
+//! the worst, the corners of a symmetric layout tie: one touch lowers one corner, the worst
+//! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
+//! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
 //! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
-//! added, so the advice costs one heat map per marker: tens of microseconds.
+//! added: one heat map per marker, tens of microseconds.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -38,17 +41,24 @@ pub enum Action {
     TouchAgain { marker: String, touches: usize },
 }
 
+/// The expected RP of a plan over the work area: its worst and its mean cell, mm.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct ExpectedRp {
+    pub worst_mm: f64,
+    pub mean_mm: f64,
+}
+
 /// The advice with the figures it rests on.
 #[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Advice {
     #[serde(flatten)]
     pub action: Action,
-    /// The expected worst RP over the work area of a frame computed from the touches so far,
-    /// mm; null while they cannot define one.
-    pub worst_now_mm: Option<f64>,
-    /// The same after the advised touch, mm (for `compute`: now).
-    pub worst_after_mm: Option<f64>,
-    /// The station's target, mm, when one is set.
+    /// Over the work area, of a frame computed from the touches so far; null while they cannot
+    /// define one.
+    pub now: Option<ExpectedRp>,
+    /// The same after the advised touch (for `compute`: now).
+    pub after: Option<ExpectedRp>,
+    /// The station's target, mm, when one is set: compared with the worst.
     pub target_mm: Option<f64>,
 }
 
@@ -62,32 +72,28 @@ pub fn advise(
     area: WorkArea,
     target_mm: Option<f64>,
 ) -> Result<Advice, CalibError> {
-    let worst = |extra: Option<usize>| -> Option<f64> {
+    let with = |extra: Option<usize>| -> Option<ExpectedRp> {
         let plan: Vec<(Vector3<f64>, usize)> = markers
             .iter()
             .enumerate()
             .map(|(i, m)| (m.user, m.touches + usize::from(extra == Some(i))))
-            .filter(|&(_, k)| k > 0)
             .collect();
-        let noisy = noisy_touches(method, &plan, sigma_mm);
-        error_map::error_map(method, &noisy, robot_sigma_mm, area)
-            .ok()
-            .map(|map| map.max_rp_mm)
+        expected_rp(method, &plan, sigma_mm, robot_sigma_mm, area)
     };
-    let worst_now_mm = worst(None);
-    if let (Some(now), Some(target)) = (worst_now_mm, target_mm)
-        && now <= target
+    let now = with(None);
+    if let (Some(now), Some(target)) = (now, target_mm)
+        && now.worst_mm <= target
     {
         return Ok(Advice {
             action: Action::Compute,
-            worst_now_mm,
-            worst_after_mm: worst_now_mm,
+            now: Some(now),
+            after: Some(now),
             target_mm,
         });
     }
     let best = (0..markers.len())
-        .filter_map(|i| worst(Some(i)).map(|w| (i, w)))
-        .min_by(|a, b| a.1.total_cmp(&b.1));
+        .filter_map(|i| with(Some(i)).map(|e| (i, e)))
+        .min_by(|a, b| a.1.mean_mm.total_cmp(&b.1.mean_mm));
     let Some((i, after)) = best else {
         return Err(CalibError::PointCount {
             method: method.name(),
@@ -110,9 +116,29 @@ pub fn advise(
     };
     Ok(Advice {
         action,
-        worst_now_mm,
-        worst_after_mm: Some(after),
+        now,
+        after: Some(after),
         target_mm,
+    })
+}
+
+/// The expected RP over `area` of a plan of touches (user position, touch count; a count of 0
+/// is left out), mm; none while the touched markers cannot define a frame.
+pub fn expected_rp(
+    method: Method,
+    plan: &[(Vector3<f64>, usize)],
+    sigma_mm: f64,
+    robot_sigma_mm: f64,
+    area: WorkArea,
+) -> Option<ExpectedRp> {
+    let touched: Vec<(Vector3<f64>, usize)> =
+        plan.iter().copied().filter(|&(_, k)| k > 0).collect();
+    let noisy = noisy_touches(method, &touched, sigma_mm);
+    let map = error_map::error_map(method, &noisy, robot_sigma_mm, area).ok()?;
+    let cells = map.rp_mm.iter().map(Vec::len).sum::<usize>().max(1);
+    Some(ExpectedRp {
+        worst_mm: map.max_rp_mm,
+        mean_mm: map.rp_mm.iter().flatten().sum::<f64>() / cells as f64,
     })
 }
 
@@ -171,35 +197,49 @@ mod tests {
                 y_mm: 150.0
             }
         );
-        assert!(a.worst_after_mm.unwrap() < a.worst_now_mm.unwrap());
+        let (now, after) = (a.now.unwrap(), a.after.unwrap());
+        assert!(after.worst_mm < now.worst_mm && after.mean_mm < now.mean_mm);
     }
 
     #[test]
-    fn with_every_marker_touched_the_touch_that_lowers_the_worst_most_is_repeated() {
+    fn with_every_marker_touched_the_touch_that_lowers_the_mean_most_is_repeated() {
         let a = advice([1; 5], None);
-        let Action::TouchAgain { marker, touches } = &a.action else {
+        let Action::TouchAgain { touches, .. } = &a.action else {
             panic!("{a:?}");
         };
-        // On the symmetric five a corner touched again helps its own corner, not the worst
-        // of the other three; the centre lowers the height under every corner at once.
-        assert_eq!(marker, "P5");
         assert_eq!(*touches, 1);
         // The chosen touch is the best of all five.
-        let after = a.worst_after_mm.unwrap();
+        let after = a.after.unwrap().mean_mm;
         for i in 0..5 {
             let mut t = [1; 5];
             t[i] = 2;
-            let other = advise(Method::BestFit, &plan(t), 0.04, 0.03, area(), Some(0.0))
-                .unwrap()
-                .worst_now_mm
-                .unwrap();
+            let other = advice(t, None).now.unwrap().mean_mm;
             assert!(after <= other + 1e-12, "{after} vs {other} for P{}", i + 1);
         }
     }
 
     #[test]
+    fn the_advice_balances_the_touches_instead_of_piling_them_on_one_marker() {
+        // Followed for 20 touches of the ISO five, no marker gets more than half of them.
+        let mut touches = [1; 5];
+        for _ in 0..15 {
+            let a = advice(touches, None);
+            let (Action::TouchAgain { marker, .. } | Action::Touch { marker, .. }) = &a.action
+            else {
+                panic!("{a:?}");
+            };
+            touches[FIVE.iter().position(|(n, ..)| n == marker).unwrap()] += 1;
+        }
+        assert!(touches.iter().all(|&k| k <= 10), "{touches:?}");
+        assert!(
+            touches[..4].iter().all(|&k| k >= 2),
+            "every corner again: {touches:?}"
+        );
+    }
+
+    #[test]
     fn a_reached_target_says_compute_even_with_a_marker_untouched() {
-        let now = advice([1, 1, 1, 1, 0], None).worst_now_mm.unwrap();
+        let now = advice([1, 1, 1, 1, 0], None).now.unwrap().worst_mm;
         let a = advice([1, 1, 1, 1, 0], Some(now + 1e-6));
         assert_eq!(a.action, Action::Compute);
         let b = advice([1, 1, 1, 1, 0], Some(now - 1e-6));
@@ -210,7 +250,7 @@ mod tests {
     fn touches_that_cannot_define_a_frame_yet_still_get_advice() {
         // Two markers, each twice: a line, no frame now; a third marker makes one.
         let a = advice([2, 2, 0, 0, 0], Some(0.1));
-        assert_eq!(a.worst_now_mm, None);
+        assert_eq!(a.now, None);
         assert!(matches!(a.action, Action::Touch { .. }), "{a:?}");
     }
 }

@@ -96,7 +96,9 @@ async fn probe(robot: &dyn RobotBackend, target_mm: &Vector3<f64>) -> Result<Rea
 }
 
 /// One teaching pass as an operator does it, unattended: guide the tip onto each marker,
-/// capture, solve. Only a backend with simulator controls can guide itself.
+/// capture, solve. A marker listed more than once is touched that many times, and the fit
+/// uses every touch ([`calib::touches`]). Only a backend with simulator controls can guide
+/// itself.
 pub async fn teach(
     robot: &dyn RobotBackend,
     method: Method,
@@ -117,7 +119,7 @@ pub async fn teach(
             robot: capture.position_mm,
         });
     }
-    calib::solve(method, &points, limits).map_err(|source| VerifyError::Teach {
+    calib::touches::solve_touched(method, &points, limits).map_err(|source| VerifyError::Teach {
         method: method.name(),
         points: markers.len(),
         source: Box::new(source),

@@ -17,6 +17,7 @@
 //! captures were likely worse than its five-point ones, which the simulator does not model.
 
 mod layout;
+mod plan;
 mod report;
 
 use nalgebra::{Vector2, Vector3};
@@ -24,6 +25,7 @@ use tokio::sync::watch;
 
 pub use crate::iso9283::{Marker, PROBE_STANDOFF_MM};
 pub use layout::Layout;
+pub use plan::{PlanReport, reach_target};
 pub use report::{AxisReport, MethodReport, ReferenceReport, StudyMethod, StudyReport};
 
 use crate::calib::landmark::LandmarkMethod;

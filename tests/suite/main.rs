@@ -39,6 +39,7 @@ mod live_forecast;
 mod login_abuse;
 mod middleware_stack;
 mod no_silent_mistakes;
+mod plan_to_target;
 mod roles;
 mod ros_bridge;
 mod ros_native;

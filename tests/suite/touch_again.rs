@@ -154,7 +154,10 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
     let view = capture_at(&api, id, "P4", FIVE[3].1).await;
     let advice = &view["advice"];
     assert_eq!(advice["action"], "compute", "{view}");
-    assert!(advice["worst_now_mm"].as_f64().unwrap() <= 5.0, "{advice}");
+    assert!(
+        advice["now"]["worst_mm"].as_f64().unwrap() <= 5.0,
+        "{advice}"
+    );
     assert_eq!(advice["target_mm"], 5.0);
     let html = browser.get(&format!("/wizard/{id}/capture")).await.html;
     assert!(html.contains("data-action=\"compute\""), "{html}");
@@ -184,8 +187,8 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
         "{view}"
     );
     let (now, after) = (
-        advice["worst_now_mm"].as_f64().unwrap(),
-        advice["worst_after_mm"].as_f64().unwrap(),
+        advice["now"]["mean_mm"].as_f64().unwrap(),
+        advice["after"]["mean_mm"].as_f64().unwrap(),
     );
     assert!(after < now, "{advice}");
     let named = advice["marker"].as_str().unwrap();

@@ -1,6 +1,6 @@
 //! The capture screen's advice from the fourth touch, in words with its figures (mm): compute
-//! now when the station's target is reached, or the one touch that lowers the worst expected
-//! RP over the table the most.
+//! now when the station's target is reached (the worst expected RP over the table), or the one
+//! touch that lowers the mean expected RP over the table the most.
 
 use crate::session::{Action, Advice};
 
@@ -21,10 +21,25 @@ fn rp(mm: f64) -> String {
 
 impl AdviceNote {
     pub(super) fn new(advice: &Advice) -> Self {
-        let now = advice
-            .worst_now_mm
-            .map_or_else(|| "no frame yet".to_string(), |mm| format!("{} mm", rp(mm)));
-        let after = advice.worst_after_mm.map(rp).unwrap_or_default();
+        let now = advice.now.map_or_else(
+            || "no frame yet".to_string(),
+            |e| format!("{} mm", rp(e.worst_mm)),
+        );
+        let change = match (advice.now, advice.after) {
+            (Some(now), Some(after)) => format!(
+                "mean {} → {} mm, worst {} → {} mm",
+                rp(now.mean_mm),
+                rp(after.mean_mm),
+                rp(now.worst_mm),
+                rp(after.worst_mm)
+            ),
+            (None, Some(after)) => format!(
+                "then mean {} mm, worst {} mm",
+                rp(after.mean_mm),
+                rp(after.worst_mm)
+            ),
+            _ => String::new(),
+        };
         let target = advice
             .target_mm
             .map(|t| {
@@ -47,16 +62,16 @@ impl AdviceNote {
             Action::Touch { marker, x_mm, y_mm } => Self {
                 action: "touch",
                 text: format!(
-                    "{target}Touch {marker} next, at ({x_mm:.1}, {y_mm:.1}) mm: the worst \
-                     expected RP over the table goes from {now} to {after} mm."
+                    "{target}Touch {marker} next, at ({x_mm:.1}, {y_mm:.1}) mm: of every touch it \
+                     lowers the expected RP over the table most ({change})."
                 ),
                 marker: Some(marker.clone()),
             },
             Action::TouchAgain { marker, touches } => Self {
                 action: "touch_again",
                 text: format!(
-                    "{target}Touch {marker} again (it has {touches} touch{}): the worst expected \
-                     RP over the table goes from {now} to {after} mm.",
+                    "{target}Touch {marker} again (it has {touches} touch{}): of every touch it \
+                     lowers the expected RP over the table most ({change}).",
                     if *touches == 1 { "" } else { "es" }
                 ),
                 marker: Some(marker.clone()),
