@@ -1,9 +1,9 @@
 //! The expected error before the first capture as the operator sees it at tablet size
 //! (800 × 1280): the heat maps on the Start screen and the session's on the placement screen,
 //! legible (the smallest label on screen) and within the screen's width, and a station's
-//! target advised at placement and from the fourth capture, with screenshots `heat-map-start`,
-//! `heat-map-placement`, `target-advice-placement` and `target-advice-capture` (PNG) under
-//! `target/tmp/screenshots/`.
+//! target advised at placement and from the fourth capture, with the touch that helps most,
+//! with screenshots `heat-map-start`, `heat-map-placement`, `target-advice-placement`,
+//! `target-advice-capture` and `touch-advice-capture` (PNG) under `target/tmp/screenshots/`.
 //! Skipped (or failed under `CI`) without Chromium, as `browser_wizard`.
 
 use fantoccini::Client;
@@ -146,5 +146,27 @@ async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture()
     assert!(status.starts_with("Target not reached:"), "{status}");
     scroll_to(&client, "expected-now").await;
     screenshot(&client, "target-advice-capture").await;
+
+    // The advice names the touch that helps most; its button goes to that marker.
+    let advice = text_of(&client, "advice").await;
+    assert!(
+        advice.contains("Target 0.200 mm not reached yet"),
+        "{advice}"
+    );
+    assert!(
+        advice.contains("lowers the expected RP over the table most"),
+        "{advice}"
+    );
+    scroll_to(&client, "advice").await;
+    screenshot(&client, "touch-advice-capture").await;
+    let marker = find(&client, "advice-marker").await.text().await.unwrap();
+    tap(&client, "advice-marker").await;
+    let current = find(&client, "current-marker")
+        .await
+        .attr("data-marker")
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(format!("Go to {current}"), marker);
     server.stop().await.unwrap();
 }
