@@ -29,6 +29,9 @@ pub struct SurfaceCorrection {
     pub centre_mm: [f64; 2],
     /// Half the markers' larger extent, mm: s = (x − centre_x) / scale.
     pub scale_mm: f64,
+    /// Half the markers' extent along user x and y, mm: the rectangle the correction was
+    /// fitted over (beyond it the quadratic extrapolates).
+    pub half_size_mm: [f64; 2],
     /// Coefficients of 1, s, t, s², s t, t², mm.
     pub coefficients_mm: [f64; 6],
 }
@@ -119,6 +122,7 @@ fn fit_surface(frame: &Frame, points: &[Point]) -> SurfaceCorrection {
         centre_mm: [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0],
         // The markers are not collinear, so they span more than a point.
         scale_mm: ((hi[0] - lo[0]).max(hi[1] - lo[1]) / 2.0).max(1.0),
+        half_size_mm: [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0],
         coefficients_mm: [0.0; 6],
     };
     let rows: Vec<[f64; 6]> = points

@@ -138,7 +138,7 @@ pub fn frame_file(kind: FrameFileKind, frame: &FrameVersion) -> ReviewResult<Fra
 
 /// A name every controller accepts as an identifier: letters, digits and `_`, starting with
 /// a letter (frame names may also hold `-` and `.`).
-fn identifier(frame_name: &str) -> String {
+pub(super) fn identifier(frame_name: &str) -> String {
     let mut id: String = frame_name
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })

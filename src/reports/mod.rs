@@ -8,7 +8,8 @@
 //! - [`methods`]: RMS and RP_all per layout and method (the study's Tables 4 and 5);
 //! - [`drift`]: the change between successive frame versions, jump flags, "calibration due";
 //! - [`session_detail`]: one session with its steps, captures, fit and verifications;
-//! - [`history_csv`] / [`history_json`] and [`frame_file`]: exports and vendor downloads.
+//! - [`history_csv`] / [`history_json`] and [`frame_file`]: exports and vendor downloads;
+//!   [`surface_file`]: the surface correction beside them (grid and URScript).
 //!
 //! Times and methods are added up by SQLite (`Store::step_time_sums`,
 //! `Store::method_figures`, from one row per session of `session_times`); drift is a pure function of the frame versions ([`drift_report`]),
@@ -22,6 +23,7 @@ mod files;
 mod history;
 mod methods;
 mod summary;
+mod surface_files;
 mod times;
 
 pub use capture_replay::CaptureFate;
@@ -37,6 +39,7 @@ pub use history::{
 };
 pub use methods::{LayoutComparison, MethodRow, methods};
 pub use summary::Summary;
+pub use surface_files::{GRID_STEP_MM, SurfaceFileKind, SurfaceGrid, surface_file};
 pub use times::{
     CheckTimes, MethodKey, MethodTimes, OperatorTimes, StepSummary, TimesReport, WeekTimes, times,
 };

@@ -165,3 +165,101 @@ async fn the_api_transforms_through_the_correction_and_refuses_a_frame_without_o
     assert!(detail.contains("at least 9"), "{detail}");
     server.stop().await.unwrap();
 }
+
+/// Next to the vendors' rigid frame the frame page offers the correction as a grid (JSON, CSV,
+/// 10 mm step) and as a URScript function, the same correction the API's transform uses; a
+/// frame without one gets files that say none was chosen and why.
+#[tokio::test]
+async fn the_frame_page_exports_the_correction_as_a_grid_and_a_urscript_function() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = crate::common::settings(&crate::common::db_path(&dir));
+    settings.robots[0].sim.time_scale = 0.0;
+    settings.robots[0].sim.table_bow_mm = 0.6;
+    let (server, base, _fleet) = crate::common::start_with(settings).await;
+    let browser = crate::common::signed_in(&base).await;
+    let api = crate::common::api::Api::of_browser(&browser).await;
+    let nine = crate::common::api::accept_guided(&api, "grid9", "table-A").await;
+    let page = browser.get(&format!("/frames/{nine}")).await;
+    for file in ["surface.json", "surface.csv", "surface.script"] {
+        assert!(
+            page.html
+                .contains(&format!("data-testid=\"download-{file}\"")),
+            "{file}: {}",
+            page.html
+        );
+    }
+    let surface = api
+        .post(
+            &format!("/api/v1/frames/{nine}/transform"),
+            serde_json::json!({"from": "user", "points": [[0.0, 0.0, 0.0]], "compensated": true}),
+        )
+        .await
+        .json["surface"]
+        .clone();
+    let c: Vec<f64> = serde_json::from_value(surface["coefficients_mm"].clone()).unwrap();
+    let [cx, cy] = [0, 1].map(|k| surface["centre_mm"][k].as_f64().unwrap());
+    let scale = surface["scale_mm"].as_f64().unwrap();
+    let dz = |x: f64, y: f64| {
+        let (s, t) = ((x - cx) / scale, (y - cy) / scale);
+        c[0] + c[1] * s + c[2] * t + c[3] * s * s + c[4] * s * t + c[5] * t * t
+    };
+
+    let json = browser
+        .get(&format!("/frames/{nine}/download/surface.json"))
+        .await;
+    let grid: serde_json::Value = serde_json::from_str(&json.html).unwrap();
+    assert_eq!(grid["grid_step_mm"], 10.0, "{grid}");
+    assert_eq!(grid["units"], "mm");
+    let (xs, ys) = (
+        grid["x_mm"].as_array().unwrap(),
+        grid["y_mm"].as_array().unwrap(),
+    );
+    let (x, y) = (xs[3].as_f64().unwrap(), ys[5].as_f64().unwrap());
+    assert!((xs[1].as_f64().unwrap() - xs[0].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    assert!(
+        (grid["dz_mm"][5][3].as_f64().unwrap() - dz(x, y)).abs() < 1e-9,
+        "{grid}"
+    );
+
+    let csv = browser
+        .get(&format!("/frames/{nine}/download/surface.csv"))
+        .await
+        .html;
+    assert!(
+        csv.contains("# grid step 10 mm\nx_mm,y_mm,dz_mm\n"),
+        "{csv}"
+    );
+    let row = format!("{x:.1},{y:.1},{:.4}", dz(x, y));
+    assert!(csv.lines().any(|l| l == row), "{row}: {csv}");
+
+    let script = browser
+        .get(&format!("/frames/{nine}/download/surface.script"))
+        .await
+        .html;
+    assert!(
+        script.contains("def uframe_surface_dz(x_mm, y_mm):"),
+        "{script}"
+    );
+    assert!(
+        script.contains(&format!("return {:.9} +", c[0])),
+        "{script}"
+    );
+    assert!(script.is_ascii(), "{script}");
+
+    let five = crate::common::api::accept_guided(&api, "iso5-close", "table-B").await;
+    for file in ["surface.json", "surface.csv", "surface.script"] {
+        let none = browser
+            .get(&format!("/frames/{five}/download/{file}"))
+            .await;
+        assert_eq!(none.status, reqwest::StatusCode::OK, "{file}");
+        assert!(
+            none.html
+                .to_lowercase()
+                .contains("no surface correction was chosen")
+                && none.html.contains("at least 9"),
+            "{file}: {}",
+            none.html
+        );
+    }
+    server.stop().await.unwrap();
+}

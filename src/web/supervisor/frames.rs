@@ -1,5 +1,5 @@
 //! `/frames/{id}`: a frame version's matrix, every vendor format with a copy button, its
-//! other versions, and the vendor files to download.
+//! other versions, and the vendor files to download with the surface correction beside them.
 
 use askama::Template;
 use axum::extract::{Path, State};
@@ -11,7 +11,8 @@ use super::verdict::VerdictView;
 use crate::calib::{Evidence, Formats, Vendor};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
-use crate::reports::{self, FrameFileKind, ReviewError};
+use crate::reports::{self, FrameFile, FrameFileKind, ReviewError, SurfaceFileKind};
+use crate::session::SessionError;
 use crate::store::{FrameCheck, FrameVersion};
 
 struct VendorBlock {
@@ -154,6 +155,11 @@ pub async fn page(
         downloads: FrameFileKind::ALL
             .into_iter()
             .map(|k| (k.name(), k.title()))
+            .chain(
+                SurfaceFileKind::ALL
+                    .into_iter()
+                    .map(|k| (k.name(), k.title())),
+            )
             .collect(),
         versions: versions
             .iter()
@@ -175,14 +181,21 @@ pub async fn download(
     SignedIn { .. }: SignedIn<Supervisor>,
     Path((id, file)): Path<(i64, String)>,
 ) -> WebResult<Response> {
-    let kind = FrameFileKind::from_name(&file).ok_or_else(|| {
-        WebError::not_found(format!(
-            "there is no download {file:?}; use one of {}",
-            FrameFileKind::ALL.map(|k| k.name()).join(", ")
-        ))
-    })?;
     let f = frame_version(&state, id).await?;
-    let out = reports::frame_file(kind, &f)?;
+    let out = match (
+        FrameFileKind::from_name(&file),
+        SurfaceFileKind::from_name(&file),
+    ) {
+        (Some(kind), _) => reports::frame_file(kind, &f)?,
+        (None, Some(kind)) => surface_download(&state, kind, &f).await?,
+        (None, None) => {
+            return Err(WebError::not_found(format!(
+                "there is no download {file:?}; use one of {}, {}",
+                FrameFileKind::ALL.map(|k| k.name()).join(", "),
+                SurfaceFileKind::ALL.map(|k| k.name()).join(", ")
+            )));
+        }
+    };
     Ok((
         [
             (header::CONTENT_TYPE, "text/plain; charset=utf-8".to_owned()),
@@ -194,4 +207,20 @@ pub async fn download(
         out.body,
     )
         .into_response())
+}
+
+/// The surface correction file of `frame`: fitted again from its session's captures, or the
+/// reason it has none, which the file says.
+async fn surface_download(
+    state: &AppState,
+    kind: SurfaceFileKind,
+    frame: &FrameVersion,
+) -> WebResult<FrameFile> {
+    match state.sessions().surface(frame.id).await {
+        Ok(surface) => Ok(reports::surface_file(kind, frame, Ok(&surface))),
+        Err(SessionError::NoSurface { why, .. }) => {
+            Ok(reports::surface_file(kind, frame, Err(&why)))
+        }
+        Err(other) => Err(other.into()),
+    }
 }
