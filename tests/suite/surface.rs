@@ -1,7 +1,7 @@
 //! Surface compensation on the simulator (issue 17, point 3): nine markers touched on the
-//! default table, which bows 0.3 mm, get a height correction that sends the tip closer to the
-//! real table between the markers than the rigid frame does; on a flat table no correction is
-//! chosen.
+//! default table, which bows 0.3 mm, get a height correction that sends the tip at least 2 ×
+//! closer to the real table (along its normal) between the markers than the rigid frame does;
+//! on a flat table no correction is chosen.
 
 use nalgebra::{Vector2, Vector3};
 use uframe::calib::surface::choose_surface;
@@ -60,31 +60,37 @@ async fn a_bowed_table_is_compensated_and_a_flat_one_is_not() {
             .clone()
             .unwrap_or_else(|| panic!("seed {seed}: the 0.3 mm bow is not chosen: {choice:?}"));
         let frame = best_fit(&points, &Limits::default()).unwrap();
-        // Where no marker was: the accuracy grid without the marker positions.
+        // Where no marker was: the accuracy grid without the marker positions. The correction
+        // moves the tip along the table's normal only, so that is where it is judged: the
+        // sideways error (the touches' own scatter in x and y, 0.04-0.06 mm here) is the same
+        // for both frames, and folded into a 3-D distance it hid the gain (seed 2: 1.5 x in 3-D,
+        // 2.1 x along the normal).
         let markers: Vec<Vector3<f64>> = points.iter().map(|p| p.user).collect();
         let (mut rigid, mut compensated, mut n) = (0.0, 0.0, 0.0);
         for u in Layout::Wide.accuracy_grid() {
             if markers.iter().any(|m| (m - u).norm() < 1.0) {
                 continue;
             }
-            let real = bowed.truth_surface_point(&Vector2::new(u.x, u.y), 0.0);
-            let r = bowed.truth_reached(&frame.to_robot(&u)) - real;
-            let c = bowed.truth_reached(&correction.to_robot(&frame, &u)) - real;
-            rigid += r.norm();
-            compensated += c.norm();
+            let at = Vector2::new(u.x, u.y);
+            let real = bowed.truth_surface_point(&at, 0.0);
+            let normal = bowed.truth_surface_point(&at, 1.0) - real;
+            let height = |commanded: Vector3<f64>| {
+                (bowed.truth_reached(&commanded) - real).dot(&normal).abs()
+            };
+            rigid += height(frame.to_robot(&u));
+            compensated += height(correction.to_robot(&frame, &u));
             n += 1.0;
         }
         let (rigid, compensated) = (rigid / n, compensated / n);
         println!(
-            "seed {seed}: mean error between the markers, rigid {rigid:.3} mm, compensated \
-             {compensated:.3} mm; leave-one-out heights {:.3} → {:.3} mm",
-            choice.leave_one_out_rigid_mm, choice.leave_one_out_corrected_mm
+            "seed {seed}: mean height error between the markers, rigid {rigid:.3} mm, \
+             compensated {compensated:.3} mm ({:.2} x); leave-one-out heights {:.3} -> {:.3} mm",
+            rigid / compensated,
+            choice.leave_one_out_rigid_mm,
+            choice.leave_one_out_corrected_mm
         );
-        // The issue's target is 2 ×; with nine touches the frame's own tilt from the touch
-        // noise stays in both (seed 1: 2.6 ×, seed 2: 1.5 ×), so this holds the part the
-        // correction owns: the bow is taken out, a clear gain on every seed.
         assert!(
-            compensated * 1.3 <= rigid,
+            compensated * 2.0 <= rigid,
             "seed {seed}: {compensated} vs {rigid}"
         );
 
