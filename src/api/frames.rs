@@ -22,6 +22,7 @@ use crate::calib::{Frame, Vendor, check_vector};
 use crate::contract::{CONVENTION, FrameView, frame_document};
 
 use crate::gateway::AppState;
+use crate::reports::SurfaceExport;
 use crate::store::FrameFilter;
 
 /// `Frame::to_robot` or `Frame::to_user`.
@@ -240,6 +241,30 @@ pub async fn versions(
         .map(|(i, f)| FrameView::of(f, i == 0))
         .collect::<Result<Vec<_>, _>>()?;
     conditional_json(&headers, &views)
+}
+
+/// The version's surface correction as exported: a grid every 10 mm over its markers'
+/// rectangle (user x, y mm → dz mm) and the quadratic, or `surface: null` with why none was
+/// chosen.
+#[utoipa::path(get, path = "/frames/{id}/surface", tag = "frames",
+    params(("id" = i64, Path, description = "Frame version id")),
+    responses(
+        (status = 200, description = "The correction's grid and quadratic, or why there is none", body = SurfaceExport),
+        (status = 401, description = "No credentials", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "An operator: frames are read by supervisors, admins and tokens, as on the pages", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such frame", body = Problem, content_type = "application/problem+json"),
+    ),
+    security(("bearer" = [])))]
+pub async fn surface(
+    State(state): State<AppState>,
+    _caller: Supervisor,
+    ApiPath(id): ApiPath<i64>,
+) -> ApiResult<Json<SurfaceExport>> {
+    let surface = state.sessions().surface_or_why(id).await?;
+    Ok(Json(SurfaceExport::new(
+        id,
+        surface.as_ref().map_err(String::as_str),
+    )))
 }
 
 /// Transforms points between the user frame and the robot frame with this version (mm).

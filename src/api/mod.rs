@@ -111,6 +111,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(frames::get))
         .routes(routes!(frames::versions))
         .routes(routes!(frames::transform))
+        .routes(routes!(frames::surface))
         .routes(routes!(checks::create, checks::list))
         .routes(routes!(checks::sim_guide))
         .routes(routes!(sim_bumps::create, sim_bumps::list))

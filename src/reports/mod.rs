@@ -39,7 +39,7 @@ pub use history::{
 };
 pub use methods::{LayoutComparison, MethodRow, methods};
 pub use summary::Summary;
-pub use surface_files::{GRID_STEP_MM, SurfaceFileKind, SurfaceGrid, surface_file};
+pub use surface_files::{GRID_STEP_MM, SurfaceExport, SurfaceFileKind, SurfaceGrid, surface_file};
 pub use times::{
     CheckTimes, MethodKey, MethodTimes, OperatorTimes, StepSummary, TimesReport, WeekTimes, times,
 };

@@ -3,7 +3,7 @@
 //! step stated) and a URScript function a UR program can call. Without a correction each file
 //! says that none was chosen and why. Comments are plain ASCII, as in the vendor files.
 
-use serde_json::json;
+use serde::Serialize;
 
 use super::files::{FrameFile, identifier};
 use crate::calib::surface::SurfaceCorrection;
@@ -78,6 +78,54 @@ impl SurfaceGrid {
     }
 }
 
+/// The correction as a document: the grid (mm) and the quadratic, or why there is none. The
+/// JSON file and `GET /api/v1/frames/{id}/surface`.
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
+pub struct SurfaceExport {
+    pub frame_version_id: i64,
+    /// P_robot = M · (x, y, z + dz(x, y)), mm.
+    pub convention: &'static str,
+    pub units: &'static str,
+    pub grid_step_mm: f64,
+    /// The grid's user x and y values, mm (empty without a correction).
+    pub x_mm: Vec<f64>,
+    pub y_mm: Vec<f64>,
+    /// One row per y value, one correction per x value, mm.
+    pub dz_mm: Vec<Vec<f64>>,
+    /// The quadratic itself; null when none was chosen.
+    pub surface: Option<SurfaceCorrection>,
+    /// Why none was chosen; null with a correction.
+    pub why: Option<String>,
+}
+
+impl SurfaceExport {
+    pub fn new(frame_version_id: i64, surface: Result<&SurfaceCorrection, &str>) -> Self {
+        let (grid, surface, why) = match surface {
+            Ok(s) => (SurfaceGrid::of(s), Some(s.clone()), None),
+            Err(why) => (
+                SurfaceGrid {
+                    x_mm: Vec::new(),
+                    y_mm: Vec::new(),
+                    dz_mm: Vec::new(),
+                },
+                None,
+                Some(format!("no surface correction was chosen: {why}")),
+            ),
+        };
+        Self {
+            frame_version_id,
+            convention: CONVENTION,
+            units: "mm",
+            grid_step_mm: GRID_STEP_MM,
+            x_mm: grid.x_mm,
+            y_mm: grid.y_mm,
+            dz_mm: grid.dz_mm,
+            surface,
+            why,
+        }
+    }
+}
+
 /// The file of `kind` for `frame`, with its correction or the reason it has none.
 pub fn surface_file(
     kind: SurfaceFileKind,
@@ -90,39 +138,20 @@ pub fn surface_file(
         identifier(&frame.robot),
         frame.version
     );
-    let body = match (kind, surface) {
-        (SurfaceFileKind::Json, Ok(s)) => {
-            let grid = SurfaceGrid::of(s);
-            pretty(json!({
-                "frame_version_id": frame.id,
-                "convention": CONVENTION,
-                "units": "mm",
-                "grid_step_mm": GRID_STEP_MM,
-                "x_mm": grid.x_mm,
-                "y_mm": grid.y_mm,
-                "dz_mm": grid.dz_mm,
-                "surface": s,
-            }))
+    let body = match kind {
+        SurfaceFileKind::Json => {
+            let mut text = serde_json::to_string_pretty(&SurfaceExport::new(frame.id, surface))
+                .unwrap_or_default();
+            text.push('\n');
+            text
         }
-        (SurfaceFileKind::Json, Err(why)) => pretty(json!({
-            "frame_version_id": frame.id,
-            "convention": CONVENTION,
-            "surface": null,
-            "why": format!("no surface correction was chosen: {why}"),
-        })),
-        (SurfaceFileKind::Csv, surface) => csv(&about, surface),
-        (SurfaceFileKind::UrScript, surface) => urscript(&about, surface),
+        SurfaceFileKind::Csv => csv(&about, surface),
+        SurfaceFileKind::UrScript => urscript(&about, surface),
     };
     FrameFile {
         file_name: format!("{}-v{}-{}", name, frame.version, kind.name()),
         body,
     }
-}
-
-fn pretty(value: serde_json::Value) -> String {
-    let mut text = serde_json::to_string_pretty(&value).unwrap_or_default();
-    text.push('\n');
-    text
 }
 
 fn csv(about: &str, surface: Result<&SurfaceCorrection, &str>) -> String {

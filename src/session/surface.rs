@@ -6,6 +6,19 @@ use super::{Context, SessionError, fitted_points};
 use crate::calib::surface::{SurfaceCorrection, choose_surface};
 
 impl Context<'_> {
+    /// The correction of frame version `frame_id`, or in words why it has none (what the
+    /// exports say); an error only for a frame that does not exist or a failing store.
+    pub async fn surface_or_why(
+        &self,
+        frame_id: i64,
+    ) -> Result<Result<SurfaceCorrection, String>, SessionError> {
+        match self.surface(frame_id).await {
+            Ok(surface) => Ok(Ok(surface)),
+            Err(SessionError::NoSurface { why, .. }) => Ok(Err(why)),
+            Err(other) => Err(other),
+        }
+    }
+
     /// The correction of frame version `frame_id`, or why it has none.
     pub async fn surface(&self, frame_id: i64) -> Result<SurfaceCorrection, SessionError> {
         let frame = self

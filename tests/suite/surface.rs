@@ -173,8 +173,8 @@ async fn the_api_transforms_through_the_correction_and_refuses_a_frame_without_o
 }
 
 /// Next to the vendors' rigid frame the frame page offers the correction as a grid (JSON, CSV,
-/// 10 mm step) and as a URScript function, the same correction the API's transform uses; a
-/// frame without one gets files that say none was chosen and why.
+/// 10 mm step) and as a URScript function, the same correction the API's transform uses, and
+/// the API the same document; a frame without one gets files that say none was chosen and why.
 #[tokio::test]
 async fn the_frame_page_exports_the_correction_as_a_grid_and_a_urscript_function() {
     let dir = tempfile::tempdir().unwrap();
@@ -252,7 +252,29 @@ async fn the_frame_page_exports_the_correction_as_a_grid_and_a_urscript_function
     );
     assert!(script.is_ascii(), "{script}");
 
+    // The API gives the same document as the JSON file.
+    let over_api = api.get(&format!("/api/v1/frames/{nine}/surface")).await;
+    assert_eq!(
+        over_api.status,
+        reqwest::StatusCode::OK,
+        "{}",
+        over_api.json
+    );
+    assert_eq!(over_api.json, grid);
+
     let five = crate::common::api::accept_guided(&api, "iso5-close", "table-B").await;
+    let none = api.get(&format!("/api/v1/frames/{five}/surface")).await;
+    assert_eq!(
+        none.json["surface"],
+        serde_json::Value::Null,
+        "{}",
+        none.json
+    );
+    assert!(
+        none.json["why"].as_str().unwrap().contains("at least 9"),
+        "{}",
+        none.json
+    );
     for file in ["surface.json", "surface.csv", "surface.script"] {
         let none = browser
             .get(&format!("/frames/{five}/download/{file}"))

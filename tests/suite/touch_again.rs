@@ -270,3 +270,38 @@ async fn the_capture_screen_counts_touches_and_touches_again() {
     );
     server.stop().await.unwrap();
 }
+
+/// The last marker computes the frame at once, unless the station's target is not reached:
+/// then the screen stays, with the touch to add.
+#[tokio::test]
+async fn a_missed_target_keeps_the_screen_after_the_last_marker() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = signed_in(&base).await;
+    set_target(&Api::of_browser(&browser).await, 0.001).await;
+    let id = browser
+        .start_session("iso5-close", "missed-on-screen")
+        .await;
+    browser.action(id, "placement").await;
+    let mut last = None;
+    for (name, _) in &FIVE {
+        last = Some(browser.guide_and_capture(id, name, name).await);
+    }
+    let last = last.unwrap();
+    assert!(
+        last.url.ends_with(&format!("/wizard/{id}/capture")),
+        "{}",
+        last.url
+    );
+    assert!(
+        last.html.contains("data-testid=\"advice\""),
+        "{}",
+        last.html
+    );
+    assert!(
+        last.html.contains("data-testid=\"finish\""),
+        "{}",
+        last.html
+    );
+    server.stop().await.unwrap();
+}

@@ -12,7 +12,6 @@ use crate::calib::{Evidence, Formats, Vendor};
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{SignedIn, Supervisor};
 use crate::reports::{self, FrameFile, FrameFileKind, ReviewError, SurfaceFileKind};
-use crate::session::SessionError;
 use crate::store::{FrameCheck, FrameVersion};
 
 struct VendorBlock {
@@ -216,11 +215,10 @@ async fn surface_download(
     kind: SurfaceFileKind,
     frame: &FrameVersion,
 ) -> WebResult<FrameFile> {
-    match state.sessions().surface(frame.id).await {
-        Ok(surface) => Ok(reports::surface_file(kind, frame, Ok(&surface))),
-        Err(SessionError::NoSurface { why, .. }) => {
-            Ok(reports::surface_file(kind, frame, Err(&why)))
-        }
-        Err(other) => Err(other.into()),
-    }
+    let surface = state.sessions().surface_or_why(frame.id).await?;
+    Ok(reports::surface_file(
+        kind,
+        frame,
+        surface.as_ref().map_err(String::as_str),
+    ))
 }

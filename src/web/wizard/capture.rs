@@ -14,7 +14,7 @@ use super::{ActionForm, MarkerForm, at_step, chrome, edit_by, refused_change, se
 use crate::gateway::{AppState, WebError, WebResult};
 use crate::gateway::{CsrfForm, CurrentUser, HasCsrf};
 use crate::session::{
-    FarCapture, LiveForecast, SessionError, SessionState, SessionStatus, Step, Touch,
+    Action, FarCapture, LiveForecast, SessionError, SessionState, SessionStatus, Step, Touch,
 };
 
 /// One row of the marker list.
@@ -487,8 +487,9 @@ pub async fn capture(
         // After a touch again the screen shows the new advice: compute, or touch more.
         Ok(_) if form.touch() == Touch::Again => Ok(back_to(id, None).into_response()),
         // The last marker: compute at once (one tap less). The result screen recaptures any
-        // point, so nothing is lost by not stopping on "every marker is captured".
-        Ok(s) if s.next_marker().is_none() => {
+        // point, so nothing is lost by not stopping on "every marker is captured". Unless the
+        // station's target is not reached yet: then the screen shows which touch to add.
+        Ok(s) if s.next_marker().is_none() && !target_missed(&s) => {
             compute(&state, &user, id, Some(s.session.revision)).await
         }
         Ok(_) => approach_next(&state, &user, id).await,
@@ -498,6 +499,13 @@ pub async fn capture(
             refused_session(&state, &user, id, (form.revision, marker), e, typed).await
         }
     }
+}
+
+/// The advice says the station's target is not reached yet (more touches would reach it).
+fn target_missed(s: &SessionState) -> bool {
+    s.advice
+        .as_ref()
+        .is_some_and(|a| a.target_mm.is_some() && a.action != Action::Compute)
 }
 
 /// After a capture (or placement) of a re-teach: the robot approaches the next marker by itself,
