@@ -7,7 +7,7 @@
 //! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
 //! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
 //! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
-//! added: one heat map per marker, tens of microseconds.
+//! added: one heat map per marker, 0.25 ms for nine markers (`calib` bench, `advice/9`).
 
 use nalgebra::Vector3;
 use serde::Serialize;
