@@ -2,7 +2,7 @@
 //! detected centre, and a `landmark_captures` row (migration 0018) its orientation and what
 //! the camera saw, written in the same transaction.
 
-use super::captures::insert_capture_in;
+use super::captures::{Touch, insert_capture_in};
 use super::{NewCapture, Store, StoreResult, from_json, to_json};
 
 /// What the camera reported of one landmark besides its centre.
@@ -45,7 +45,7 @@ impl Store {
         detection: &LandmarkDetection,
     ) -> StoreResult<i64> {
         let mut tx = self.pool.begin().await?;
-        let id = insert_capture_in(&mut tx, new).await?;
+        let id = insert_capture_in(&mut tx, new, Touch::Replaces).await?;
         sqlx::query(
             "INSERT INTO landmark_captures (capture_id, seen_id, rotation_json, distance_mm,
                 view_angle_deg)

@@ -1,7 +1,7 @@
 //! Surface compensation on the simulator (issue 17, point 3): nine markers touched on the
-//! default table, which bows 0.3 mm, get a height correction that sends the tip closer to the
-//! real table between the markers than the rigid frame does; on a flat table no correction is
-//! chosen.
+//! default table, which bows 0.3 mm, get a height correction that sends the tip at least 2 ×
+//! closer to the real table (along its normal) between the markers than the rigid frame does;
+//! on a flat table no correction is chosen.
 
 use nalgebra::{Vector2, Vector3};
 use uframe::calib::surface::choose_surface;
@@ -60,31 +60,37 @@ async fn a_bowed_table_is_compensated_and_a_flat_one_is_not() {
             .clone()
             .unwrap_or_else(|| panic!("seed {seed}: the 0.3 mm bow is not chosen: {choice:?}"));
         let frame = best_fit(&points, &Limits::default()).unwrap();
-        // Where no marker was: the accuracy grid without the marker positions.
+        // Where no marker was: the accuracy grid without the marker positions. The correction
+        // moves the tip along the table's normal only, so that is where it is judged: the
+        // sideways error (the touches' own scatter in x and y, 0.04-0.06 mm here) is the same
+        // for both frames, and folded into a 3-D distance it hid the gain (seed 2: 1.5 x in 3-D,
+        // 2.1 x along the normal).
         let markers: Vec<Vector3<f64>> = points.iter().map(|p| p.user).collect();
         let (mut rigid, mut compensated, mut n) = (0.0, 0.0, 0.0);
         for u in Layout::Wide.accuracy_grid() {
             if markers.iter().any(|m| (m - u).norm() < 1.0) {
                 continue;
             }
-            let real = bowed.truth_surface_point(&Vector2::new(u.x, u.y), 0.0);
-            let r = bowed.truth_reached(&frame.to_robot(&u)) - real;
-            let c = bowed.truth_reached(&correction.to_robot(&frame, &u)) - real;
-            rigid += r.norm();
-            compensated += c.norm();
+            let at = Vector2::new(u.x, u.y);
+            let real = bowed.truth_surface_point(&at, 0.0);
+            let normal = bowed.truth_surface_point(&at, 1.0) - real;
+            let height = |commanded: Vector3<f64>| {
+                (bowed.truth_reached(&commanded) - real).dot(&normal).abs()
+            };
+            rigid += height(frame.to_robot(&u));
+            compensated += height(correction.to_robot(&frame, &u));
             n += 1.0;
         }
         let (rigid, compensated) = (rigid / n, compensated / n);
         println!(
-            "seed {seed}: mean error between the markers, rigid {rigid:.3} mm, compensated \
-             {compensated:.3} mm; leave-one-out heights {:.3} → {:.3} mm",
-            choice.leave_one_out_rigid_mm, choice.leave_one_out_corrected_mm
+            "seed {seed}: mean height error between the markers, rigid {rigid:.3} mm, \
+             compensated {compensated:.3} mm ({:.2} x); leave-one-out heights {:.3} -> {:.3} mm",
+            rigid / compensated,
+            choice.leave_one_out_rigid_mm,
+            choice.leave_one_out_corrected_mm
         );
-        // The issue's target is 2 ×; with nine touches the frame's own tilt from the touch
-        // noise stays in both (seed 1: 2.6 ×, seed 2: 1.5 ×), so this holds the part the
-        // correction owns: the bow is taken out, a clear gain on every seed.
         assert!(
-            compensated * 1.3 <= rigid,
+            compensated * 2.0 <= rigid,
             "seed {seed}: {compensated} vs {rigid}"
         );
 
@@ -163,5 +169,125 @@ async fn the_api_transforms_through_the_correction_and_refuses_a_frame_without_o
     );
     let detail = refused.json["detail"].as_str().unwrap();
     assert!(detail.contains("at least 9"), "{detail}");
+    server.stop().await.unwrap();
+}
+
+/// Next to the vendors' rigid frame the frame page offers the correction as a grid (JSON, CSV,
+/// 10 mm step) and as a URScript function, the same correction the API's transform uses, and
+/// the API the same document; a frame without one gets files that say none was chosen and why.
+#[tokio::test]
+async fn the_frame_page_exports_the_correction_as_a_grid_and_a_urscript_function() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = crate::common::settings(&crate::common::db_path(&dir));
+    settings.robots[0].sim.time_scale = 0.0;
+    settings.robots[0].sim.table_bow_mm = 0.6;
+    let (server, base, _fleet) = crate::common::start_with(settings).await;
+    let browser = crate::common::signed_in(&base).await;
+    let api = crate::common::api::Api::of_browser(&browser).await;
+    let nine = crate::common::api::accept_guided(&api, "grid9", "table-A").await;
+    let page = browser.get(&format!("/frames/{nine}")).await;
+    for file in ["surface.json", "surface.csv", "surface.script"] {
+        assert!(
+            page.html
+                .contains(&format!("data-testid=\"download-{file}\"")),
+            "{file}: {}",
+            page.html
+        );
+    }
+    let surface = api
+        .post(
+            &format!("/api/v1/frames/{nine}/transform"),
+            serde_json::json!({"from": "user", "points": [[0.0, 0.0, 0.0]], "compensated": true}),
+        )
+        .await
+        .json["surface"]
+        .clone();
+    let c: Vec<f64> = serde_json::from_value(surface["coefficients_mm"].clone()).unwrap();
+    let [cx, cy] = [0, 1].map(|k| surface["centre_mm"][k].as_f64().unwrap());
+    let scale = surface["scale_mm"].as_f64().unwrap();
+    let dz = |x: f64, y: f64| {
+        let (s, t) = ((x - cx) / scale, (y - cy) / scale);
+        c[0] + c[1] * s + c[2] * t + c[3] * s * s + c[4] * s * t + c[5] * t * t
+    };
+
+    let json = browser
+        .get(&format!("/frames/{nine}/download/surface.json"))
+        .await;
+    let grid: serde_json::Value = serde_json::from_str(&json.html).unwrap();
+    assert_eq!(grid["grid_step_mm"], 10.0, "{grid}");
+    assert_eq!(grid["units"], "mm");
+    let (xs, ys) = (
+        grid["x_mm"].as_array().unwrap(),
+        grid["y_mm"].as_array().unwrap(),
+    );
+    let (x, y) = (xs[3].as_f64().unwrap(), ys[5].as_f64().unwrap());
+    assert!((xs[1].as_f64().unwrap() - xs[0].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    assert!(
+        (grid["dz_mm"][5][3].as_f64().unwrap() - dz(x, y)).abs() < 1e-9,
+        "{grid}"
+    );
+
+    let csv = browser
+        .get(&format!("/frames/{nine}/download/surface.csv"))
+        .await
+        .html;
+    assert!(
+        csv.contains("# grid step 10 mm\nx_mm,y_mm,dz_mm\n"),
+        "{csv}"
+    );
+    let row = format!("{x:.1},{y:.1},{:.4}", dz(x, y));
+    assert!(csv.lines().any(|l| l == row), "{row}: {csv}");
+
+    let script = browser
+        .get(&format!("/frames/{nine}/download/surface.script"))
+        .await
+        .html;
+    assert!(
+        script.contains("def uframe_surface_dz(x_mm, y_mm):"),
+        "{script}"
+    );
+    assert!(
+        script.contains(&format!("return {:.9} +", c[0])),
+        "{script}"
+    );
+    assert!(script.is_ascii(), "{script}");
+
+    // The API gives the same document as the JSON file.
+    let over_api = api.get(&format!("/api/v1/frames/{nine}/surface")).await;
+    assert_eq!(
+        over_api.status,
+        reqwest::StatusCode::OK,
+        "{}",
+        over_api.json
+    );
+    assert_eq!(over_api.json, grid);
+
+    let five = crate::common::api::accept_guided(&api, "iso5-close", "table-B").await;
+    let none = api.get(&format!("/api/v1/frames/{five}/surface")).await;
+    assert_eq!(
+        none.json["surface"],
+        serde_json::Value::Null,
+        "{}",
+        none.json
+    );
+    assert!(
+        none.json["why"].as_str().unwrap().contains("at least 9"),
+        "{}",
+        none.json
+    );
+    for file in ["surface.json", "surface.csv", "surface.script"] {
+        let none = browser
+            .get(&format!("/frames/{five}/download/{file}"))
+            .await;
+        assert_eq!(none.status, reqwest::StatusCode::OK, "{file}");
+        assert!(
+            none.html
+                .to_lowercase()
+                .contains("no surface correction was chosen")
+                && none.html.contains("at least 9"),
+            "{file}: {}",
+            none.html
+        );
+    }
     server.stop().await.unwrap();
 }

@@ -1,0 +1,256 @@
+//! What to do next during capture (docs/calibration-math.md, "Advice from the fourth
+//! touch"): compute now, when a frame from the touches so far is expected to reach the
+//! station's target everywhere on the work area (its **worst** expected RP, since a target is a
+//! promise for every point of the table); else the one touch (a marker not touched yet, or one
+//! touched again) that lowers the **mean** expected RP over the work area the most. Ranked by
+//! the worst, the corners of a symmetric layout tie: one touch lowers one corner, the worst
+//! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
+//! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
+//! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
+//! added: one heat map per marker, 0.25 ms for nine markers (`calib` bench, `advice/9`).
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::error_map::{self, WorkArea};
+use super::touches::noisy_touches;
+use super::{CalibError, Method};
+
+/// A marker of the session with how many touches it has so far (0: not touched yet).
+#[derive(Clone, Debug)]
+pub struct PlannedMarker<'a> {
+    pub name: &'a str,
+    /// Where the layout puts it, user frame, mm.
+    pub user: Vector3<f64>,
+    pub touches: usize,
+}
+
+/// The advised next step.
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+#[serde(tag = "action", rename_all = "snake_case")]
+pub enum Action {
+    /// The touches so far reach the target: compute the frame now.
+    Compute,
+    /// Touch a marker that has no touch yet, at (x, y) mm on the table.
+    Touch {
+        marker: String,
+        x_mm: f64,
+        y_mm: f64,
+    },
+    /// Touch a marker once more (it has `touches` so far).
+    TouchAgain { marker: String, touches: usize },
+}
+
+/// The expected RP of a plan over the work area: its worst and its mean cell, mm.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct ExpectedRp {
+    pub worst_mm: f64,
+    pub mean_mm: f64,
+}
+
+/// The advice with the figures it rests on.
+#[derive(Clone, Debug, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Advice {
+    #[serde(flatten)]
+    pub action: Action,
+    /// Over the work area, of a frame computed from the touches so far; null while they cannot
+    /// define one.
+    pub now: Option<ExpectedRp>,
+    /// The same after the advised touch (for `compute`: now).
+    pub after: Option<ExpectedRp>,
+    /// The station's target, mm, when one is set: compared with the worst.
+    pub target_mm: Option<f64>,
+}
+
+/// What to do next with `markers` fitted by `method`, each touch with height σ `sigma_mm` on
+/// a robot of σ `robot_sigma_mm`, over `area`, against `target_mm`.
+pub fn advise(
+    method: Method,
+    markers: &[PlannedMarker<'_>],
+    sigma_mm: f64,
+    robot_sigma_mm: f64,
+    area: WorkArea,
+    target_mm: Option<f64>,
+) -> Result<Advice, CalibError> {
+    let with = |extra: Option<usize>| -> Option<ExpectedRp> {
+        let plan: Vec<(Vector3<f64>, usize)> = markers
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (m.user, m.touches + usize::from(extra == Some(i))))
+            .collect();
+        expected_rp(method, &plan, sigma_mm, robot_sigma_mm, area)
+    };
+    let now = with(None);
+    if let (Some(now), Some(target)) = (now, target_mm)
+        && now.worst_mm <= target
+    {
+        return Ok(Advice {
+            action: Action::Compute,
+            now: Some(now),
+            after: Some(now),
+            target_mm,
+        });
+    }
+    let best = (0..markers.len())
+        .filter_map(|i| with(Some(i)).map(|e| (i, e)))
+        .min_by(|a, b| a.1.mean_mm.total_cmp(&b.1.mean_mm));
+    let Some((i, after)) = best else {
+        return Err(CalibError::PointCount {
+            method: method.name(),
+            expected: "markers that define a frame with one more touch".into(),
+            got: markers.iter().filter(|m| m.touches > 0).count(),
+        });
+    };
+    let m = &markers[i];
+    let action = if m.touches == 0 {
+        Action::Touch {
+            marker: m.name.to_owned(),
+            x_mm: m.user.x,
+            y_mm: m.user.y,
+        }
+    } else {
+        Action::TouchAgain {
+            marker: m.name.to_owned(),
+            touches: m.touches,
+        }
+    };
+    Ok(Advice {
+        action,
+        now,
+        after: Some(after),
+        target_mm,
+    })
+}
+
+/// The expected RP over `area` of a plan of touches (user position, touch count; a count of 0
+/// is left out), mm; none while the touched markers cannot define a frame.
+pub fn expected_rp(
+    method: Method,
+    plan: &[(Vector3<f64>, usize)],
+    sigma_mm: f64,
+    robot_sigma_mm: f64,
+    area: WorkArea,
+) -> Option<ExpectedRp> {
+    let touched: Vec<(Vector3<f64>, usize)> =
+        plan.iter().copied().filter(|&(_, k)| k > 0).collect();
+    let noisy = noisy_touches(method, &touched, sigma_mm);
+    let map = error_map::error_map(method, &noisy, robot_sigma_mm, area).ok()?;
+    let cells = map.rp_mm.iter().map(Vec::len).sum::<usize>().max(1);
+    Some(ExpectedRp {
+        worst_mm: map.max_rp_mm,
+        mean_mm: map.rp_mm.iter().flatten().sum::<f64>() / cells as f64,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FIVE: [(&str, f64, f64); 5] = [
+        ("P1", 0.0, 0.0),
+        ("P2", 200.0, 0.0),
+        ("P3", 200.0, 150.0),
+        ("P4", 0.0, 150.0),
+        ("P5", 100.0, 75.0),
+    ];
+
+    fn plan(touches: [usize; 5]) -> Vec<PlannedMarker<'static>> {
+        FIVE.iter()
+            .zip(touches)
+            .map(|(&(name, x, y), touches)| PlannedMarker {
+                name,
+                user: Vector3::new(x, y, 0.0),
+                touches,
+            })
+            .collect()
+    }
+
+    fn area() -> WorkArea {
+        let users: Vec<Vector3<f64>> = FIVE
+            .iter()
+            .map(|&(_, x, y)| Vector3::new(x, y, 0.0))
+            .collect();
+        WorkArea::around(&users)
+    }
+
+    fn advice(touches: [usize; 5], target_mm: Option<f64>) -> Advice {
+        advise(
+            Method::BestFit,
+            &plan(touches),
+            0.04,
+            0.03,
+            area(),
+            target_mm,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_missing_corner_is_touched_before_anything_is_touched_again() {
+        // Four touched, P3 (a corner) missing: the fit extrapolates to P3's corner.
+        let a = advice([1, 1, 0, 1, 1], None);
+        assert_eq!(
+            a.action,
+            Action::Touch {
+                marker: "P3".into(),
+                x_mm: 200.0,
+                y_mm: 150.0
+            }
+        );
+        let (now, after) = (a.now.unwrap(), a.after.unwrap());
+        assert!(after.worst_mm < now.worst_mm && after.mean_mm < now.mean_mm);
+    }
+
+    #[test]
+    fn with_every_marker_touched_the_touch_that_lowers_the_mean_most_is_repeated() {
+        let a = advice([1; 5], None);
+        let Action::TouchAgain { touches, .. } = &a.action else {
+            panic!("{a:?}");
+        };
+        assert_eq!(*touches, 1);
+        // The chosen touch is the best of all five.
+        let after = a.after.unwrap().mean_mm;
+        for i in 0..5 {
+            let mut t = [1; 5];
+            t[i] = 2;
+            let other = advice(t, None).now.unwrap().mean_mm;
+            assert!(after <= other + 1e-12, "{after} vs {other} for P{}", i + 1);
+        }
+    }
+
+    #[test]
+    fn the_advice_balances_the_touches_instead_of_piling_them_on_one_marker() {
+        // Followed for 20 touches of the ISO five, no marker gets more than half of them.
+        let mut touches = [1; 5];
+        for _ in 0..15 {
+            let a = advice(touches, None);
+            let (Action::TouchAgain { marker, .. } | Action::Touch { marker, .. }) = &a.action
+            else {
+                panic!("{a:?}");
+            };
+            touches[FIVE.iter().position(|(n, ..)| n == marker).unwrap()] += 1;
+        }
+        assert!(touches.iter().all(|&k| k <= 10), "{touches:?}");
+        assert!(
+            touches[..4].iter().all(|&k| k >= 2),
+            "every corner again: {touches:?}"
+        );
+    }
+
+    #[test]
+    fn a_reached_target_says_compute_even_with_a_marker_untouched() {
+        let now = advice([1, 1, 1, 1, 0], None).now.unwrap().worst_mm;
+        let a = advice([1, 1, 1, 1, 0], Some(now + 1e-6));
+        assert_eq!(a.action, Action::Compute);
+        let b = advice([1, 1, 1, 1, 0], Some(now - 1e-6));
+        assert_ne!(b.action, Action::Compute);
+    }
+
+    #[test]
+    fn touches_that_cannot_define_a_frame_yet_still_get_advice() {
+        // Two markers, each twice: a line, no frame now; a third marker makes one.
+        let a = advice([2, 2, 0, 0, 0], Some(0.1));
+        assert_eq!(a.now, None);
+        assert!(matches!(a.action, Action::Touch { .. }), "{a:?}");
+    }
+}
