@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::{MethodKey, ReviewResult, Summary};
 use crate::kinds::Timestamp;
 use crate::session::SessionStatus;
-use crate::store::{HistoryFilter, MethodFigures, Store};
+use crate::store::{HistoryFilter, Mean, MethodFigures, Store};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MethodRow {
@@ -54,18 +54,26 @@ pub async fn methods(store: &Store, filter: &HistoryFilter) -> ReviewResult<Vec<
 }
 
 fn row(group: &MethodFigures) -> MethodRow {
-    let time = Summary::of_moments(group.total_ms, 1000.0);
     let rp = Summary::of_moments(group.rp_all_mm, 1.0);
     MethodRow {
         method: MethodKey {
             method: group.method.clone(),
             points: group.points,
         },
-        sessions: time.map_or(0, |t| t.n),
-        mean_rms_mm: Summary::of_moments(group.rms_mm, 1.0).map(|s| s.mean),
+        sessions: count(group.total_ms),
+        mean_rms_mm: mean(group.rms_mm),
         verified: rp.map_or(0, |s| s.n),
         mean_rp_all_mm: rp.map(|s| s.mean),
         rp_all_sd_mm: rp.map(|s| s.sd),
-        mean_time_s: time.map(|s| s.mean),
+        mean_time_s: mean(group.total_ms).map(|ms| ms / 1000.0),
     }
+}
+
+fn count(m: Mean) -> usize {
+    usize::try_from(m.n).unwrap_or(0)
+}
+
+/// The mean, none over no sessions.
+fn mean(m: Mean) -> Option<f64> {
+    (m.n > 0).then_some(m.mean)
 }

@@ -12,7 +12,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
 use super::frames::FrameVersion;
-use super::session_times::{STEP_MS_COLUMNS, push_step_ms_joins};
+use super::session_times::{push_step_ms_joins, step_ms_values};
 use super::{RunState, Store, StoreError, StoreResult, StoredRunKind};
 use crate::calib::{Frame, Method};
 use crate::kinds::{CaptureSource, SessionStatus, Step, Timestamp};
@@ -235,8 +235,62 @@ pub struct HistoryRow {
     pub step_ms: [i64; 4],
 }
 
-#[derive(FromRow)]
-pub(super) struct HistoryDbRow {
+/// One session of the history as the query writes it: a JSON array of its values in the
+/// order of [`HistoryFields`], the real numbers as text of 21 significant digits (JSON
+/// itself would round them to 15), so each one reads back as the exact stored value.
+fn history_fields() -> String {
+    format!(
+        "json_array(s.id, s.created_at, s.robot, s.station, s.frame_name, u.name, s.method,
+            s.layout_name, json_array_length(s.layout_markers_json), s.status, s.step,
+            s.updated_at, vres.run_id, s.frame_version_id,
+            CASE WHEN f.id IS NOT NULL THEN f.verdict_json
+                ELSE (SELECT so.verdict_json FROM solutions so WHERE so.session_id = s.id
+                      ORDER BY so.id DESC LIMIT 1) END,
+            f.red_override_reason, {steps}, {rms}, {rp_all})",
+        steps = step_ms_values(),
+        rms = exact_real(RMS_MM),
+        rp_all = exact_real("vres.rp_all_mm"),
+    )
+}
+
+/// The real `value` as text that reads back bit for bit, NULL staying NULL: SQLite's
+/// `%!.20e` keeps every bit of a double (checked on 20 million random ones).
+fn exact_real(value: &str) -> String {
+    format!("CASE WHEN {value} IS NULL THEN NULL ELSE printf('%!.20e', {value}) END")
+}
+
+/// Sessions of the history in the query's order, at most `limit`, from just after `after`:
+/// one query that SQLite answers with a single text, the sessions' arrays joined. sqlx hands
+/// every value of every row from its worker thread to the reader, a wake-up and an
+/// allocation each; a chunk of rows as one value is what streams 100 000 sessions in well
+/// under a second.
+pub(super) async fn history_chunk<'c>(
+    db: impl sqlx::Executor<'c, Database = Sqlite>,
+    filter: &HistoryFilter,
+    now: Timestamp,
+    after: Option<&Cursor>,
+    limit: i64,
+) -> StoreResult<Vec<HistoryRow>> {
+    let mut q = history_query(
+        "SELECT group_concat(fields, ',' ORDER BY created_at DESC, id DESC) FROM (",
+        filter,
+        now,
+        after,
+        limit,
+    );
+    q.push(")");
+    let joined: Option<String> = q.build_query_scalar().fetch_one(db).await?;
+    let Some(joined) = joined else {
+        return Ok(Vec::new());
+    };
+    let rows: Vec<HistoryFields> = serde_json::from_str(&format!("[{joined}]"))
+        .map_err(|e| StoreError::Corrupt(format!("a history row: {e}")))?;
+    Ok(rows.into_iter().map(HistoryRow::from).collect())
+}
+
+/// The values of [`history_fields`], in its order.
+#[derive(Deserialize)]
+struct HistoryFields {
     id: i64,
     created_at: Timestamp,
     robot: String,
@@ -249,8 +303,6 @@ pub(super) struct HistoryDbRow {
     status: SessionStatus,
     step: Step,
     updated_at: Timestamp,
-    rms_mm: Option<f64>,
-    rp_all_mm: Option<f64>,
     verification_run_id: Option<i64>,
     frame_version_id: Option<i64>,
     verdict_json: Option<String>,
@@ -259,30 +311,41 @@ pub(super) struct HistoryDbRow {
     placement_ms: i64,
     capture_ms: i64,
     result_ms: i64,
+    #[serde(deserialize_with = "real_text")]
+    rms_mm: Option<f64>,
+    #[serde(deserialize_with = "real_text")]
+    rp_all_mm: Option<f64>,
 }
 
-impl From<HistoryDbRow> for HistoryRow {
-    fn from(r: HistoryDbRow) -> Self {
+/// A real number written by `exact_real`.
+fn real_text<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    Option::<std::borrow::Cow<'de, str>>::deserialize(d)?
+        .map(|text| text.parse().map_err(serde::de::Error::custom))
+        .transpose()
+}
+
+impl From<HistoryFields> for HistoryRow {
+    fn from(f: HistoryFields) -> Self {
         HistoryRow {
-            outcome: r.status,
-            step: r.step,
-            updated_at: r.updated_at,
-            id: r.id,
-            created_at: r.created_at,
-            robot: r.robot,
-            station: r.station,
-            frame_name: r.frame_name,
-            operator: r.operator,
-            method: r.method,
-            layout: r.layout,
-            points: r.points,
-            rms_mm: r.rms_mm,
-            rp_all_mm: r.rp_all_mm,
-            verification_run_id: r.verification_run_id,
-            frame_version_id: r.frame_version_id,
-            verdict_json: r.verdict_json,
-            red_override_reason: r.red_override_reason,
-            step_ms: [r.start_ms, r.placement_ms, r.capture_ms, r.result_ms],
+            id: f.id,
+            created_at: f.created_at,
+            robot: f.robot,
+            station: f.station,
+            frame_name: f.frame_name,
+            operator: f.operator,
+            method: f.method,
+            layout: f.layout,
+            points: f.points,
+            outcome: f.status,
+            step: f.step,
+            updated_at: f.updated_at,
+            rms_mm: f.rms_mm,
+            rp_all_mm: f.rp_all_mm,
+            verification_run_id: f.verification_run_id,
+            frame_version_id: f.frame_version_id,
+            verdict_json: f.verdict_json,
+            red_override_reason: f.red_override_reason,
+            step_ms: [f.start_ms, f.placement_ms, f.capture_ms, f.result_ms],
         }
     }
 }
@@ -296,36 +359,25 @@ const LATEST_RUN: &str = "SELECT vr.id FROM verification_runs vr
 pub(super) const RMS_MM: &str = "COALESCE(f.rms_mm, (SELECT json_extract(so.result_json,
     '$.quality.rms_mm') FROM solutions so WHERE so.session_id = s.id ORDER BY so.id DESC LIMIT 1))";
 
-/// RP_all of the latest completed verification run of `s`'s frame version.
-pub(super) fn rp_all_mm() -> String {
-    format!("(SELECT rp_all_mm FROM verification_results WHERE run_id = ({LATEST_RUN}))")
-}
-
 /// The history query of `filter` as of `now` (a running step counts up to it), from `after`
-/// on, at most `limit` rows (none: all); `prefix` is put in front (tests prefix `EXPLAIN
-/// QUERY PLAN`).
+/// on, at most `limit` rows, each its `fields` ([`history_fields`]) and its keyset
+/// (`created_at`, `id`); `prefix` is put in front ([`history_chunk`] aggregates it, tests
+/// prefix `EXPLAIN QUERY PLAN`).
 pub(super) fn history_query<'a>(
     prefix: &str,
     filter: &'a HistoryFilter,
     now: Timestamp,
     after: Option<&'a Cursor>,
-    limit: Option<i64>,
+    limit: i64,
 ) -> QueryBuilder<'a, Sqlite> {
+    // The run is looked up once per row (`vres`), for its id and its RP_all.
     let mut q = QueryBuilder::new(format!(
-        "{prefix}SELECT s.id, s.created_at, s.robot, s.station, s.frame_name,
-            u.name AS operator, s.method, s.layout_name AS layout,
-            json_array_length(s.layout_markers_json) AS points, s.status, s.step, s.updated_at,
-            {RMS_MM} AS rms_mm, {rp_all} AS rp_all_mm,
-            ({LATEST_RUN}) AS verification_run_id,
-            s.frame_version_id,
-            CASE WHEN f.id IS NOT NULL THEN f.verdict_json
-                ELSE (SELECT so.verdict_json FROM solutions so WHERE so.session_id = s.id
-                      ORDER BY so.id DESC LIMIT 1) END AS verdict_json,
-            f.red_override_reason, {STEP_MS_COLUMNS}
+        "{prefix}SELECT {fields} AS fields, s.created_at, s.id
          FROM calib_sessions s
          JOIN users u ON u.id = s.operator_id
-         LEFT JOIN frame_versions f ON f.id = s.frame_version_id",
-        rp_all = rp_all_mm(),
+         LEFT JOIN frame_versions f ON f.id = s.frame_version_id
+         LEFT JOIN verification_results vres ON vres.run_id = ({LATEST_RUN})",
+        fields = history_fields(),
     ));
     push_step_ms_joins(&mut q, now);
     q.push(" WHERE 1 = 1");
@@ -337,10 +389,8 @@ pub(super) fn history_query<'a>(
             .push_bind(c.id)
             .push(")");
     }
-    q.push(" ORDER BY s.created_at DESC, s.id DESC");
-    if let Some(limit) = limit {
-        q.push(" LIMIT ").push_bind(limit);
-    }
+    q.push(" ORDER BY s.created_at DESC, s.id DESC LIMIT ")
+        .push_bind(limit);
     q
 }
 
@@ -448,11 +498,7 @@ impl Store {
         after: Option<&Cursor>,
         limit: i64,
     ) -> StoreResult<Vec<HistoryRow>> {
-        let rows: Vec<HistoryDbRow> = history_query("", filter, now, after, Some(limit))
-            .build_query_as()
-            .fetch_all(&self.pool)
-            .await?;
-        Ok(rows.into_iter().map(HistoryRow::from).collect())
+        history_chunk(&self.pool, filter, now, after, limit).await
     }
 
     /// Every capture of the session in the order taken, redone ones included.
@@ -696,7 +742,7 @@ mod tests {
                 filter,
                 Timestamp::now(),
                 Some(&cursor),
-                Some(50),
+                50,
             )
             .build_query_as()
             .fetch_all(&store.pool)

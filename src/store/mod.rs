@@ -44,7 +44,7 @@ use crate::failure::{Failure, FailureKind};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
-pub use figures::{MethodFigures, Moments};
+pub use figures::{Mean, MethodFigures, Moments};
 pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSettings};
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};

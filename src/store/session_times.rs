@@ -30,9 +30,23 @@ pub(super) fn push_step_ms_joins(q: &mut QueryBuilder<'_, Sqlite>, now: Timestam
     );
 }
 
-/// The four step times (ms) of `s`, in wizard order, as `start_ms` … `result_ms`.
-pub(super) const STEP_MS_COLUMNS: &str = "
-    COALESCE(t.start_ms, 0) + COALESCE(o.start_ms, 0) AS start_ms,
-    COALESCE(t.placement_ms, 0) + COALESCE(o.placement_ms, 0) AS placement_ms,
-    COALESCE(t.capture_ms, 0) + COALESCE(o.capture_ms, 0) AS capture_ms,
-    COALESCE(t.result_ms, 0) + COALESCE(o.result_ms, 0) AS result_ms";
+/// The four step times (ms) of `s`, in wizard order: `start_ms` … `result_ms`.
+const STEP_MS_NAMES: [&str; 4] = ["start_ms", "placement_ms", "capture_ms", "result_ms"];
+
+/// The four step times (ms) of `s`, in wizard order, as columns `start_ms` … `result_ms`.
+pub(super) fn step_ms_columns() -> String {
+    STEP_MS_NAMES
+        .map(|name| format!("{} AS {name}", step_ms(name)))
+        .join(", ")
+}
+
+/// The four step times (ms) of `s`, in wizard order, as bare values (for a list such as
+/// `json_array(…)`).
+pub(super) fn step_ms_values() -> String {
+    STEP_MS_NAMES.map(step_ms).join(", ")
+}
+
+/// One step's ended visits (`t`) plus its running one (`o`).
+fn step_ms(name: &str) -> String {
+    format!("COALESCE(t.{name}, 0) + COALESCE(o.{name}, 0)")
+}

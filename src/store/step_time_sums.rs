@@ -6,7 +6,7 @@
 use sqlx::{FromRow, QueryBuilder, Sqlite};
 
 use super::history::push_filter;
-use super::session_times::{STEP_MS_COLUMNS, push_step_ms_joins};
+use super::session_times::{push_step_ms_joins, step_ms_columns};
 use super::{HistoryFilter, Store, StoreResult};
 use crate::kinds::Timestamp;
 
@@ -54,8 +54,13 @@ impl Store {
         filter: &HistoryFilter,
         now: Timestamp,
     ) -> StoreResult<Vec<StepTimeSums>> {
+        // Grouped by the operator's id and named after: the groups are those of the names
+        // (unique), and the scan reads `calib_sessions_times` (0020) in group order, no sort.
         let mut q = QueryBuilder::<Sqlite>::new(format!(
-            "SELECT method, points, operator, week, COUNT(*) AS n,
+            "SELECT g.method, g.points, u.name AS operator, g.week, g.n, g.s_total, g.s_start,
+                g.s_placement, g.s_capture, g.s_result, g.q_total, g.q_start, g.q_placement,
+                g.q_capture, g.q_result
+             FROM (SELECT method, points, operator_id, week, COUNT(*) AS n,
                 SUM(total_ms) AS s_total, SUM(start_ms) AS s_start,
                 SUM(placement_ms) AS s_placement, SUM(capture_ms) AS s_capture,
                 SUM(result_ms) AS s_result,
@@ -66,16 +71,18 @@ impl Store {
                 TOTAL(CAST(result_ms AS REAL) * result_ms) AS q_result
              FROM (SELECT *, start_ms + placement_ms + capture_ms + result_ms AS total_ms
                    FROM (SELECT s.method, json_array_length(s.layout_markers_json) AS points,
-                            u.name AS operator,
-                            date(s.created_at, '-6 days', 'weekday 1') AS week, {STEP_MS_COLUMNS}
-                         FROM calib_sessions s
-                         JOIN users u ON u.id = s.operator_id"
+                            s.operator_id, date(s.created_at, '-6 days', 'weekday 1') AS week,
+                            {steps}
+                         FROM calib_sessions s",
+            steps = step_ms_columns(),
         ));
         push_step_ms_joins(&mut q, now);
         q.push(" WHERE 1 = 1");
         push_filter(&mut q, filter);
         q.push(
-            ")) GROUP BY method, points, operator, week ORDER BY method, points, operator, week",
+            ")) GROUP BY method, points, operator_id, week) g
+             JOIN users u ON u.id = g.operator_id
+             ORDER BY g.method, g.points, u.name, g.week",
         );
         let rows: Vec<SumsRow> = q.build_query_as().fetch_all(&self.pool).await?;
         Ok(rows
