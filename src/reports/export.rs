@@ -6,9 +6,12 @@
 //! with `=`, `+`, `-`, `@`, a tab or a carriage return is prefixed with `'`: spreadsheets
 //! would run it as a formula (CSV injection through a frame or user name).
 
+use std::fmt::Write;
+
 use futures::{Stream, StreamExt, stream};
 use serde::Serialize;
 
+use super::fixed::push_fixed;
 use super::{HistoryEntry, ReviewError, ReviewResult, all_history};
 use crate::session::Step;
 use crate::store::{HistoryFilter, Store};
@@ -38,14 +41,11 @@ pub const CSV_HEADER: [&str; 21] = [
     "verdict_level",
 ];
 
-enum Cell<'a> {
-    Text(&'a str),
-    /// Written as is: numbers are never formulas, and a minus sign must stay a minus.
-    Number(String),
-}
-
 /// Entries read from the store before a chunk of the export is sent on.
 const CHUNK: usize = 256;
+
+/// Room for a chunk of CSV lines (about 150 bytes each), so it is not grown line by line.
+const CSV_CHUNK_BYTES: usize = CHUNK * 192;
 
 /// The CSV of the history, in chunks as the store reads the rows: the first (the header and
 /// the first rows) leaves at once, and memory stays at one chunk.
@@ -55,9 +55,13 @@ pub async fn history_csv(
 ) -> ReviewResult<impl Stream<Item = ReviewResult<String>> + use<>> {
     let history = all_history(store, filter).await?;
     let mut header = String::from("\u{feff}");
-    push_line(&mut header, CSV_HEADER.iter().map(|h| Cell::Text(h)));
+    let mut line = Line::new(&mut header);
+    for name in CSV_HEADER {
+        line.text(name);
+    }
+    line.end();
     let lines = history.entries.ready_chunks(CHUNK).map(|chunk| {
-        let mut out = String::new();
+        let mut out = String::with_capacity(CSV_CHUNK_BYTES);
         for entry in chunk {
             push_entry(&mut out, &entry?);
         }
@@ -68,7 +72,6 @@ pub async fn history_csv(
 
 fn push_entry(out: &mut String, e: &HistoryEntry) {
     let r = &e.row;
-    let created_at = r.created_at.to_string();
     let step = |step: Step| {
         e.times
             .steps
@@ -76,65 +79,104 @@ fn push_entry(out: &mut String, e: &HistoryEntry) {
             .find(|s| s.step == step)
             .map_or(0.0, |s| s.seconds)
     };
-    let optional = |v: Option<f64>, decimals: usize| {
-        Cell::Number(v.map_or(String::new(), |v| format!("{v:.decimals$}")))
-    };
-    let id = |v: Option<i64>| Cell::Number(v.map_or(String::new(), |v| v.to_string()));
-    push_line(
-        out,
-        [
-            Cell::Number(r.id.to_string()),
-            Cell::Text(&created_at),
-            Cell::Text(&r.robot),
-            Cell::Text(&r.station),
-            Cell::Text(&r.frame_name),
-            Cell::Text(&r.operator),
-            Cell::Text(r.method.name()),
-            Cell::Text(&r.layout),
-            Cell::Number(r.points.to_string()),
-            Cell::Text(r.outcome.as_str()),
-            optional(r.rms_mm, 4),
-            optional(r.rp_all_mm, 4),
-            Cell::Number(format!("{:.1}", e.times.total_seconds)),
-            Cell::Number(format!("{:.1}", step(Step::Start))),
-            Cell::Number(format!("{:.1}", step(Step::Placement))),
-            Cell::Number(format!("{:.1}", step(Step::Capture))),
-            Cell::Number(format!("{:.1}", step(Step::Result))),
-            id(r.frame_version_id),
-            id(r.verification_run_id),
-            Cell::Text(e.evidence.as_str()),
-            Cell::Text(e.verdict.as_ref().map_or("", |v| v.level.as_str())),
-        ]
-        .into_iter(),
-    );
+    let mut line = Line::new(out);
+    line.number(r.id);
+    line.text(&r.created_at.to_string());
+    line.text(&r.robot);
+    line.text(&r.station);
+    line.text(&r.frame_name);
+    line.text(&r.operator);
+    line.text(r.method.name());
+    line.text(&r.layout);
+    line.number(r.points);
+    line.text(r.outcome.as_str());
+    line.mm(r.rms_mm);
+    line.mm(r.rp_all_mm);
+    line.seconds(e.times.total_seconds);
+    for s in Step::ALL {
+        line.seconds(step(s));
+    }
+    line.id(r.frame_version_id);
+    line.id(r.verification_run_id);
+    line.text(e.evidence.as_str());
+    line.text(e.verdict.as_ref().map_or("", |v| v.level.as_str()));
+    line.end();
 }
 
-fn push_line<'a>(out: &mut String, cells: impl Iterator<Item = Cell<'a>>) {
-    for (i, cell) in cells.enumerate() {
-        if i > 0 {
-            out.push(',');
+/// One CSV line written straight into the chunk: a cell at a time, commas between them.
+struct Line<'a> {
+    out: &'a mut String,
+    first: bool,
+}
+
+impl<'a> Line<'a> {
+    fn new(out: &'a mut String) -> Self {
+        Self { out, first: true }
+    }
+
+    fn next_cell(&mut self) -> &mut String {
+        if !std::mem::take(&mut self.first) {
+            self.out.push(',');
         }
-        match cell {
-            Cell::Number(text) => out.push_str(&text),
-            Cell::Text(text) => push_text(out, text),
+        self.out
+    }
+
+    /// Written as is: numbers are never formulas, and a minus sign must stay a minus.
+    fn number(&mut self, n: impl std::fmt::Display) {
+        // Writing into a String cannot fail.
+        let _ = write!(self.next_cell(), "{n}");
+    }
+
+    fn id(&mut self, id: Option<i64>) {
+        let cell = self.next_cell();
+        if let Some(id) = id {
+            let _ = write!(cell, "{id}");
         }
     }
-    out.push_str("\r\n");
+
+    /// Millimetres to 4 decimals; blank when there is none.
+    fn mm(&mut self, mm: Option<f64>) {
+        let cell = self.next_cell();
+        if let Some(mm) = mm {
+            push_fixed(cell, mm, 4);
+        }
+    }
+
+    /// Seconds to 1 decimal.
+    fn seconds(&mut self, s: f64) {
+        push_fixed(self.next_cell(), s, 1);
+    }
+
+    fn text(&mut self, text: &str) {
+        push_text(self.next_cell(), text);
+    }
+
+    fn end(self) {
+        self.out.push_str("\r\n");
+    }
 }
 
 fn push_text(out: &mut String, text: &str) {
-    let guarded = if text.starts_with(['=', '+', '-', '@', '\t', '\r']) {
-        format!("'{text}")
-    } else {
-        text.to_owned()
-    };
-    if guarded.contains([',', '"', '\n', '\r']) {
-        out.push('"');
-        out.push_str(&guarded.replace('"', "\"\""));
-        out.push('"');
-    } else {
-        out.push_str(&guarded);
+    let guarded = text.starts_with(['=', '+', '-', '@', '\t', '\r']);
+    // The guard is a quote mark, which needs no quoting itself.
+    if !text.contains([',', '"', '\n', '\r']) {
+        if guarded {
+            out.push('\'');
+        }
+        out.push_str(text);
+        return;
     }
+    out.push('"');
+    if guarded {
+        out.push('\'');
+    }
+    for (i, part) in text.split('"').enumerate() {
+        if i > 0 {
+            out.push_str("\"\"");
+        }
+        out.push_str(part);
+    }
+    out.push('"');
 }
 
 /// What the JSON export says before its sessions.

@@ -19,6 +19,7 @@ mod detail;
 mod drift;
 mod export;
 mod files;
+mod fixed;
 mod history;
 mod methods;
 mod summary;
