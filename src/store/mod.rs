@@ -105,6 +105,7 @@ pub enum StoreError {
 impl From<sqlx::Error> for StoreError {
     fn from(error: sqlx::Error) -> Self {
         if storage::is_storage_fault(&error) {
+            storage::note_fault();
             StoreError::StorageFull(error)
         } else {
             StoreError::Sql(error)
@@ -143,6 +144,8 @@ pub struct Store {
     integrity: Arc<Mutex<Integrity>>,
     /// Frame versions read already (see `frame_memo.rs`).
     frames: std::sync::Arc<frame_memo::FrameMemo>,
+    /// The last good probe of the disk's room (see `storage.rs`).
+    room: Arc<storage::RoomProbe>,
 }
 
 impl Store {
@@ -174,6 +177,7 @@ impl Store {
             options,
             integrity: Arc::new(Mutex::new(Integrity::Ok)),
             frames: Default::default(),
+            room: Default::default(),
         })
     }
 
@@ -198,9 +202,10 @@ impl Store {
     }
 
     /// Whether the disk holding the file has room for a write: the reason when it has not.
-    /// A small file written and removed beside it, so cheap enough for every `/healthz`.
+    /// A small file written and removed beside it, at most every few seconds while it
+    /// succeeds and no write has met a full disk, so cheap enough for every `/healthz`.
     pub fn room_for_writes(&self) -> Result<(), String> {
-        storage::probe_room_beside(&self.path)
+        self.room.room_beside(&self.path)
     }
 
     /// Waits for open connections to finish, so the WAL is checkpointed on shutdown.
