@@ -254,7 +254,8 @@ fn history_fields() -> String {
 }
 
 /// The real `value` as text that reads back bit for bit, NULL staying NULL: SQLite's
-/// `%!.20e` keeps every bit of a double (checked on 20 million random ones).
+/// `%!.20e` writes 21 significant digits, more than a double needs (20 million random ones
+/// round-tripped when this was written; `history_rows`'s test reads awkward ones back).
 fn exact_real(value: &str) -> String {
     format!("CASE WHEN {value} IS NULL THEN NULL ELSE printf('%!.20e', {value}) END")
 }
