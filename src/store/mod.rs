@@ -45,7 +45,7 @@ use crate::failure::{Failure, FailureKind};
 pub use api_tokens::{ApiToken, TokenOwner};
 pub use calib_sessions::{CalibSession, NewCalibSession, StepTime};
 pub use captures::{CaptureRow, NewCapture};
-pub use figures::{MethodFigures, Moments};
+pub use figures::{Mean, MethodFigures, Moments};
 pub use frame_checks::{CheckMarker, FrameCheck, NewFrameCheck, StationCheckSettings};
 pub use frame_lists::FrameFilter;
 pub use frames::{FrameVersion, NewFrameVersion};
@@ -107,6 +107,7 @@ pub enum StoreError {
 impl From<sqlx::Error> for StoreError {
     fn from(error: sqlx::Error) -> Self {
         if storage::is_storage_fault(&error) {
+            storage::note_fault();
             StoreError::StorageFull(error)
         } else {
             StoreError::Sql(error)
@@ -145,6 +146,8 @@ pub struct Store {
     integrity: Arc<Mutex<Integrity>>,
     /// Frame versions read already (see `frame_memo.rs`).
     frames: std::sync::Arc<frame_memo::FrameMemo>,
+    /// The last good probe of the disk's room (see `storage.rs`).
+    room: Arc<storage::RoomProbe>,
 }
 
 impl Store {
@@ -176,6 +179,7 @@ impl Store {
             options,
             integrity: Arc::new(Mutex::new(Integrity::Ok)),
             frames: Default::default(),
+            room: Default::default(),
         })
     }
 
@@ -200,9 +204,10 @@ impl Store {
     }
 
     /// Whether the disk holding the file has room for a write: the reason when it has not.
-    /// A small file written and removed beside it, so cheap enough for every `/healthz`.
+    /// A small file written and removed beside it, at most every few seconds while it
+    /// succeeds and no write has met a full disk, so cheap enough for every `/healthz`.
     pub fn room_for_writes(&self) -> Result<(), String> {
-        storage::probe_room_beside(&self.path)
+        self.room.room_beside(&self.path)
     }
 
     /// Waits for open connections to finish, so the WAL is checkpointed on shutdown.
