@@ -198,16 +198,18 @@ pub(crate) async fn text_of(client: &Client, testid: &str) -> String {
     find(client, testid).await.text().await.expect("text")
 }
 
-/// Waits until the live state on the capture screen says the robot stands still.
+/// Waits until the live state on the capture screen says the robot stands still (up to 30 s:
+/// the whole suite shares two cores with the browsers, and a busy run once needed over 10 s).
 pub(crate) async fn wait_until_still(client: &Client) {
-    for _ in 0..100 {
-        let state = text_of(client, "motion").await;
+    let mut state = String::new();
+    for _ in 0..300 {
+        state = text_of(client, "motion").await;
         if state.to_lowercase().contains("still") {
             return;
         }
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    panic!("the capture screen never showed the robot as still");
+    panic!("the capture screen never showed the robot as still in 30 s; it said {state:?}");
 }
 
 /// Signs in as the admin from the login page the browser is on.
