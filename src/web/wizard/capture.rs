@@ -540,21 +540,8 @@ pub async fn guide(
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<MarkerForm>,
 ) -> WebResult<Response> {
-    match state.sessions().guide_to_marker(id, &form.marker).await {
-        Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
-        Err(e) => {
-            let at = (form.revision, Some(form.marker.as_str()));
-            refused_session(
-                &state,
-                &user,
-                id,
-                at,
-                e,
-                (Default::default(), Touch::Replace),
-            )
-            .await
-        }
-    }
+    let moved = state.sessions().guide_to_marker(id, &form.marker).await;
+    after_move(&state, &user, id, &form, moved).await
 }
 
 pub async fn move_near(
@@ -562,19 +549,24 @@ pub async fn move_near(
     Path(id): Path<i64>,
     CsrfForm { user, form, .. }: CsrfForm<MarkerForm>,
 ) -> WebResult<Response> {
-    match state.sessions().move_near_marker(id, &form.marker).await {
+    let moved = state.sessions().move_near_marker(id, &form.marker).await;
+    after_move(&state, &user, id, &form, moved).await
+}
+
+/// Back to the capture screen after a move to a marker, or the screen that says why not.
+async fn after_move(
+    state: &AppState,
+    user: &CurrentUser,
+    id: i64,
+    form: &MarkerForm,
+    moved: Result<(), SessionError>,
+) -> WebResult<Response> {
+    match moved {
         Ok(()) => Ok(back_to(id, Some(&form.marker)).into_response()),
         Err(e) => {
             let at = (form.revision, Some(form.marker.as_str()));
-            refused_session(
-                &state,
-                &user,
-                id,
-                at,
-                e,
-                (Default::default(), Touch::Replace),
-            )
-            .await
+            let typed = (Default::default(), Touch::Replace);
+            refused_session(state, user, id, at, e, typed).await
         }
     }
 }
