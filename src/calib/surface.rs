@@ -15,11 +15,15 @@ use super::best_fit::{check_not_collinear, fit_unchecked};
 use super::point::check_points;
 use super::{CalibError, Frame, Limits, Point};
 
-/// Fewest markers for a surface: six coefficients and three left to judge them.
+/// Markers beyond a shape's coefficients that each fit with one marker left out keeps, to
+/// judge it: with fewer the shape follows the noise and a left-out corner is a guess.
+const JUDGES: usize = 3;
+/// Fewest markers for a surface: the bow's five coefficients, three to judge them, and the one
+/// left out.
 pub const MIN_SURFACE_POINTS: usize = 9;
 /// The correction must predict left-out markers at least this much better than the rigid
 /// frame (RMS of their height errors), or it is not chosen.
-const MARGIN: f64 = 0.7;
+const MARGIN: f64 = 0.8;
 
 /// h(x, y) = c · [1, s, t, s², s t, t²], with s, t the user x, y centred and scaled by the
 /// markers' extent, mm.
@@ -62,11 +66,13 @@ pub struct SurfaceChoice {
     pub correction: Option<SurfaceCorrection>,
     /// RMS height error of each marker predicted by the rigid frame fitted without it, mm.
     pub leave_one_out_rigid_mm: f64,
-    /// The same with the correction fitted without it, mm.
-    pub leave_one_out_corrected_mm: f64,
+    /// The same with a bow along user x and y (no twist term) fitted without it, mm.
+    pub leave_one_out_bow_mm: f64,
+    /// The same with the full quadratic fitted without it, mm.
+    pub leave_one_out_quadratic_mm: f64,
 }
 
-/// Fits the rigid frame and decides whether a surface correction is worth having.
+/// Fits the rigid frame and decides whether a surface correction is worth having, and which.
 pub fn choose_surface(points: &[Point], limits: &Limits) -> Result<SurfaceChoice, CalibError> {
     if points.len() < MIN_SURFACE_POINTS {
         return Err(CalibError::PointCount {
@@ -77,7 +83,7 @@ pub fn choose_surface(points: &[Point], limits: &Limits) -> Result<SurfaceChoice
     }
     check_points(points, limits)?;
     check_not_collinear(points, limits)?;
-    let (mut rigid, mut corrected) = (0.0, 0.0);
+    let (mut rigid, mut bow, mut quadratic) = (0.0, 0.0, 0.0);
     for i in 0..points.len() {
         let rest: Vec<Point> = points
             .iter()
@@ -87,18 +93,28 @@ pub fn choose_surface(points: &[Point], limits: &Limits) -> Result<SurfaceChoice
             .collect();
         let frame = fit_unchecked(&rest);
         let height = height_error(&frame, &points[i]);
+        let (x, y) = (points[i].user.x, points[i].user.y);
         rigid += height * height;
-        let surface = fit_surface(&frame, &rest);
-        let left = height - surface.height_mm(points[i].user.x, points[i].user.y);
-        corrected += left * left;
+        bow += (height - fit_surface(&frame, &rest, Shape::Bow).height_mm(x, y)).powi(2);
+        quadratic +=
+            (height - fit_surface(&frame, &rest, Shape::Quadratic).height_mm(x, y)).powi(2);
     }
     let n = points.len() as f64;
-    let (rigid, corrected) = ((rigid / n).sqrt(), (corrected / n).sqrt());
+    let [rigid, bow, quadratic] = [rigid, bow, quadratic].map(|sum| (sum / n).sqrt());
+    // The simpler shape unless the full quadratic is judged as surely and predicts clearly
+    // better still.
+    let judged = Shape::Quadratic.terms().len() + JUDGES < points.len();
+    let (shape, best) = if judged && quadratic < MARGIN * bow {
+        (Shape::Quadratic, quadratic)
+    } else {
+        (Shape::Bow, bow)
+    };
     let frame = fit_unchecked(points);
     Ok(SurfaceChoice {
-        correction: (corrected < MARGIN * rigid).then(|| fit_surface(&frame, points)),
+        correction: (best < MARGIN * rigid).then(|| fit_surface(&frame, points, shape)),
         leave_one_out_rigid_mm: rigid,
-        leave_one_out_corrected_mm: corrected,
+        leave_one_out_bow_mm: bow,
+        leave_one_out_quadratic_mm: quadratic,
     })
 }
 
@@ -108,7 +124,7 @@ fn height_error(frame: &Frame, p: &Point) -> f64 {
 }
 
 /// Least squares of the quadratic to the markers' height errors over `frame`.
-fn fit_surface(frame: &Frame, points: &[Point]) -> SurfaceCorrection {
+fn fit_surface(frame: &Frame, points: &[Point], shape: Shape) -> SurfaceCorrection {
     let (lo, hi) = points.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         |(lo, hi), p| {
@@ -125,20 +141,41 @@ fn fit_surface(frame: &Frame, points: &[Point]) -> SurfaceCorrection {
         half_size_mm: [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0],
         coefficients_mm: [0.0; 6],
     };
+    let terms = shape.terms();
     let rows: Vec<[f64; 6]> = points
         .iter()
         .map(|p| basis(&surface, p.user.x, p.user.y))
         .collect();
-    let a = DMatrix::from_fn(rows.len(), 6, |i, j| rows[i][j]);
+    let a = DMatrix::from_fn(rows.len(), terms.len(), |i, j| rows[i][terms[j]]);
     let b = DVector::from_iterator(points.len(), points.iter().map(|p| height_error(frame, p)));
     // A layout whose markers lie on two lines leaves some terms undetermined; the SVD's
     // least-norm answer sets those to nothing rather than to noise.
     if let Ok(c) = a.svd(true, true).solve(&b, 1e-9) {
-        for (k, v) in c.iter().enumerate() {
+        for (&k, v) in terms.iter().zip(c.iter()) {
             surface.coefficients_mm[k] = *v;
         }
     }
     surface
+}
+
+/// Which terms of the quadratic a correction may use.
+#[derive(Clone, Copy)]
+enum Shape {
+    /// 1, s, t, s², t²: a table bowed along user x and y, the common case; one term fewer
+    /// to fit, so nine markers judge it more surely.
+    Bow,
+    /// All six, the twist s t too.
+    Quadratic,
+}
+
+impl Shape {
+    /// Indices into [`basis`].
+    fn terms(self) -> &'static [usize] {
+        match self {
+            Shape::Bow => &[0, 1, 2, 3, 5],
+            Shape::Quadratic => &[0, 1, 2, 3, 4, 5],
+        }
+    }
 }
 
 fn basis(surface: &SurfaceCorrection, x: f64, y: f64) -> [f64; 6] {

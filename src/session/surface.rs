@@ -36,7 +36,7 @@ impl Context<'_> {
             none(format!(
                 "its markers show no shape a rigid frame misses (left-out heights {:.3} mm \
                  rigid, {:.3} mm with a correction): the table is flat enough",
-                choice.leave_one_out_rigid_mm, choice.leave_one_out_corrected_mm
+                choice.leave_one_out_rigid_mm, choice.leave_one_out_bow_mm
             ))
         })
     }
