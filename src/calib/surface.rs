@@ -1,9 +1,10 @@
 //! A table that is not flat (docs/calibration-math.md, "Surface compensation"): with nine or
-//! more markers, the heights the rigid best fit leaves over are fitted with a smooth surface,
-//! a quadratic in the user x and y (a bow, a saddle, a twist; with its own height and tilt, since
-//! the rigid fit of a bowed set of points is a compromise). It is chosen only when it predicts
-//! each marker left out better than the rigid frame alone does, by a clear margin, so a flat
-//! table gets no correction and noise is never fitted as shape.
+//! more markers, the heights the rigid best fit leaves over are fitted with a smooth surface in
+//! the user x and y (with its own height and tilt, since the rigid fit of a bowed set of points
+//! is a compromise): a bow along x and y, or from ten markers the full quadratic (a twist too)
+//! when it predicts clearly better. It is chosen only when it predicts each marker left out
+//! better than the rigid frame alone does, by a margin, so a flat table rarely gets a
+//! correction (one seed in twenty on the simulator, and a harmless one).
 //!
 //! A compensated point goes through the rigid frame from the user point raised by the
 //! correction there: P_robot = M · (x, y, z + h(x, y)).
@@ -68,7 +69,7 @@ pub struct SurfaceChoice {
     pub leave_one_out_rigid_mm: f64,
     /// The same with a bow along user x and y (no twist term) fitted without it, mm.
     pub leave_one_out_bow_mm: f64,
-    /// The same with the full quadratic fitted without it, mm.
+    /// The same with the full quadratic fitted without it, mm (a candidate from ten markers).
     pub leave_one_out_quadratic_mm: f64,
 }
 
@@ -123,7 +124,7 @@ fn height_error(frame: &Frame, p: &Point) -> f64 {
     frame.to_user(&p.robot).z - p.user.z
 }
 
-/// Least squares of the quadratic to the markers' height errors over `frame`.
+/// Least squares of `shape`'s terms to the markers' height errors over `frame`.
 fn fit_surface(frame: &Frame, points: &[Point], shape: Shape) -> SurfaceCorrection {
     let (lo, hi) = points.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
@@ -237,6 +238,37 @@ mod tests {
             corrected_err * 2.0 < rigid_err,
             "{corrected_err} vs {rigid_err}"
         );
+    }
+
+    /// A table twisted by `twist` mm at its corners, touched at an n × 3 grid.
+    fn twisted(columns: u32, twist: f64) -> Vec<Point> {
+        (0..columns * 3)
+            .map(|i| {
+                let x = f64::from(i % columns) * 600.0 / f64::from(columns - 1);
+                let y = f64::from(i / columns) * 200.0;
+                let z = twist * (x - 300.0) / 300.0 * (y - 200.0) / 200.0;
+                Point {
+                    name: format!("G{}", i + 1),
+                    user: Vector3::new(x, y, 0.0),
+                    robot: frame().to_robot(&Vector3::new(x, y, z)),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_twist_is_corrected_from_ten_markers_and_never_from_nine() {
+        let twist = |points: &[Point]| {
+            choose_surface(points, &Limits::default())
+                .unwrap()
+                .correction
+                .map(|c| c.coefficients_mm[4])
+        };
+        // From twelve markers the s t term takes the twist (0.3 mm · 300 / 300 · 300 / 200).
+        let c = twist(&twisted(4, 0.3)).expect("a twist is chosen from twelve markers");
+        assert!((c - 0.45).abs() < 1e-6, "{c}");
+        // From nine only the bow is judged surely, and it has no twist term.
+        assert!(twist(&twisted(3, 0.3)).is_none_or(|c| c == 0.0));
     }
 
     #[test]
