@@ -2,8 +2,8 @@
 //! quality report (with leave-one-out) under 30 µs. The forecast before the first capture
 //! (five markers checked at five poses), its heat map over the work area and the noise
 //! estimate from the captures are timed too: each is drawn on every Start, placement or
-//! capture screen. So is the advice from the fourth touch (one heat map per marker) and the
-//! best fit through repeated touches.
+//! capture screen. So is the advice from the fourth touch (a closed-form forecast per
+//! candidate touch) and the best fit through repeated touches.
 
 // A panic in a test or a bench is its failure, with the place it failed.
 #![allow(clippy::unwrap_used, clippy::expect_used)]

@@ -7,12 +7,13 @@
 //! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
 //! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
 //! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
-//! added: one heat map per marker, 0.25 ms for nine markers (`calib` bench, `advice/9`).
+//! added, for the plane fits in closed form ([`super::plane_forecast`]).
 
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 use super::error_map::{self, WorkArea};
+use super::plane_forecast::PlaneTouches;
 use super::touches::noisy_touches;
 use super::{CalibError, Method};
 
@@ -72,15 +73,8 @@ pub fn advise(
     area: WorkArea,
     target_mm: Option<f64>,
 ) -> Result<Advice, CalibError> {
-    let with = |extra: Option<usize>| -> Option<ExpectedRp> {
-        let plan: Vec<(Vector3<f64>, usize)> = markers
-            .iter()
-            .enumerate()
-            .map(|(i, m)| (m.user, m.touches + usize::from(extra == Some(i))))
-            .collect();
-        expected_rp(method, &plan, sigma_mm, robot_sigma_mm, area)
-    };
-    let now = with(None);
+    let forecast = Forecaster::new(method, markers, sigma_mm, robot_sigma_mm, area);
+    let now = forecast.now();
     if let (Some(now), Some(target)) = (now, target_mm)
         && now.worst_mm <= target
     {
@@ -92,7 +86,7 @@ pub fn advise(
         });
     }
     let best = (0..markers.len())
-        .filter_map(|i| with(Some(i)).map(|e| (i, e)))
+        .filter_map(|i| forecast.with_touch_of(i).map(|e| (i, e)))
         .min_by(|a, b| a.1.mean_mm.total_cmp(&b.1.mean_mm));
     let Some((i, after)) = best else {
         return Err(CalibError::PointCount {
@@ -120,6 +114,86 @@ pub fn advise(
         after: Some(after),
         target_mm,
     })
+}
+
+/// The expected RP of the session's touches and of each candidate touch. The plane fits take
+/// the closed form with a rank-one update per candidate ([`PlaneTouches`]: one pass over the
+/// cells instead of a heat map, whose every cell refits the plane's weights); three points and
+/// the landmark methods, with three candidates or none, the heat map.
+struct Forecaster<'a> {
+    method: Method,
+    markers: &'a [PlannedMarker<'a>],
+    sigma_mm: f64,
+    robot_sigma_mm: f64,
+    area: WorkArea,
+    /// For the plane fits: the touches so far and the map's cell centres.
+    plane: Option<(PlaneTouches, Vec<Vector2<f64>>)>,
+}
+
+impl<'a> Forecaster<'a> {
+    fn new(
+        method: Method,
+        markers: &'a [PlannedMarker<'a>],
+        sigma_mm: f64,
+        robot_sigma_mm: f64,
+        area: WorkArea,
+    ) -> Self {
+        let plane = matches!(method, Method::BestFit | Method::Affine).then(|| {
+            let cells = error_map::cell_centres(area)
+                .into_iter()
+                .flatten()
+                .collect();
+            (PlaneTouches::of(&plan_of(markers, None)), cells)
+        });
+        Self {
+            method,
+            markers,
+            sigma_mm,
+            robot_sigma_mm,
+            area,
+            plane,
+        }
+    }
+
+    fn now(&self) -> Option<ExpectedRp> {
+        match &self.plane {
+            Some((touches, cells)) => {
+                touches.expected_rp(cells, self.sigma_mm, self.robot_sigma_mm)
+            }
+            None => self.by_map(None),
+        }
+    }
+
+    /// With one more touch of marker `i`.
+    fn with_touch_of(&self, i: usize) -> Option<ExpectedRp> {
+        match &self.plane {
+            Some((touches, cells)) => touches.with(self.markers[i].user.xy(), 1).expected_rp(
+                cells,
+                self.sigma_mm,
+                self.robot_sigma_mm,
+            ),
+            None => self.by_map(Some(i)),
+        }
+    }
+
+    fn by_map(&self, extra: Option<usize>) -> Option<ExpectedRp> {
+        expected_rp(
+            self.method,
+            &plan_of(self.markers, extra),
+            self.sigma_mm,
+            self.robot_sigma_mm,
+            self.area,
+        )
+    }
+}
+
+/// The markers' plan of touches (user position, count), with one more of marker `extra`.
+fn plan_of(markers: &[PlannedMarker<'_>], extra: Option<usize>) -> Vec<(Vector3<f64>, usize)> {
+    markers
+        .iter()
+        .enumerate()
+        .map(|(i, m)| (m.user, m.touches + usize::from(extra == Some(i))))
+        .collect()
 }
 
 /// The expected RP over `area` of a plan of touches (user position, touch count; a count of 0
@@ -235,6 +309,61 @@ mod tests {
             touches[..4].iter().all(|&k| k >= 2),
             "every corner again: {touches:?}"
         );
+    }
+
+    #[test]
+    fn the_closed_form_forecast_equals_the_heat_map_on_several_layouts() {
+        let layouts: [&[(f64, f64)]; 3] = [
+            &[(0.0, 0.0), (200.0, 0.0), (0.0, 150.0)],
+            &[
+                (0.0, 0.0),
+                (300.0, 20.0),
+                (280.0, 200.0),
+                (10.0, 180.0),
+                (150.0, 90.0),
+            ],
+            &[
+                (0.0, 0.0),
+                (100.0, 0.0),
+                (200.0, 0.0),
+                (0.0, 100.0),
+                (100.0, 100.0),
+                (200.0, 100.0),
+            ],
+        ];
+        for layout in layouts {
+            let users: Vec<Vector3<f64>> = layout
+                .iter()
+                .map(|&(x, y)| Vector3::new(x, y, 0.0))
+                .collect();
+            let area = WorkArea::around(&users);
+            let markers: Vec<PlannedMarker<'_>> = users
+                .iter()
+                .enumerate()
+                .map(|(i, &user)| PlannedMarker {
+                    name: "P",
+                    user,
+                    touches: 1 + i % 2,
+                })
+                .collect();
+            let forecast = Forecaster::new(Method::BestFit, &markers, 0.04, 0.03, area);
+            for extra in [None, Some(0), Some(users.len() - 1)] {
+                let fast = match extra {
+                    None => forecast.now(),
+                    Some(i) => forecast.with_touch_of(i),
+                }
+                .unwrap();
+                let map = forecast.by_map(extra).unwrap();
+                assert!(
+                    (fast.worst_mm - map.worst_mm).abs() < 1e-9,
+                    "{fast:?} vs {map:?}"
+                );
+                assert!(
+                    (fast.mean_mm - map.mean_mm).abs() < 1e-9,
+                    "{fast:?} vs {map:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -79,17 +79,12 @@ pub fn error_map(
     robot_sigma_mm: f64,
     area: WorkArea,
 ) -> Result<ErrorMap, CalibError> {
-    let size = area.size();
-    let cell = size.max() / CELLS_ALONG as f64;
-    let (nx, ny) = (cells(size.x, cell), cells(size.y, cell));
-    let (dx, dy) = (size.x / nx as f64, size.y / ny as f64);
-    let mut rp_mm = Vec::with_capacity(ny);
-    for j in 0..ny {
-        let y = area.y_min_mm + (j as f64 + 0.5) * dy;
-        let mut row = Vec::with_capacity(nx);
-        for i in 0..nx {
-            let at = Vector3::new(area.x_min_mm + (i as f64 + 0.5) * dx, y, 0.0);
-            let frame_sigma = prediction::frame_sigma_at(method, markers, &at)?;
+    let mut rp_mm = Vec::new();
+    for row_centres in cell_centres(area) {
+        let mut row = Vec::with_capacity(row_centres.len());
+        for at in row_centres {
+            let frame_sigma =
+                prediction::frame_sigma_at(method, markers, &Vector3::new(at.x, at.y, 0.0))?;
             row.push(RP_PER_SIGMA * robot_sigma_mm.hypot(frame_sigma));
         }
         rp_mm.push(row);
@@ -103,6 +98,23 @@ pub fn error_map(
         min_rp_mm,
         max_rp_mm,
     })
+}
+
+/// The centre of every cell of the map over `area`: one row per cell along y (from
+/// `y_min_mm` up), one centre per cell along x, mm.
+pub fn cell_centres(area: WorkArea) -> Vec<Vec<Vector2<f64>>> {
+    let size = area.size();
+    let cell = size.max() / CELLS_ALONG as f64;
+    let (nx, ny) = (cells(size.x, cell), cells(size.y, cell));
+    let (dx, dy) = (size.x / nx as f64, size.y / ny as f64);
+    (0..ny)
+        .map(|j| {
+            let y = area.y_min_mm + (j as f64 + 0.5) * dy;
+            (0..nx)
+                .map(|i| Vector2::new(area.x_min_mm + (i as f64 + 0.5) * dx, y))
+                .collect()
+        })
+        .collect()
 }
 
 /// How many cells of side `cell` cover `length`: at least one.

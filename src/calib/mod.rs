@@ -15,6 +15,7 @@ mod frame;
 pub mod geometry;
 pub mod landmark;
 pub mod noise;
+mod plane_forecast;
 mod point;
 pub mod prediction;
 mod quality;
