@@ -22,6 +22,7 @@ mod landmark_captures;
 mod metrics;
 mod path;
 mod query;
+mod session_markers;
 mod session_view;
 mod sessions;
 mod shared_contract;
@@ -105,6 +106,7 @@ fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(sessions::get))
         .routes(routes!(sessions::capture))
         .routes(routes!(sessions::sim_guide))
+        .routes(routes!(session_markers::add))
         .routes(routes!(landmark_captures::capture))
         .routes(routes!(landmark_captures::sim_camera_guide))
         .routes(routes!(sessions::solve))

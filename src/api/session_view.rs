@@ -90,7 +90,9 @@ pub struct SessionView {
     pub expected: Option<LiveForecast>,
     /// From the fourth touch: `compute` (the station's target is reached, even with markers
     /// untouched), or the marker to `touch` or `touch_again`, the one that lowers the expected
-    /// worst RP over the work area most (mm, now and after it).
+    /// mean RP over the work area most (mm, now and after it), or `add_marker` near
+    /// (`x_mm`, `y_mm`) when a marker the layout does not have would lower it at least twice
+    /// as much (add it with `POST /sessions/{id}/markers`).
     pub advice: Option<Advice>,
     /// A landmark session: what the camera saw of each captured landmark (empty otherwise).
     pub landmarks: Vec<SeenView>,
@@ -113,6 +115,9 @@ pub struct MarkerView {
     pub name: String,
     /// Where the marker is in the user frame, mm.
     pub user_mm: [f64; 3],
+    /// `true` for a marker added to the session (`POST /sessions/{id}/markers`), not the
+    /// layout's.
+    pub added: bool,
     pub capture: Option<CaptureView>,
     /// How many touches of the marker the fit uses (0: not captured).
     pub touches: usize,
@@ -142,13 +147,16 @@ pub struct WrongMarkerView {
 
 impl From<&SessionState> for SessionView {
     fn from(s: &SessionState) -> Self {
+        let first_added = s.session.markers.len() - s.session.added_markers;
         let markers = s
             .session
             .markers
             .iter()
-            .map(|m| MarkerView {
+            .enumerate()
+            .map(|(i, m)| MarkerView {
                 name: m.name.clone(),
                 user_mm: [m.x, m.y, m.z],
+                added: i >= first_added,
                 capture: s.capture_of(&m.name).map(|c| CaptureView {
                     robot_mm: c.robot_mm,
                     spread_mm: c.spread_mm,

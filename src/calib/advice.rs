@@ -7,12 +7,16 @@
 //! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
 //! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
 //! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
-//! added, for the plane fits in closed form ([`super::plane_forecast`]).
+//! added, for the plane fits in closed form ([`super::plane_forecast`]). Once every marker of
+//! a plane fit has a touch, a marker the layout does not have may be advised instead
+//! ([`super::new_marker`]): where its touch lowers the mean [`GAIN_OVER_A_TOUCH`] times more
+//! than the best touch of a marker on the table.
 
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 use super::error_map::{self, WorkArea};
+use super::new_marker::{GAIN_OVER_A_TOUCH, best_new_marker};
 use super::plane_forecast::PlaneTouches;
 use super::touches::noisy_touches;
 use super::{CalibError, Method};
@@ -40,6 +44,8 @@ pub enum Action {
     },
     /// Touch a marker once more (it has `touches` so far).
     TouchAgain { marker: String, touches: usize },
+    /// Place a marker the layout does not have near (x, y) mm on the table and touch it.
+    AddMarker { x_mm: f64, y_mm: f64 },
 }
 
 /// The expected RP of a plan over the work area: its worst and its mean cell, mm.
@@ -96,6 +102,23 @@ pub fn advise(
         });
     };
     let m = &markers[i];
+    let new_marker = now
+        .filter(|_| markers.iter().all(|m| m.touches > 0))
+        .and_then(|now| forecast.with_new_marker().map(|(at, rp)| (now, at, rp)))
+        .filter(|(now, _, rp)| {
+            now.mean_mm - rp.mean_mm > GAIN_OVER_A_TOUCH * (now.mean_mm - after.mean_mm)
+        });
+    if let Some((_, at, after)) = new_marker {
+        return Ok(Advice {
+            action: Action::AddMarker {
+                x_mm: at.x,
+                y_mm: at.y,
+            },
+            now,
+            after: Some(after),
+            target_mm,
+        });
+    }
     let action = if m.touches == 0 {
         Action::Touch {
             marker: m.name.to_owned(),
@@ -174,6 +197,22 @@ impl<'a> Forecaster<'a> {
             ),
             None => self.by_map(Some(i)),
         }
+    }
+
+    /// The best place for a marker the session does not have, with the expected RP once it is
+    /// touched; plane fits only (three points take exactly three markers, and a landmark is
+    /// not touched).
+    fn with_new_marker(&self) -> Option<(Vector2<f64>, ExpectedRp)> {
+        let (touches, cells) = self.plane.as_ref()?;
+        let markers: Vec<Vector2<f64>> = self.markers.iter().map(|m| m.user.xy()).collect();
+        best_new_marker(
+            touches,
+            cells,
+            self.area,
+            &markers,
+            self.sigma_mm,
+            self.robot_sigma_mm,
+        )
     }
 
     fn by_map(&self, extra: Option<usize>) -> Option<ExpectedRp> {
@@ -373,6 +412,68 @@ mod tests {
         assert_eq!(a.action, Action::Compute);
         let b = advice([1, 1, 1, 1, 0], Some(now - 1e-6));
         assert_ne!(b.action, Action::Compute);
+    }
+
+    fn wide() -> WorkArea {
+        WorkArea {
+            x_min_mm: 0.0,
+            x_max_mm: 600.0,
+            y_min_mm: 0.0,
+            y_max_mm: 400.0,
+        }
+    }
+
+    #[test]
+    fn a_close_layout_on_a_wide_table_is_advised_a_new_marker_once_every_marker_is_touched() {
+        let a = advise(Method::BestFit, &plan([1; 5]), 0.04, 0.03, wide(), None).unwrap();
+        let Action::AddMarker { x_mm, y_mm } = a.action else {
+            panic!("{a:?}");
+        };
+        assert!(x_mm > 500.0 && y_mm > 300.0, "the far corner: {a:?}");
+        // Its gain is over twice that of the best touch of a marker on the table.
+        let (now, after) = (a.now.unwrap().mean_mm, a.after.unwrap().mean_mm);
+        let best_touch = (0..5)
+            .map(|i| {
+                let mut t = [1; 5];
+                t[i] = 2;
+                advise(Method::BestFit, &plan(t), 0.04, 0.03, wide(), None)
+                    .unwrap()
+                    .now
+                    .unwrap()
+                    .mean_mm
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            now - after > GAIN_OVER_A_TOUCH * (now - best_touch),
+            "{a:?}"
+        );
+        // A marker of the layout with no touch yet is touched first.
+        let b = advise(
+            Method::BestFit,
+            &plan([1, 1, 0, 1, 1]),
+            0.04,
+            0.03,
+            wide(),
+            None,
+        );
+        assert!(matches!(b.unwrap().action, Action::Touch { .. }));
+    }
+
+    #[test]
+    fn no_new_marker_on_the_layouts_own_area_or_for_three_points() {
+        // The ISO five over its own area: touches of its markers always do as well.
+        let mut touches = [1; 5];
+        for _ in 0..10 {
+            let a = advice(touches, None);
+            let Action::TouchAgain { marker, .. } = &a.action else {
+                panic!("{a:?}");
+            };
+            touches[FIVE.iter().position(|(n, ..)| n == marker).unwrap()] += 1;
+        }
+        // Three points are exactly three markers, whatever the table.
+        let three = &plan([1; 5])[..3];
+        let a = advise(Method::ThreePoint, three, 0.04, 0.03, wide(), None).unwrap();
+        assert!(matches!(a.action, Action::TouchAgain { .. }), "{a:?}");
     }
 
     #[test]

@@ -54,6 +54,12 @@ impl WorkArea {
         }
     }
 
+    /// Whether `at` (user x, y, mm) lies on the area, edges included; never for NaN.
+    pub fn contains(&self, at: Vector2<f64>) -> bool {
+        (self.x_min_mm..=self.x_max_mm).contains(&at.x)
+            && (self.y_min_mm..=self.y_max_mm).contains(&at.y)
+    }
+
     fn size(&self) -> Vector2<f64> {
         Vector2::new(self.x_max_mm - self.x_min_mm, self.y_max_mm - self.y_min_mm)
     }

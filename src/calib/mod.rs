@@ -14,6 +14,7 @@ mod formats;
 mod frame;
 pub mod geometry;
 pub mod landmark;
+pub mod new_marker;
 pub mod noise;
 mod plane_forecast;
 mod point;

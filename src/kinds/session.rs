@@ -97,4 +97,6 @@ pub enum ChangeKind {
     Step,
     Accepted,
     Discarded,
+    /// A marker the layout does not have was added to the session.
+    MarkerAdded,
 }

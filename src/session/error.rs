@@ -118,6 +118,40 @@ pub enum SessionError {
          touch to a marker's touches)"
     )]
     NotTouchedYet { marker: String },
+    /// A marker added to a method whose markers are fixed.
+    #[error(
+        "a {method} calibration uses its layout's markers only: markers can be added to a \
+         best-fit session (a layout of four or more touched markers)"
+    )]
+    FixedMarkers { method: &'static str },
+    #[error(
+        "no marker was added: the session has {limit} added markers already, the most one \
+         session may add; compute the frame, or touch its markers again"
+    )]
+    TooManyMarkers { limit: usize },
+    #[error(
+        "no marker was added: ({x_mm:.1}, {y_mm:.1}) mm is outside the work area (user x \
+         {:.0} to {:.0} mm, y {:.0} to {:.0} mm, the rectangle every layout spans): choose a \
+         place on the table within it",
+        area.x_min_mm, area.x_max_mm, area.y_min_mm, area.y_max_mm
+    )]
+    OutsideWorkArea {
+        x_mm: f64,
+        y_mm: f64,
+        area: crate::calib::error_map::WorkArea,
+    },
+    #[error(
+        "no marker was added: ({x_mm:.1}, {y_mm:.1}) mm is {distance_mm:.1} mm from {marker}, \
+         and a new marker must be at least {min_mm:.0} mm from every marker (nearer, it adds \
+         little that touching {marker} again would not)"
+    )]
+    TooCloseToMarker {
+        x_mm: f64,
+        y_mm: f64,
+        marker: String,
+        distance_mm: f64,
+        min_mm: f64,
+    },
     #[error("frame {0} does not exist")]
     FrameNotFound(i64),
     /// A compensated transform of a frame without a surface correction.
@@ -186,6 +220,10 @@ impl Failure for SessionError {
             E::NotSimulated(_) => (FailureKind::NotFound, "not_simulated"),
             E::FrameNotFound(_) => (FailureKind::NotFound, "frame_not_found"),
             E::NoSurface { .. } => (FailureKind::Unprocessable, "no_surface"),
+            E::FixedMarkers { .. } => (FailureKind::Unprocessable, "fixed_markers"),
+            E::TooManyMarkers { .. } => (FailureKind::Unprocessable, "too_many_markers"),
+            E::OutsideWorkArea { .. } => (FailureKind::Unprocessable, "outside_work_area"),
+            E::TooCloseToMarker { .. } => (FailureKind::Unprocessable, "too_close"),
             E::BadCheckSettings(_) => (FailureKind::Unprocessable, "bad_check_settings"),
             E::BadBump(_) => (FailureKind::Unprocessable, "bad_bump"),
             E::BadTarget(_) => (FailureKind::Unprocessable, "bad_target"),

@@ -4,6 +4,7 @@
 //! of each step. Everything is stored as it happens, so a session survives a reload, a lost
 //! tablet and a server restart. The web layer only parses input and renders what this returns.
 
+mod added_markers;
 mod analysis;
 mod approach;
 mod capture_check;
@@ -36,6 +37,7 @@ use crate::text;
 pub use crate::calib::advice::{Action, Advice};
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 use crate::kinds::{ChangeKind, Role, Timestamp};
+pub use added_markers::MAX_ADDED_MARKERS;
 pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
 pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};
@@ -738,6 +740,7 @@ async fn check_seen(
 fn describe_change(change: &SessionChange) -> String {
     let what = match (change.change, &change.marker, change.step) {
         (ChangeKind::Captured, Some(marker), _) => format!("{marker} was captured"),
+        (ChangeKind::MarkerAdded, Some(marker), _) => format!("marker {marker} was added"),
         (ChangeKind::Step, _, Some(Step::Result)) => "the frame was computed".to_string(),
         (ChangeKind::Step, _, Some(step)) => format!("the session went to {}", step.title()),
         (ChangeKind::Accepted, ..) => "the frame was accepted".to_string(),

@@ -6,7 +6,8 @@ use crate::calib::Method;
 use crate::kinds::{ChangeKind, SessionStatus, Step, Timestamp};
 use crate::layouts::Marker;
 
-/// A calibration session as stored (the layout's markers snapshotted at start).
+/// A calibration session as stored (the layout's markers snapshotted at start, then the
+/// markers added since, in the order they were added).
 #[derive(Clone, Debug)]
 pub struct CalibSession {
     pub id: i64,
@@ -15,6 +16,8 @@ pub struct CalibSession {
     pub frame_name: String,
     pub layout_name: String,
     pub markers: Vec<Marker>,
+    /// How many of `markers`, at their end, were added to the session (not the layout's).
+    pub added_markers: usize,
     pub method: Method,
     pub status: SessionStatus,
     pub step: Step,
@@ -55,6 +58,8 @@ pub(super) struct CalibSessionRow {
     frame_name: String,
     layout_name: String,
     layout_markers_json: String,
+    /// The added markers as a JSON array of markers, oldest first.
+    added_markers_json: String,
     method: Method,
     status: SessionStatus,
     step: Step,
@@ -69,13 +74,19 @@ pub(super) struct CalibSessionRow {
 impl TryFrom<CalibSessionRow> for CalibSession {
     type Error = StoreError;
     fn try_from(r: CalibSessionRow) -> StoreResult<Self> {
+        let mut markers: Vec<Marker> =
+            from_json("calib_sessions.layout_markers_json", &r.layout_markers_json)?;
+        let added: Vec<Marker> = from_json("session_added_markers", &r.added_markers_json)?;
+        let added_markers = added.len();
+        markers.extend(added);
         Ok(CalibSession {
             id: r.id,
             robot: r.robot,
             station: r.station,
             frame_name: r.frame_name,
             layout_name: r.layout_name,
-            markers: from_json("calib_sessions.layout_markers_json", &r.layout_markers_json)?,
+            markers,
+            added_markers,
             method: r.method,
             status: r.status,
             step: r.step,
@@ -91,7 +102,11 @@ impl TryFrom<CalibSessionRow> for CalibSession {
 
 pub(super) const SESSION_SELECT: &str =
     "SELECT s.id, s.robot, s.station, s.frame_name, s.layout_name,
-        s.layout_markers_json, s.method, s.status, s.step, s.operator_id,
+        s.layout_markers_json,
+        (SELECT json_group_array(json_object('name', a.name, 'x', a.x_mm, 'y', a.y_mm,
+                'z', a.z_mm) ORDER BY a.rowid)
+            FROM session_added_markers a WHERE a.session_id = s.id) AS added_markers_json,
+        s.method, s.status, s.step, s.operator_id,
         u.name AS operator_name, s.created_at, s.updated_at, s.frame_version_id, s.revision
     FROM calib_sessions s JOIN users u ON u.id = s.operator_id";
 
@@ -130,6 +145,43 @@ impl Store {
         begin_step(&mut tx, id, Step::Placement, at).await?;
         tx.commit().await?;
         Ok(id)
+    }
+
+    /// Adds `marker` to open session `id` (a marker its layout does not have), raising its
+    /// revision; a name the session has already is a conflict.
+    pub async fn add_session_marker(
+        &self,
+        id: i64,
+        marker: &Marker,
+        edit: Edit,
+    ) -> StoreResult<()> {
+        let at = Timestamp::now();
+        let mut tx = self.pool.begin().await?;
+        revise(&mut tx, id, edit, Change::MarkerAdded(&marker.name), at).await?;
+        let added = sqlx::query(
+            "INSERT INTO session_added_markers (session_id, name, x_mm, y_mm, z_mm, added_by,
+                added_at)
+             VALUES (?, ?, ?, ?, ?, ?, ?)
+             ON CONFLICT DO NOTHING",
+        )
+        .bind(id)
+        .bind(&marker.name)
+        .bind(marker.x)
+        .bind(marker.y)
+        .bind(marker.z)
+        .bind(edit.by)
+        .bind(at)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        if added == 0 {
+            return Err(StoreError::Conflict(format!(
+                "session {id} has a marker {} already; reload the page",
+                marker.name
+            )));
+        }
+        tx.commit().await?;
+        Ok(())
     }
 
     pub async fn calib_session(&self, id: i64) -> StoreResult<Option<CalibSession>> {

@@ -29,6 +29,7 @@ pub struct SessionChange {
 /// The change being recorded.
 pub(super) enum Change<'a> {
     Captured(&'a str),
+    MarkerAdded(&'a str),
     Step(Step),
     Closed(ChangeKind),
 }
@@ -73,6 +74,7 @@ pub(super) async fn revise(
     };
     let (kind, marker, step) = match change {
         Change::Captured(marker) => (ChangeKind::Captured, Some(marker), None),
+        Change::MarkerAdded(marker) => (ChangeKind::MarkerAdded, Some(marker), None),
         Change::Step(step) => (ChangeKind::Step, None, Some(step)),
         Change::Closed(kind) => (kind, None, None),
     };

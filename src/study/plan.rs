@@ -24,7 +24,7 @@ const ADVICE_FROM: usize = 4;
 pub struct PlanReport {
     pub layout: Layout,
     pub method: Method,
-    /// The procedure's markers.
+    /// The procedure's markers, with any the advice added.
     pub markers: usize,
     /// The target as a ratio to the robot's reference repeatability, and in mm.
     pub target_ratio: f64,
@@ -68,6 +68,9 @@ pub async fn reach_target(
     let assumed_sigma_mm = touch_sigma_mm.hypot(robot_sigma_mm);
     let area = WorkArea::around(&checks.iter().map(|c| c.user).collect::<Vec<_>>());
 
+    // The layout's markers and any the advice adds (A1, A2, …), with their touches.
+    let layout_markers = markers.len();
+    let mut markers = markers.to_vec();
     let mut counts = vec![0usize; markers.len()];
     let mut touches: Vec<Point> = Vec::new();
     let mut advice = None;
@@ -101,6 +104,15 @@ pub async fn reach_target(
                 Action::Compute => None,
                 Action::Touch { marker, .. } | Action::TouchAgain { marker, .. } => {
                     markers.iter().position(|m| &m.name == marker)
+                }
+                Action::AddMarker { x_mm, y_mm } => {
+                    let added = markers.len() - layout_markers + 1;
+                    markers.push(Marker {
+                        name: format!("A{added}"),
+                        user: Vector3::new(*x_mm, *y_mm, 0.0),
+                    });
+                    counts.push(0);
+                    Some(markers.len() - 1)
                 }
             };
             advice = Some(a);

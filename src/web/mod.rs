@@ -80,6 +80,7 @@ fn wizard_routes() -> Router<AppState> {
             post(wizard::landmarks::approach),
         )
         .route("/wizard/{id}/camera-guide", post(wizard::landmarks::guide))
+        .route("/wizard/{id}/markers", post(wizard::add_marker::add))
         .route("/wizard/{id}/guide", post(wizard::capture::guide))
         .route("/wizard/{id}/move", post(wizard::capture::move_near))
         .route("/wizard/{id}/finish", post(wizard::capture::finish))

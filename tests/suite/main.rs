@@ -6,6 +6,7 @@
 
 mod common;
 
+mod add_marker;
 mod api_calibration;
 mod api_contract;
 mod api_landmark_session;

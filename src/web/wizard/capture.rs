@@ -317,7 +317,7 @@ pub async fn page(
 
 /// Renders the capture screen with the reason an action was refused, and the error's status:
 /// the operator stays where they are and reads what to do.
-async fn refused(
+pub(super) async fn refused(
     state: &AppState,
     user: &CurrentUser,
     id: i64,
@@ -343,7 +343,7 @@ async fn refused(
 }
 
 /// Refuses a stale screen's change (to the current screen), or shows the reason on this one.
-async fn refused_session(
+pub(super) async fn refused_session(
     state: &AppState,
     user: &CurrentUser,
     id: i64,
@@ -360,7 +360,7 @@ async fn refused_session(
 }
 
 /// Done: back to the screen, on the next marker (or the one given).
-fn back_to(id: i64, marker: Option<&str>) -> Redirect {
+pub(super) fn back_to(id: i64, marker: Option<&str>) -> Redirect {
     match marker {
         Some(m) => Redirect::to(&format!("/wizard/{id}/capture?marker={}", urlencode(m))),
         None => Redirect::to(&format!("/wizard/{id}/capture")),
@@ -437,7 +437,7 @@ impl CaptureForm {
 
 /// A typed coordinate, mm, read as every typed number is ([`typed_number`]: a decimal comma
 /// is a decimal point, as tablets in a European locale type "499,4").
-fn parse_mm(axis: &str, text: &str) -> Result<f64, WebError> {
+pub(super) fn parse_mm(axis: &str, text: &str) -> Result<f64, WebError> {
     let refuse = |why: &str| {
         WebError::bad_request(format!(
             "{axis} = {:?} is not a number of mm{why}: type it like 499.4 (or 499,4)",

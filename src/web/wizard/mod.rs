@@ -2,6 +2,7 @@
 //! request for a step the session is not at redirects to the one it is at, so a reload, a
 //! second tablet or a restart always lands on the right screen.
 
+pub mod add_marker;
 mod advice_note;
 pub mod capture;
 mod heat_map;

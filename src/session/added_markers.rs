@@ -1,0 +1,74 @@
+//! "Add a marker near (x, y)" (issue 17): a marker the layout does not have, added to an open
+//! session of a plane fit on the advice ([`calib::new_marker`]) or by an API client, then
+//! touched like the layout's own. It is named A1, A2, … (the first such name the session does
+//! not have), lies on the table (user z = 0), and is refused outside the work area or nearer
+//! than [`MIN_SPACING_MM`] to a marker of the session. Stored append-only with who and when;
+//! the session's markers are its layout's followed by those added.
+
+use nalgebra::Vector2;
+
+use super::{Context, Edit, SessionError, Step};
+use crate::calib::new_marker::{MIN_SPACING_MM, PlaceError, check_place};
+use crate::calib::{self, Method};
+use crate::layouts::Marker;
+
+/// The most markers one session may add: beyond a dozen the advice has long since said
+/// "compute", and each marker costs the operator a placement.
+pub const MAX_ADDED_MARKERS: usize = 12;
+
+impl Context<'_> {
+    /// Adds a marker at (`x_mm`, `y_mm`) on the table to session `id`, at its capture step.
+    pub async fn add_marker(
+        &self,
+        edit: Edit,
+        id: i64,
+        (x_mm, y_mm): (f64, f64),
+    ) -> Result<Marker, SessionError> {
+        let session = self.open_at(id, Step::Capture, Some(edit)).await?;
+        if !matches!(session.method, Method::BestFit | Method::Affine) {
+            return Err(SessionError::FixedMarkers {
+                method: session.method.name(),
+            });
+        }
+        calib::check_number("x of the new marker (mm)", x_mm)?;
+        calib::check_number("y of the new marker (mm)", y_mm)?;
+        // Of n + 1 names at least one is not among the n markers.
+        let name = (1..=session.markers.len() + 1)
+            .map(|k| format!("A{k}"))
+            .find(|n| session.markers.iter().all(|m| &m.name != n))
+            .unwrap_or_default();
+        if session.added_markers >= MAX_ADDED_MARKERS {
+            return Err(SessionError::TooManyMarkers {
+                limit: MAX_ADDED_MARKERS,
+            });
+        }
+        let at = Vector2::new(x_mm, y_mm);
+        let markers: Vec<Vector2<f64>> = session.markers.iter().map(|m| m.user_mm().xy()).collect();
+        match check_place(at, &markers, self.work_area().await?) {
+            Ok(()) => {}
+            Err(PlaceError::Outside { area }) => {
+                return Err(SessionError::OutsideWorkArea { x_mm, y_mm, area });
+            }
+            Err(PlaceError::TooClose { near, distance_mm }) => {
+                return Err(SessionError::TooCloseToMarker {
+                    x_mm,
+                    y_mm,
+                    marker: session.markers[near].name.clone(),
+                    distance_mm,
+                    min_mm: MIN_SPACING_MM,
+                });
+            }
+        }
+        let marker = Marker {
+            name,
+            x: x_mm,
+            y: y_mm,
+            z: 0.0,
+        };
+        self.store
+            .add_session_marker(id, &marker, edit.into())
+            .await?;
+        tracing::info!(session = id, marker = %marker.name, x_mm, y_mm, "marker added");
+        Ok(marker)
+    }
+}

@@ -1,0 +1,251 @@
+//! "Add a marker near (x, y)": once every marker of a close layout is touched, on a table the
+//! wide layouts span, the advice says where a marker the layout does not have helps most; the
+//! API and the capture screen add it (A1, append-only, with who and when), it is captured like
+//! the layout's own and the fit uses it. Places off the work area or on a marker, methods with
+//! fixed markers and stale screens are refused with their reason.
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+
+use crate::common::api::{Api, assert_problem, capture_at, create_session};
+use crate::common::{self, field, signed_in};
+
+const FIVE: [(&str, [f64; 3]); 5] = [
+    ("P1", [0.0, 0.0, 0.0]),
+    ("P2", [200.0, 0.0, 0.0]),
+    ("P3", [200.0, 150.0, 0.0]),
+    ("P4", [0.0, 150.0, 0.0]),
+    ("P5", [100.0, 75.0, 0.0]),
+];
+
+async fn add(api: &Api, id: i64, x_mm: f64, y_mm: f64) -> common::api::Reply {
+    api.post(
+        &format!("/api/v1/sessions/{id}/markers"),
+        json!({"x_mm": x_mm, "y_mm": y_mm}),
+    )
+    .await
+}
+
+fn names(view: &Value) -> Vec<&str> {
+    view["markers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn the_advice_adds_a_marker_far_out_the_fit_uses_it_and_bad_places_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = signed_in(&base).await;
+    let api = Api::of_browser(&browser).await;
+    let (id, _) = create_session(&api, "sim-1", "iso5-close", "added").await;
+    let mut view = Value::Null;
+    for (name, robot) in &FIVE[..4] {
+        view = capture_at(&api, id, name, *robot).await;
+    }
+    // A marker of the layout is still untouched: no marker is added before it has a touch.
+    assert_ne!(view["advice"]["action"], "add_marker", "{view}");
+    let view = capture_at(&api, id, "P5", FIVE[4].1).await;
+    let advice = &view["advice"];
+    assert_eq!(advice["action"], "add_marker", "{view}");
+    let (x, y) = (
+        advice["x_mm"].as_f64().unwrap(),
+        advice["y_mm"].as_f64().unwrap(),
+    );
+    // The close layout spans 200 × 150 mm of a 600 × 400 mm table: the far corner.
+    assert!(x > 500.0 && y > 300.0, "{advice}");
+    assert!(
+        advice["after"]["mean_mm"].as_f64().unwrap() < advice["now"]["mean_mm"].as_f64().unwrap()
+    );
+    let html = browser.get(&format!("/wizard/{id}/capture")).await.html;
+    assert!(html.contains("data-action=\"add_marker\""), "{html}");
+    assert!(
+        html.contains(&format!("Add a marker near ({x:.0}, {y:.0}) mm")),
+        "{html}"
+    );
+
+    // Refused: off the work area, on a marker, not a number.
+    assert_problem(
+        &add(&api, id, 2000.0, 0.0).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "outside_work_area",
+    );
+    let near = add(&api, id, 210.0, 150.0).await;
+    assert_problem(&near, StatusCode::UNPROCESSABLE_ENTITY, "too_close");
+    assert!(
+        near.json["detail"]
+            .as_str()
+            .unwrap()
+            .contains("10.0 mm from P3"),
+        "{}",
+        near.json
+    );
+    let text = api
+        .post(
+            &format!("/api/v1/sessions/{id}/markers"),
+            json!({"x_mm": "far", "y_mm": 1}),
+        )
+        .await;
+    assert!(text.status.is_client_error(), "{}", text.json);
+
+    // Added: A1, the last marker, the next to capture; then captured and fitted.
+    let added = add(&api, id, x, y).await;
+    assert_eq!(added.status, StatusCode::CREATED, "{}", added.json);
+    assert_eq!(names(&added.json), ["P1", "P2", "P3", "P4", "P5", "A1"]);
+    let a1 = &added.json["markers"][5];
+    assert_eq!(a1["added"], true);
+    assert_eq!(added.json["markers"][0]["added"], false);
+    assert_eq!(a1["user_mm"], json!([x, y, 0.0]));
+    assert_eq!(added.json["next_marker"], "A1");
+    let view = capture_at(&api, id, "A1", [x, y, 0.0]).await;
+    assert_eq!(view["markers"][5]["touches"], 1, "{view}");
+    // A second marker goes elsewhere and is A2; the same place again is too close to A1.
+    assert_problem(
+        &add(&api, id, x, y).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "too_close",
+    );
+    let second = add(&api, id, 0.0, 400.0).await;
+    assert_eq!(second.status, StatusCode::CREATED, "{}", second.json);
+    assert_eq!(names(&second.json)[6], "A2");
+    capture_at(&api, id, "A2", [0.0, 400.0, 0.0]).await;
+    let solved = api
+        .post(&format!("/api/v1/sessions/{id}/solve"), json!({}))
+        .await;
+    assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
+    let residuals = solved.json["solution"]["quality"]["residuals_mm"]
+        .as_array()
+        .unwrap();
+    assert_eq!(residuals.len(), 7, "{}", solved.json);
+
+    // The markers stay after a restart, and nothing is added once the session left Capture.
+    server.stop().await.unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let api = Api::of_browser(&signed_in(&base).await).await;
+    let view = api.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(names(&view.json).len(), 7, "{}", view.json);
+    assert_problem(
+        &add(&api, id, 400.0, 300.0).await,
+        StatusCode::CONFLICT,
+        "wrong_step",
+    );
+
+    // Three points are the pendant method: exactly its three markers.
+    let discarded = api
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
+    let (three, _) = create_session(&api, "sim-1", "three-point", "three").await;
+    assert_problem(
+        &add(&api, three, 400.0, 300.0).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "fixed_markers",
+    );
+    server.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn the_capture_screen_adds_the_advised_marker_and_a_stale_screen_is_told_what_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let tablet = signed_in(&base).await;
+    // A target no touch reaches: the last marker does not compute at once, the advice shows.
+    let api = Api::of_browser(&tablet).await;
+    let set = api
+        .send(
+            api.request(reqwest::Method::PUT, "/api/v1/stations/station-1/target")
+                .json(&json!({"accuracy_mm": 0.001})),
+        )
+        .await;
+    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
+    let id = tablet.start_session("iso5-close", "by-screen").await;
+    tablet.action(id, "placement").await;
+    for (name, _) in &FIVE {
+        tablet.guide_and_capture(id, name, name).await;
+    }
+    let screen = tablet.get(&format!("/wizard/{id}/capture")).await;
+    assert!(
+        screen.html.contains("data-action=\"add_marker\""),
+        "{}",
+        screen.html
+    );
+    let (csrf, revision) = (field(&screen.html, "csrf"), field(&screen.html, "revision"));
+    let (x, y) = (field(&screen.html, "x"), field(&screen.html, "y"));
+
+    // A typed comma is a decimal point; a bad number is refused on the screen.
+    let bad = tablet
+        .post(
+            &format!("/wizard/{id}/markers"),
+            &[
+                ("csrf", &csrf),
+                ("revision", &revision),
+                ("x", "far"),
+                ("y", &y),
+            ],
+        )
+        .await;
+    assert_eq!(bad.status, StatusCode::BAD_REQUEST, "{}", bad.html);
+    assert!(bad.html.contains("is not a number of mm"), "{}", bad.html);
+
+    // The operator placed it 4.5 mm off the advised place and typed where it is.
+    let typed_x = format!("{},5", x.parse::<f64>().unwrap() - 5.0);
+    let added = tablet
+        .post(
+            &format!("/wizard/{id}/markers"),
+            &[
+                ("csrf", &csrf),
+                ("revision", &revision),
+                ("x", &typed_x),
+                ("y", &y),
+            ],
+        )
+        .await;
+    assert_eq!(added.status, StatusCode::OK, "{}", added.html);
+    assert!(added.url.ends_with("capture?marker=A1"), "{}", added.url);
+    assert!(
+        added.html.contains("data-testid=\"row-A1\""),
+        "{}",
+        added.html
+    );
+    assert!(added.html.contains("data-marker=\"A1\""), "{}", added.html);
+
+    // The same form again, from a second tablet's older screen: refused with what changed.
+    let stale = tablet
+        .post(
+            &format!("/wizard/{id}/markers"),
+            &[
+                ("csrf", &csrf),
+                ("revision", &revision),
+                ("x", "0"),
+                ("y", "400"),
+            ],
+        )
+        .await;
+    assert_eq!(stale.status, StatusCode::OK, "{}", stale.html);
+    assert!(
+        stale.html.contains("marker A1 was added on another screen"),
+        "{}",
+        stale.html
+    );
+    assert!(
+        !stale.html.contains("data-testid=\"row-A2\""),
+        "{}",
+        stale.html
+    );
+
+    // Guided to and captured on the simulator like any marker; the frame is computed with it.
+    let captured = tablet.guide_and_capture(id, "A1", "A1").await;
+    assert_eq!(captured.status, StatusCode::OK, "{}", captured.html);
+    let view = api.get(&format!("/api/v1/sessions/{id}")).await;
+    let a1 = &view.json["markers"][5];
+    assert_eq!(a1["touches"], 1, "{}", view.json);
+    let expected_x = x.parse::<f64>().unwrap() - 4.5;
+    assert!(
+        (a1["user_mm"][0].as_f64().unwrap() - expected_x).abs() < 1e-9,
+        "{a1}"
+    );
+    server.stop().await.unwrap();
+}
