@@ -136,6 +136,7 @@ fn bench_touches(c: &mut Criterion) {
             name: &p.name,
             user: p.user,
             touches: usize::from(i < 7),
+            added: false,
         })
         .collect();
     let users: Vec<_> = pts.iter().map(|p| p.user).collect();
@@ -151,6 +152,46 @@ fn bench_touches(c: &mut Criterion) {
                 Some(0.0),
             )
             .unwrap()
+        })
+    });
+    // Every marker of the ISO five over 200 × 150 mm touched, on the built-in layouts' table:
+    // the advice also searches the place for a new marker (it finds the far corner).
+    let five = [
+        (0.0, 0.0),
+        (200.0, 0.0),
+        (200.0, 150.0),
+        (0.0, 150.0),
+        (100.0, 75.0),
+    ];
+    let close: Vec<PlannedMarker<'_>> = five
+        .iter()
+        .map(|&(x, y)| PlannedMarker {
+            name: "P",
+            user: Vector3::new(x, y, 0.0),
+            touches: 1,
+            added: false,
+        })
+        .collect();
+    let table = error_map::WorkArea {
+        x_min_mm: -60.0,
+        x_max_mm: 660.0,
+        y_min_mm: -60.0,
+        y_max_mm: 460.0,
+    };
+    c.bench_function("advice_with_new_marker/5", |b| {
+        b.iter(|| {
+            let a = advice::advise(
+                Method::BestFit,
+                black_box(&close),
+                0.043,
+                0.031,
+                table,
+                None,
+            );
+            assert!(matches!(
+                a.unwrap().action,
+                advice::Action::AddMarker { .. }
+            ));
         })
     });
 }

@@ -147,7 +147,6 @@ pub struct WrongMarkerView {
 
 impl From<&SessionState> for SessionView {
     fn from(s: &SessionState) -> Self {
-        let first_added = s.session.markers.len() - s.session.added_markers;
         let markers = s
             .session
             .markers
@@ -156,7 +155,7 @@ impl From<&SessionState> for SessionView {
             .map(|(i, m)| MarkerView {
                 name: m.name.clone(),
                 user_mm: [m.x, m.y, m.z],
-                added: i >= first_added,
+                added: s.session.is_added(i),
                 capture: s.capture_of(&m.name).map(|c| CaptureView {
                     robot_mm: c.robot_mm,
                     spread_mm: c.spread_mm,

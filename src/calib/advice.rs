@@ -16,7 +16,7 @@ use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 use super::error_map::{self, WorkArea};
-use super::new_marker::{GAIN_OVER_A_TOUCH, best_new_marker};
+use super::new_marker::{GAIN_OVER_A_TOUCH, MAX_ADDED, best_new_marker};
 use super::plane_forecast::PlaneTouches;
 use super::touches::noisy_touches;
 use super::{CalibError, Method};
@@ -28,6 +28,8 @@ pub struct PlannedMarker<'a> {
     /// Where the layout puts it, user frame, mm.
     pub user: Vector3<f64>,
     pub touches: usize,
+    /// Added to the session on an earlier advice, not the layout's.
+    pub added: bool,
 }
 
 /// The advised next step.
@@ -102,8 +104,9 @@ pub fn advise(
         });
     };
     let m = &markers[i];
+    let added = markers.iter().filter(|m| m.added).count();
     let new_marker = now
-        .filter(|_| markers.iter().all(|m| m.touches > 0))
+        .filter(|_| added < MAX_ADDED && markers.iter().all(|m| m.touches > 0))
         .and_then(|now| forecast.with_new_marker().map(|(at, rp)| (now, at, rp)))
         .filter(|(now, _, rp)| {
             now.mean_mm - rp.mean_mm > GAIN_OVER_A_TOUCH * (now.mean_mm - after.mean_mm)
@@ -274,6 +277,7 @@ mod tests {
                 name,
                 user: Vector3::new(x, y, 0.0),
                 touches,
+                added: false,
             })
             .collect()
     }
@@ -383,6 +387,7 @@ mod tests {
                     name: "P",
                     user,
                     touches: 1 + i % 2,
+                    added: false,
                 })
                 .collect();
             let forecast = Forecaster::new(Method::BestFit, &markers, 0.04, 0.03, area);

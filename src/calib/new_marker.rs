@@ -23,6 +23,10 @@ pub const ROUND_MM: f64 = 10.0;
 /// touch of a marker the session has.
 pub const GAIN_OVER_A_TOUCH: f64 = 2.0;
 
+/// The most markers one session may add: beyond a dozen the advice has long since said
+/// "compute", and each marker costs the operator a placement.
+pub const MAX_ADDED: usize = 12;
+
 /// Why a position cannot take a new marker.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlaceError {

@@ -8,13 +8,9 @@
 use nalgebra::Vector2;
 
 use super::{Context, Edit, SessionError, Step};
-use crate::calib::new_marker::{MIN_SPACING_MM, PlaceError, check_place};
+use crate::calib::new_marker::{MAX_ADDED, MIN_SPACING_MM, PlaceError, check_place};
 use crate::calib::{self, Method};
 use crate::layouts::Marker;
-
-/// The most markers one session may add: beyond a dozen the advice has long since said
-/// "compute", and each marker costs the operator a placement.
-pub const MAX_ADDED_MARKERS: usize = 12;
 
 impl Context<'_> {
     /// Adds a marker at (`x_mm`, `y_mm`) on the table to session `id`, at its capture step.
@@ -37,10 +33,8 @@ impl Context<'_> {
             .map(|k| format!("A{k}"))
             .find(|n| session.markers.iter().all(|m| &m.name != n))
             .unwrap_or_default();
-        if session.added_markers >= MAX_ADDED_MARKERS {
-            return Err(SessionError::TooManyMarkers {
-                limit: MAX_ADDED_MARKERS,
-            });
+        if session.added_markers >= MAX_ADDED {
+            return Err(SessionError::TooManyMarkers { limit: MAX_ADDED });
         }
         let at = Vector2::new(x_mm, y_mm);
         let markers: Vec<Vector2<f64>> = session.markers.iter().map(|m| m.user_mm().xy()).collect();

@@ -37,7 +37,6 @@ use crate::text;
 pub use crate::calib::advice::{Action, Advice};
 pub use crate::kinds::{CaptureSource, SessionStatus, Step};
 use crate::kinds::{ChangeKind, Role, Timestamp};
-pub use added_markers::MAX_ADDED_MARKERS;
 pub use analysis::{CaptureAnalysis, PredictedBy, Prediction, PreviousFrame, WrongMarker};
 pub use capture_check::{FarCapture, SAME_PLACE_MM};
 pub use check::{CHECK_TOLERANCE_X_RP, CheckRequest, CheckSubject, deviation_in_user_axes};

@@ -136,10 +136,12 @@ impl Context<'_> {
         let plan: Vec<PlannedMarker<'_>> = session
             .markers
             .iter()
-            .map(|m| PlannedMarker {
+            .enumerate()
+            .map(|(i, m)| PlannedMarker {
                 name: &m.name,
                 user: m.user_mm(),
                 touches: count_of(touches, &m.name),
+                added: session.is_added(i),
             })
             .collect();
         let advice = advice::advise(

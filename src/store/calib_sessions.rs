@@ -30,6 +30,13 @@ pub struct CalibSession {
     pub revision: i64,
 }
 
+impl CalibSession {
+    /// Whether marker `i` of `markers` was added to the session, not the layout's.
+    pub fn is_added(&self, i: usize) -> bool {
+        i + self.added_markers >= self.markers.len()
+    }
+}
+
 pub struct NewCalibSession<'a> {
     pub robot: &'a str,
     pub station: &'a str,

@@ -85,10 +85,12 @@ pub async fn reach_target(
             let plan: Vec<PlannedMarker<'_>> = markers
                 .iter()
                 .zip(&counts)
-                .map(|(m, &touches)| PlannedMarker {
+                .enumerate()
+                .map(|(i, (m, &touches))| PlannedMarker {
                     name: &m.name,
                     user: m.user,
                     touches,
+                    added: i >= layout_markers,
                 })
                 .collect();
             let a = advice::advise(

@@ -3,7 +3,8 @@
 //! legible (the smallest label on screen) and within the screen's width, and a station's
 //! target advised at placement and from the fourth capture, with the touch that helps most,
 //! with screenshots `heat-map-start`, `heat-map-placement`, `target-advice-placement`,
-//! `target-advice-capture` and `touch-advice-capture` (PNG) under `target/tmp/screenshots/`.
+//! `target-advice-capture`, `touch-advice-capture`, `add-marker-capture` and `add-marker-added`
+//! (PNG) under `target/tmp/screenshots/`.
 //! Skipped (or failed under `CI`) without Chromium, as `browser_wizard`.
 
 use fantoccini::Client;
@@ -168,5 +169,29 @@ async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture()
         .unwrap()
         .unwrap();
     assert_eq!(format!("Go to {current}"), marker);
+
+    // Every marker of the close five touched (P5 too), the table the wide layouts span: the
+    // advice is a marker the layout does not have, at the far corner; the form adds it and
+    // the screen goes to it.
+    guide_and_capture(&api, id, &["P5"]).await;
+    client
+        .goto(&format!("{base}/wizard/{id}/capture"))
+        .await
+        .unwrap();
+    let action = find(&client, "advice").await.attr("data-action").await;
+    assert_eq!(action.unwrap().as_deref(), Some("add_marker"));
+    let advice = text_of(&client, "advice").await;
+    assert!(advice.contains("Add a marker near ("), "{advice}");
+    scroll_to(&client, "advice").await;
+    screenshot(&client, "add-marker-capture").await;
+    tap(&client, "add-marker").await;
+    let current = find(&client, "current-marker")
+        .await
+        .attr("data-marker")
+        .await
+        .unwrap();
+    assert_eq!(current.as_deref(), Some("A1"));
+    find(&client, "row-A1").await;
+    screenshot(&client, "add-marker-added").await;
     server.stop().await.unwrap();
 }

@@ -1,6 +1,7 @@
 //! Reach a target, then stop, on the simulator: for a target of 1.2 × the robot's reference
 //! repeatability, follow the capture screen's advice until it says "target reached", then
-//! verify by an ISO 9283 run that re-teaches that plan of touches every cycle.
+//! verify by an ISO 9283 run that re-teaches that plan of touches every cycle; a close layout
+//! over the wide table gets there by adding markers.
 
 use uframe::calib::Method;
 use uframe::study::{Layout, Marker, PlanReport, reach_target};
@@ -35,6 +36,33 @@ fn line(name: &str, r: &PlanReport) -> String {
         r.rp_all_mm,
         r.ratio_to_reference.unwrap_or(f64::NAN),
     )
+}
+
+/// The close five checked over the wide table (its five poses and work area): its own markers
+/// extrapolate to the far corners, where no touch of them helps much, so the advice adds
+/// markers there (A1, A2, …) and reaches the wide table's target with them.
+#[tokio::test]
+async fn a_close_layout_reaches_a_wide_tables_target_by_adding_markers() {
+    let robot = seeded(1);
+    let close = Layout::Close.five();
+    let r = reach_target(
+        &robot,
+        Layout::Wide,
+        (Method::BestFit, &close),
+        TARGET_RATIO,
+        MAX_TOUCHES,
+        CYCLES,
+    )
+    .await
+    .unwrap();
+    eprintln!("{}", line("close five, markers added", &r));
+    let added = r.touches.iter().filter(|(m, _)| m.starts_with('A')).count();
+    assert!(added >= 1, "{r:?}");
+    let ratio = r.ratio_to_reference.unwrap();
+    assert!(
+        r.reached && ratio <= TARGET_RATIO * (1.0 + TOLERANCE),
+        "{r:?}"
+    );
 }
 
 #[tokio::test]
