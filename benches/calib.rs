@@ -148,7 +148,7 @@ fn bench_touches(c: &mut Criterion) {
                 black_box(&plan),
                 0.043,
                 0.031,
-                area,
+                (area, None),
                 Some(0.0),
             )
             .unwrap()
@@ -172,12 +172,11 @@ fn bench_touches(c: &mut Criterion) {
             added: false,
         })
         .collect();
-    let table = error_map::WorkArea {
-        x_min_mm: -60.0,
-        x_max_mm: 660.0,
-        y_min_mm: -60.0,
-        y_max_mm: 460.0,
-    };
+    let table = [(0.0, 0.0), (600.0, 400.0)].map(|(x, y)| Vector3::new(x, y, 0.0));
+    let table = (
+        error_map::WorkArea::around(&table),
+        error_map::WorkArea::spanned(&table),
+    );
     c.bench_function("advice_with_new_marker/5", |b| {
         b.iter(|| {
             let a = advice::advise(

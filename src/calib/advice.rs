@@ -72,13 +72,14 @@ pub struct Advice {
 }
 
 /// What to do next with `markers` fitted by `method`, each touch with height σ `sigma_mm` on
-/// a robot of σ `robot_sigma_mm`, over `area`, against `target_mm`.
+/// a robot of σ `robot_sigma_mm`, over `area`, against `target_mm`; a new marker may lie on
+/// `places` (none: the session's markers only).
 pub fn advise(
     method: Method,
     markers: &[PlannedMarker<'_>],
     sigma_mm: f64,
     robot_sigma_mm: f64,
-    area: WorkArea,
+    (area, places): (WorkArea, Option<WorkArea>),
     target_mm: Option<f64>,
 ) -> Result<Advice, CalibError> {
     let forecast = Forecaster::new(method, markers, sigma_mm, robot_sigma_mm, area);
@@ -106,8 +107,13 @@ pub fn advise(
     let m = &markers[i];
     let added = markers.iter().filter(|m| m.added).count();
     let new_marker = now
-        .filter(|_| added < MAX_ADDED && markers.iter().all(|m| m.touches > 0))
-        .and_then(|now| forecast.with_new_marker().map(|(at, rp)| (now, at, rp)))
+        .filter(|_| added < MAX_ADDED)
+        .zip(places)
+        .and_then(|(now, places)| {
+            forecast
+                .with_new_marker(places)
+                .map(|(at, rp)| (now, at, rp))
+        })
         .filter(|(now, _, rp)| {
             now.mean_mm - rp.mean_mm > GAIN_OVER_A_TOUCH * (now.mean_mm - after.mean_mm)
         });
@@ -202,16 +208,16 @@ impl<'a> Forecaster<'a> {
         }
     }
 
-    /// The best place for a marker the session does not have, with the expected RP once it is
+    /// The best place on `places` for a marker the session does not have, with the expected RP once it is
     /// touched; plane fits only (three points take exactly three markers, and a landmark is
     /// not touched).
-    fn with_new_marker(&self) -> Option<(Vector2<f64>, ExpectedRp)> {
+    fn with_new_marker(&self, places: WorkArea) -> Option<(Vector2<f64>, ExpectedRp)> {
         let (touches, cells) = self.plane.as_ref()?;
         let markers: Vec<Vector2<f64>> = self.markers.iter().map(|m| m.user.xy()).collect();
         best_new_marker(
             touches,
             cells,
-            self.area,
+            places,
             &markers,
             self.sigma_mm,
             self.robot_sigma_mm,
@@ -282,12 +288,13 @@ mod tests {
             .collect()
     }
 
-    fn area() -> WorkArea {
+    /// The work area round the ISO five, and the rectangle they span for a new marker.
+    fn area() -> (WorkArea, Option<WorkArea>) {
         let users: Vec<Vector3<f64>> = FIVE
             .iter()
             .map(|&(_, x, y)| Vector3::new(x, y, 0.0))
             .collect();
-        WorkArea::around(&users)
+        (WorkArea::around(&users), WorkArea::spanned(&users))
     }
 
     fn advice(touches: [usize; 5], target_mm: Option<f64>) -> Advice {
@@ -419,13 +426,10 @@ mod tests {
         assert_ne!(b.action, Action::Compute);
     }
 
-    fn wide() -> WorkArea {
-        WorkArea {
-            x_min_mm: 0.0,
-            x_max_mm: 600.0,
-            y_min_mm: 0.0,
-            y_max_mm: 400.0,
-        }
+    /// The table the built-in layouts span, 600 × 400 mm from the ISO five's P1, as `area`.
+    fn wide() -> (WorkArea, Option<WorkArea>) {
+        let corners = [(0.0, 0.0), (600.0, 400.0)].map(|(x, y)| Vector3::new(x, y, 0.0));
+        (WorkArea::around(&corners), WorkArea::spanned(&corners))
     }
 
     #[test]

@@ -28,8 +28,8 @@ pub struct WorkArea {
 }
 
 impl WorkArea {
-    /// The rectangle `markers` span with [`MARGIN_SHARE`] round it; at least 1 mm wide.
-    pub fn around(markers: &[Vector3<f64>]) -> Self {
+    /// The rectangle `markers` span, without a margin; none without markers.
+    pub fn spanned(markers: &[Vector3<f64>]) -> Option<Self> {
         let (lo, hi) = markers.iter().fold(
             (
                 Vector2::repeat(f64::INFINITY),
@@ -37,20 +37,30 @@ impl WorkArea {
             ),
             |(lo, hi), m| (lo.inf(&m.xy()), hi.sup(&m.xy())),
         );
-        if !lo.x.is_finite() {
+        lo.x.is_finite().then_some(Self {
+            x_min_mm: lo.x,
+            x_max_mm: hi.x,
+            y_min_mm: lo.y,
+            y_max_mm: hi.y,
+        })
+    }
+
+    /// The rectangle `markers` span with [`MARGIN_SHARE`] round it; at least 1 mm wide.
+    pub fn around(markers: &[Vector3<f64>]) -> Self {
+        let Some(spanned) = Self::spanned(markers) else {
             return Self {
                 x_min_mm: 0.0,
                 x_max_mm: 1.0,
                 y_min_mm: 0.0,
                 y_max_mm: 1.0,
             };
-        }
-        let margin = ((hi - lo).max() * MARGIN_SHARE).max(0.5);
+        };
+        let margin = (spanned.size().max() * MARGIN_SHARE).max(0.5);
         Self {
-            x_min_mm: lo.x - margin,
-            x_max_mm: hi.x + margin,
-            y_min_mm: lo.y - margin,
-            y_max_mm: hi.y + margin,
+            x_min_mm: spanned.x_min_mm - margin,
+            x_max_mm: spanned.x_max_mm + margin,
+            y_min_mm: spanned.y_min_mm - margin,
+            y_max_mm: spanned.y_max_mm + margin,
         }
     }
 

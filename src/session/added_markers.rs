@@ -38,7 +38,7 @@ impl Context<'_> {
         }
         let at = Vector2::new(x_mm, y_mm);
         let markers: Vec<Vector2<f64>> = session.markers.iter().map(|m| m.user_mm().xy()).collect();
-        match check_place(at, &markers, self.work_area().await?) {
+        match check_place(at, &markers, self.marker_area().await?) {
             Ok(()) => {}
             Err(PlaceError::Outside { area }) => {
                 return Err(SessionError::OutsideWorkArea { x_mm, y_mm, area });

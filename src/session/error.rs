@@ -130,9 +130,9 @@ pub enum SessionError {
     )]
     TooManyMarkers { limit: usize },
     #[error(
-        "no marker was added: ({x_mm:.1}, {y_mm:.1}) mm is outside the work area (user x \
-         {:.0} to {:.0} mm, y {:.0} to {:.0} mm, the rectangle every layout spans): choose a \
-         place on the table within it",
+        "no marker was added: ({x_mm:.1}, {y_mm:.1}) mm is off the table's work area (user x \
+         {:.0} to {:.0} mm, y {:.0} to {:.0} mm: the rectangle the markers of every layout \
+         span): choose a place within it",
         area.x_min_mm, area.x_max_mm, area.y_min_mm, area.y_max_mm
     )]
     OutsideWorkArea {

@@ -95,13 +95,24 @@ impl Context<'_> {
     /// The work area every map is drawn over, so that layouts compare on one table: the
     /// rectangle the markers of every layout (built in and custom) span, with a margin.
     pub(super) async fn work_area(&self) -> Result<WorkArea, SessionError> {
-        let users: Vec<Vector3<f64>> = self
+        Ok(WorkArea::around(&self.layouts_markers().await?))
+    }
+
+    /// Where a marker may be added: the rectangle the markers of every layout span (the work
+    /// area without its margin, which the map shows only to say how a fit extrapolates).
+    pub(super) async fn marker_area(&self) -> Result<WorkArea, SessionError> {
+        let users = self.layouts_markers().await?;
+        Ok(WorkArea::spanned(&users).unwrap_or_else(|| WorkArea::around(&users)))
+    }
+
+    /// Every marker of every layout (built in and custom), user frame, mm.
+    async fn layouts_markers(&self) -> Result<Vec<Vector3<f64>>, SessionError> {
+        Ok(self
             .layouts()
             .await?
             .iter()
             .flat_map(|l| l.markers.iter().map(Marker::user_mm))
-            .collect();
-        Ok(WorkArea::around(&users))
+            .collect())
     }
 
     /// The noise a forecast on `robot` starts from.

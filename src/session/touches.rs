@@ -149,7 +149,7 @@ impl Context<'_> {
             &plan,
             expected.noise.sigma_mm,
             reference_rp_mm / prediction::RP_PER_SIGMA,
-            self.work_area().await?,
+            (self.work_area().await?, Some(self.marker_area().await?)),
             target_mm,
         );
         // Markers the forecast cannot judge (no spread) get no advice, as they get no forecast.

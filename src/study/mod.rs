@@ -25,7 +25,7 @@ use tokio::sync::watch;
 
 pub use crate::iso9283::{Marker, PROBE_STANDOFF_MM};
 pub use layout::Layout;
-pub use plan::{PlanReport, reach_target};
+pub use plan::{NewMarkers, PlanReport, reach_target};
 pub use report::{AxisReport, MethodReport, ReferenceReport, StudyMethod, StudyReport};
 
 use crate::calib::landmark::LandmarkMethod;

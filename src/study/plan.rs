@@ -45,13 +45,22 @@ pub struct PlanReport {
     pub cycles: usize,
 }
 
+/// Whether the advice may add markers the procedure does not have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NewMarkers {
+    /// Within the rectangle the check poses span, as the wizard allows within the layouts'.
+    Allowed,
+    /// The procedure's markers only.
+    None,
+}
+
 /// Follows the advice for `method` over `markers` of `layout` on `robot` toward a target of
 /// `target_ratio` × the measured reference (over the area round the five check poses), at most
 /// `max_touches` touches, then measures the plan re-taught every cycle for `cycles` cycles.
 pub async fn reach_target(
     robot: &SimRobot,
     layout: Layout,
-    (method, markers): (Method, &[Marker]),
+    (method, markers, new_markers): (Method, &[Marker], NewMarkers),
     target_ratio: f64,
     max_touches: usize,
     cycles: usize,
@@ -66,7 +75,8 @@ pub async fn reach_target(
     let touch_sigma_mm =
         (config.contact_sigma_mm.powi(2) + config.reading_noise_mm.powi(2) / burst).sqrt();
     let assumed_sigma_mm = touch_sigma_mm.hypot(robot_sigma_mm);
-    let area = WorkArea::around(&checks.iter().map(|c| c.user).collect::<Vec<_>>());
+    let check_users: Vec<Vector3<f64>> = checks.iter().map(|c| c.user).collect();
+    let area = WorkArea::around(&check_users);
 
     // The layout's markers and any the advice adds (A1, A2, …), with their touches.
     let layout_markers = markers.len();
@@ -98,7 +108,10 @@ pub async fn reach_target(
                 &plan,
                 sigma_mm,
                 robot_sigma_mm,
-                area,
+                (
+                    area,
+                    WorkArea::spanned(&check_users).filter(|_| new_markers == NewMarkers::Allowed),
+                ),
                 Some(target_mm),
             )
             .map_err(VerifyError::calib)?;

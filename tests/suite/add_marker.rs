@@ -42,21 +42,20 @@ async fn the_advice_adds_a_marker_far_out_the_fit_uses_it_and_bad_places_are_ref
     let browser = signed_in(&base).await;
     let api = Api::of_browser(&browser).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-close", "added").await;
-    let mut view = Value::Null;
-    for (name, robot) in &FIVE[..4] {
-        view = capture_at(&api, id, name, *robot).await;
+    for (name, robot) in &FIVE[..3] {
+        capture_at(&api, id, name, *robot).await;
     }
-    // A marker of the layout is still untouched: no marker is added before it has a touch.
-    assert_ne!(view["advice"]["action"], "add_marker", "{view}");
-    let view = capture_at(&api, id, "P5", FIVE[4].1).await;
+    // From the fourth touch: the layout's centre helps little, a marker at the far corner of
+    // the table (where the wide layout's P3 lies) much more.
+    let view = capture_at(&api, id, "P4", FIVE[3].1).await;
     let advice = &view["advice"];
     assert_eq!(advice["action"], "add_marker", "{view}");
     let (x, y) = (
         advice["x_mm"].as_f64().unwrap(),
         advice["y_mm"].as_f64().unwrap(),
     );
-    // The close layout spans 200 × 150 mm of a 600 × 400 mm table: the far corner.
-    assert!(x > 500.0 && y > 300.0, "{advice}");
+    // The close layout spans 200 × 150 mm of the 600 × 400 mm the layouts span: the far corner.
+    assert_eq!((x, y), (600.0, 400.0), "{advice}");
     assert!(
         advice["after"]["mean_mm"].as_f64().unwrap() < advice["now"]["mean_mm"].as_f64().unwrap()
     );
@@ -67,12 +66,16 @@ async fn the_advice_adds_a_marker_far_out_the_fit_uses_it_and_bad_places_are_ref
         "{html}"
     );
 
-    // Refused: off the work area, on a marker, not a number.
-    assert_problem(
-        &add(&api, id, 2000.0, 0.0).await,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "outside_work_area",
-    );
+    // The layout's own P5 can still be captured; the advice stays.
+    let view = capture_at(&api, id, "P5", FIVE[4].1).await;
+    assert_eq!(view["advice"]["action"], "add_marker", "{view}");
+
+    // Refused: off the table (the margin the heat map draws round the layouts is not on it),
+    // on a marker, not a number.
+    for (x, y) in [(2000.0, 0.0), (620.0, 400.0), (300.0, -1.0)] {
+        let off = add(&api, id, x, y).await;
+        assert_problem(&off, StatusCode::UNPROCESSABLE_ENTITY, "outside_work_area");
+    }
     let near = add(&api, id, 210.0, 150.0).await;
     assert_problem(&near, StatusCode::UNPROCESSABLE_ENTITY, "too_close");
     assert!(

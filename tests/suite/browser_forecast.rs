@@ -1,18 +1,20 @@
 //! The expected error before the first capture as the operator sees it at tablet size
 //! (800 × 1280): the heat maps on the Start screen and the session's on the placement screen,
 //! legible (the smallest label on screen) and within the screen's width, and a station's
-//! target advised at placement and from the fourth capture, with the touch that helps most,
-//! with screenshots `heat-map-start`, `heat-map-placement`, `target-advice-placement`,
+//! target advised at placement and from the fourth capture, with the marker to add or the
+//! touch that helps most, with screenshots `heat-map-start`, `heat-map-placement`, `target-advice-placement`,
 //! `target-advice-capture`, `touch-advice-capture`, `add-marker-capture` and `add-marker-added`
 //! (PNG) under `target/tmp/screenshots/`.
 //! Skipped (or failed under `CI`) without Chromium, as `browser_wizard`.
 
 use fantoccini::Client;
+use reqwest::StatusCode;
+use serde_json::json;
 
 use crate::browser_wizard::{
     choose, find, open_browser, screenshot, sign_in, start_driver, tap, text_of,
 };
-use crate::common::api::{Api, guide_and_capture};
+use crate::common::api::{Api, create_session, guide_and_capture};
 use crate::common::{self, FIVE, field, signed_in};
 
 /// The heat map `testid` scrolled into view: its width on screen and the smallest label on it,
@@ -148,12 +150,50 @@ async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture()
     scroll_to(&client, "expected-now").await;
     screenshot(&client, "target-advice-capture").await;
 
-    // The advice names the touch that helps most; its button goes to that marker.
+    // The close five's corners touched, on the table the wide layouts span: the advice is a
+    // marker the layout does not have, at the far corner; the form adds it (prefilled, as the
+    // operator would correct it) and the screen goes to it.
     let advice = text_of(&client, "advice").await;
     assert!(
         advice.contains("Target 0.200 mm not reached yet"),
         "{advice}"
     );
+    assert!(
+        advice.contains("Add a marker near (600, 400) mm"),
+        "{advice}"
+    );
+    scroll_to(&client, "advice").await;
+    screenshot(&client, "add-marker-capture").await;
+    tap(&client, "add-marker").await;
+    let current = find(&client, "current-marker")
+        .await
+        .attr("data-marker")
+        .await
+        .unwrap();
+    assert_eq!(current.as_deref(), Some("A1"));
+    find(&client, "row-A1").await;
+    screenshot(&client, "add-marker-added").await;
+
+    // The wide five over the table it spans, with a target nothing reaches: the advice names
+    // the touch that helps most; its button goes to that marker.
+    let discarded = api
+        .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
+        .await;
+    assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
+    let set = api
+        .send(
+            api.request(reqwest::Method::PUT, "/api/v1/stations/station-1/target")
+                .json(&json!({"accuracy_mm": 0.01})),
+        )
+        .await;
+    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
+    let (id, _) = create_session(&api, "sim-1", "iso5-wide", "wide-advice").await;
+    guide_and_capture(&api, id, &FIVE[..4]).await;
+    client
+        .goto(&format!("{base}/wizard/{id}/capture"))
+        .await
+        .unwrap();
+    let advice = text_of(&client, "advice").await;
     assert!(
         advice.contains("lowers the expected RP over the table most"),
         "{advice}"
@@ -169,29 +209,5 @@ async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture()
         .unwrap()
         .unwrap();
     assert_eq!(format!("Go to {current}"), marker);
-
-    // Every marker of the close five touched (P5 too), the table the wide layouts span: the
-    // advice is a marker the layout does not have, at the far corner; the form adds it and
-    // the screen goes to it.
-    guide_and_capture(&api, id, &["P5"]).await;
-    client
-        .goto(&format!("{base}/wizard/{id}/capture"))
-        .await
-        .unwrap();
-    let action = find(&client, "advice").await.attr("data-action").await;
-    assert_eq!(action.unwrap().as_deref(), Some("add_marker"));
-    let advice = text_of(&client, "advice").await;
-    assert!(advice.contains("Add a marker near ("), "{advice}");
-    scroll_to(&client, "advice").await;
-    screenshot(&client, "add-marker-capture").await;
-    tap(&client, "add-marker").await;
-    let current = find(&client, "current-marker")
-        .await
-        .attr("data-marker")
-        .await
-        .unwrap();
-    assert_eq!(current.as_deref(), Some("A1"));
-    find(&client, "row-A1").await;
-    screenshot(&client, "add-marker-added").await;
     server.stop().await.unwrap();
 }

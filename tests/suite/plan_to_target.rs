@@ -4,7 +4,7 @@
 //! over the wide table gets there by adding markers.
 
 use uframe::calib::Method;
-use uframe::study::{Layout, Marker, PlanReport, reach_target};
+use uframe::study::{Layout, Marker, NewMarkers, PlanReport, reach_target};
 
 use crate::common::simulator::seeded;
 
@@ -38,30 +38,58 @@ fn line(name: &str, r: &PlanReport) -> String {
     )
 }
 
-/// The close five checked over the wide table (its five poses and work area): its own markers
-/// extrapolate to the far corners, where no touch of them helps much, so the advice adds
-/// markers there (A1, A2, …) and reaches the wide table's target with them.
+/// The close five checked over the wide table (its five poses and work area), from the wide
+/// five's P1 as the built-in `iso5-close` and `iso5-wide` share it: its own markers extrapolate
+/// to the far corner, where no touch of them helps much, so the advice adds markers there
+/// (A1, A2, …) and reaches the wide table's target with them in fewer touches than the
+/// same advice held to the layout's markers takes.
 #[tokio::test]
-async fn a_close_layout_reaches_a_wide_tables_target_by_adding_markers() {
-    let robot = seeded(1);
-    let close = Layout::Close.five();
-    let r = reach_target(
-        &robot,
-        Layout::Wide,
-        (Method::BestFit, &close),
-        TARGET_RATIO,
-        MAX_TOUCHES,
-        CYCLES,
-    )
-    .await
-    .unwrap();
-    eprintln!("{}", line("close five, markers added", &r));
-    let added = r.touches.iter().filter(|(m, _)| m.starts_with('A')).count();
-    assert!(added >= 1, "{r:?}");
-    let ratio = r.ratio_to_reference.unwrap();
+async fn a_close_layout_reaches_a_wide_tables_target_sooner_by_adding_markers() {
+    let shift = Layout::Wide.five()[0].user - Layout::Close.five()[0].user;
+    let close: Vec<Marker> = Layout::Close
+        .five()
+        .into_iter()
+        .map(|m| Marker {
+            user: m.user + shift,
+            ..m
+        })
+        .collect();
+    let mut runs = Vec::new();
+    for new_markers in [NewMarkers::Allowed, NewMarkers::None] {
+        let r = reach_target(
+            &seeded(1),
+            Layout::Wide,
+            (Method::BestFit, &close, new_markers),
+            TARGET_RATIO,
+            MAX_TOUCHES,
+            CYCLES,
+        )
+        .await
+        .unwrap();
+        eprintln!(
+            "{}",
+            line(&format!("close five, new markers {new_markers:?}"), &r)
+        );
+        runs.push(r);
+    }
+    let (added, held) = (&runs[0], &runs[1]);
+    let new = added
+        .touches
+        .iter()
+        .filter(|(m, _)| m.starts_with('A'))
+        .count();
+    assert!(new >= 1, "{added:?}");
+    assert_eq!(held.markers, 5, "{held:?}");
+    let ratio = added.ratio_to_reference.unwrap();
     assert!(
-        r.reached && ratio <= TARGET_RATIO * (1.0 + TOLERANCE),
-        "{r:?}"
+        added.reached && ratio <= TARGET_RATIO * (1.0 + TOLERANCE),
+        "{added:?}"
+    );
+    assert!(
+        added.total_touches + new < held.total_touches,
+        "touches and placements {} + {new} against {}",
+        added.total_touches,
+        held.total_touches
     );
 }
 
@@ -78,7 +106,7 @@ async fn following_the_advice_reaches_1_2_times_the_reference_on_every_layout() 
             let r = reach_target(
                 &robot,
                 layout,
-                (method, &markers),
+                (method, &markers, NewMarkers::Allowed),
                 TARGET_RATIO,
                 MAX_TOUCHES,
                 CYCLES,
