@@ -7,7 +7,7 @@
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use crate::common::api::{Api, assert_problem, capture_at, create_session};
+use crate::common::api::{Api, assert_problem, capture_at, create_session, set_target};
 use crate::common::{self, field, signed_in};
 
 const FIVE: [(&str, [f64; 3]); 5] = [
@@ -157,13 +157,7 @@ async fn the_capture_screen_adds_the_advised_marker_and_a_stale_screen_is_told_w
     let tablet = signed_in(&base).await;
     // A target no touch reaches: the last marker does not compute at once, the advice shows.
     let api = Api::of_browser(&tablet).await;
-    let set = api
-        .send(
-            api.request(reqwest::Method::PUT, "/api/v1/stations/station-1/target")
-                .json(&json!({"accuracy_mm": 0.001})),
-        )
-        .await;
-    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
+    set_target(&api, 0.001).await;
     let id = tablet.start_session("iso5-close", "by-screen").await;
     tablet.action(id, "placement").await;
     for (name, _) in &FIVE {

@@ -14,7 +14,7 @@ use serde_json::json;
 use crate::browser_wizard::{
     choose, find, open_browser, screenshot, sign_in, start_driver, tap, text_of,
 };
-use crate::common::api::{Api, create_session, guide_and_capture};
+use crate::common::api::{Api, create_session, guide_and_capture, set_target};
 use crate::common::{self, FIVE, field, signed_in};
 
 /// The heat map `testid` scrolled into view: its width on screen and the smallest label on it,
@@ -180,13 +180,7 @@ async fn a_stations_target_is_advised_at_placement_and_from_the_fourth_capture()
         .post(&format!("/api/v1/sessions/{id}/discard"), json!({}))
         .await;
     assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
-    let set = api
-        .send(
-            api.request(reqwest::Method::PUT, "/api/v1/stations/station-1/target")
-                .json(&json!({"accuracy_mm": 0.01})),
-        )
-        .await;
-    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
+    set_target(&api, 0.01).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-wide", "wide-advice").await;
     guide_and_capture(&api, id, &FIVE[..4]).await;
     client

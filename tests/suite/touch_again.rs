@@ -7,7 +7,7 @@ use reqwest::StatusCode;
 use serde_json::{Value, json};
 use uframe::calib::{Limits, Method, Point, touches::solve_touched};
 
-use crate::common::api::{Api, assert_problem, capture_at, create_session};
+use crate::common::api::{Api, assert_problem, capture_at, create_session, set_target};
 use crate::common::{self, signed_in};
 
 const FIVE: [(&str, [f64; 3]); 5] = [
@@ -124,14 +124,6 @@ async fn touch_again_adds_a_touch_the_fit_uses_and_a_recapture_replaces_them_all
     server.stop().await.unwrap();
 }
 
-async fn set_target(api: &Api, accuracy_mm: f64) {
-    let request = api.request(reqwest::Method::PUT, "/api/v1/stations/station-1/target");
-    let set = api
-        .send(request.json(&json!({"accuracy_mm": accuracy_mm})))
-        .await;
-    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
-}
-
 #[tokio::test]
 async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says_what_to_touch() {
     let dir = tempfile::tempdir().unwrap();
@@ -173,13 +165,14 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
         .await;
     assert_eq!(discarded.status, StatusCode::OK, "{}", discarded.json);
 
-    // A target no touch reaches: the advice names the touch that lowers the worst most,
-    // and computing with P5 untouched is refused.
+    // A target no touch reaches: the advice names the touch that lowers the mean most, and
+    // computing with P5 untouched is refused. On the wide five, whose markers span the table
+    // (the close one is advised a new marker, `add_marker::`).
     set_target(&api, 0.001).await;
-    let (id, _) = create_session(&api, "sim-1", "iso5-close", "missed").await;
+    let (id, _) = create_session(&api, "sim-1", "iso5-wide", "missed").await;
     let mut view = Value::Null;
-    for (name, robot) in &FIVE[..4] {
-        view = capture_at(&api, id, name, *robot).await;
+    for (name, [x, y, z]) in &FIVE[..4] {
+        view = capture_at(&api, id, name, [x * 3.0, y * 8.0 / 3.0, *z]).await;
     }
     let advice = &view["advice"];
     assert!(

@@ -192,6 +192,16 @@ pub async fn until_stopped(api: &Api, id: i64) -> Value {
     panic!("run {id} did not stop");
 }
 
+/// Sets station-1's target accuracy over its work area, mm, through the API (a supervisor's
+/// or an admin's `api`).
+pub async fn set_target(api: &Api, accuracy_mm: f64) {
+    let request = api.request(Method::PUT, "/api/v1/stations/station-1/target");
+    let set = api
+        .send(request.json(&json!({"accuracy_mm": accuracy_mm})))
+        .await;
+    assert_eq!(set.status, StatusCode::OK, "{}", set.json);
+}
+
 /// Captures `marker` of session `id` at `robot` (mm, measured elsewhere); asserts 201 and
 /// returns the session state the API answers.
 pub async fn capture_at(api: &Api, id: i64, marker: &str, robot: [f64; 3]) -> Value {
