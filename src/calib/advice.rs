@@ -7,10 +7,10 @@
 //! stays at another, and only the centre ever helps, so a worst-first advice keeps touching
 //! the centre and never gets there (measured on the simulator: 146 touches of P5). Each
 //! candidate is the first-order forecast ([`super::error_map`]) of the plan with that touch
-//! added, for the plane fits in closed form ([`super::plane_forecast`]). Once every marker of
-//! a plane fit has a touch, a marker the layout does not have may be advised instead
-//! ([`super::new_marker`]): where its touch lowers the mean [`GAIN_OVER_A_TOUCH`] times more
-//! than the best touch of a marker on the table.
+//! added, for the plane fits in closed form ([`super::plane_forecast`]). For a plane fit a
+//! marker the session does not have may be advised instead ([`super::new_marker`]): where its
+//! touch lowers the mean [`GAIN_OVER_A_TOUCH`] times more than the best touch of a marker the
+//! session has, touched or not.
 
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
@@ -433,7 +433,7 @@ mod tests {
     }
 
     #[test]
-    fn a_close_layout_on_a_wide_table_is_advised_a_new_marker_once_every_marker_is_touched() {
+    fn a_close_layout_on_a_wide_table_is_advised_a_new_marker_at_the_far_corner() {
         let a = advise(Method::BestFit, &plan([1; 5]), 0.04, 0.03, wide(), None).unwrap();
         let Action::AddMarker { x_mm, y_mm } = a.action else {
             panic!("{a:?}");
@@ -456,7 +456,7 @@ mod tests {
             now - after > GAIN_OVER_A_TOUCH * (now - best_touch),
             "{a:?}"
         );
-        // A marker of the layout with no touch yet is touched first.
+        // A missing corner of the layout helps more than a new marker: it is touched first.
         let b = advise(
             Method::BestFit,
             &plan([1, 1, 0, 1, 1]),

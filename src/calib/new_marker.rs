@@ -30,7 +30,8 @@ pub const MAX_ADDED: usize = 12;
 /// Why a position cannot take a new marker.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlaceError {
-    /// Outside the work area (the rectangle every layout spans, with its margin).
+    /// Outside the rectangle a new marker may lie on (the wizard's: the one every layout's
+    /// markers span).
     Outside { area: WorkArea },
     /// Nearer than [`MIN_SPACING_MM`] to marker `near` (its index in `markers`).
     TooClose { near: usize, distance_mm: f64 },
@@ -60,8 +61,9 @@ pub fn check_place(
 
 /// The place for one new marker, touched once, that lowers the expected mean RP over `cells`
 /// the most, with that expected RP; none when no candidate may take a marker or the touches
-/// cannot define a plane with it. The cell centres first, then every point of the
-/// [`ROUND_MM`] grid within a cell of the best of them (the mean is smooth over the table).
+/// cannot define a plane with it. The cell centres first, then round the best so far on a grid
+/// of half the spacing each time, down to [`ROUND_MM`] (the mean is smooth over the table): a
+/// few dozen candidates more, whatever the table's size.
 pub fn best_new_marker(
     touches: &PlaneTouches,
     cells: &[Vector2<f64>],
@@ -82,23 +84,25 @@ pub fn best_new_marker(
             })
             .min_by(|a, b| a.1.mean_mm.total_cmp(&b.1.mean_mm))
     };
-    let (coarse, rp) = best(&mut cells.iter().copied())?;
-    let cell = cells
+    let mut found = best(&mut cells.iter().copied())?;
+    // The cells' spacing: the nearest other centre along x or y.
+    let mut step = cells
         .iter()
         .map(|c| (c - cells[0]).abs().max())
         .filter(|&d| d > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    let steps = if cell.is_finite() {
-        (cell / ROUND_MM).ceil() as i32
-    } else {
-        0
-    };
-    let mut near = (-steps..=steps).flat_map(|i| {
-        (-steps..=steps).map(move |j| coarse + Vector2::new(f64::from(i), f64::from(j)) * ROUND_MM)
-    });
-    best(&mut near)
-        .filter(|fine| fine.1.mean_mm < rp.mean_mm)
-        .or(Some((coarse, rp)))
+        .fold(f64::INFINITY, f64::min)
+        / 2.0;
+    while step.is_finite() && step >= ROUND_MM / 2.0 {
+        let centre = found.0;
+        let mut near = (-1..=1).flat_map(|i| {
+            (-1..=1).map(move |j| centre + Vector2::new(f64::from(i), f64::from(j)) * step)
+        });
+        if let Some(better) = best(&mut near).filter(|b| b.1.mean_mm < found.1.mean_mm) {
+            found = better;
+        }
+        step /= 2.0;
+    }
+    Some(found)
 }
 
 #[cfg(test)]

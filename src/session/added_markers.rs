@@ -28,10 +28,16 @@ impl Context<'_> {
         }
         calib::check_number("x of the new marker (mm)", x_mm)?;
         calib::check_number("y of the new marker (mm)", y_mm)?;
-        // Of n + 1 names at least one is not among the n markers.
-        let name = (1..=session.markers.len() + 1)
+        // Not a marker's name, nor the station's check marker's (a frame check of this
+        // frame lists both); of n + 2 names at least one is free.
+        let check = self.store.station_check_settings(&session.station).await?;
+        let taken = |n: &String| {
+            session.markers.iter().any(|m| &m.name == n)
+                || check.marker.as_ref().is_some_and(|c| &c.name == n)
+        };
+        let name = (1..=session.markers.len() + 2)
             .map(|k| format!("A{k}"))
-            .find(|n| session.markers.iter().all(|m| &m.name != n))
+            .find(|n| !taken(n))
             .unwrap_or_default();
         if session.added_markers >= MAX_ADDED {
             return Err(SessionError::TooManyMarkers { limit: MAX_ADDED });

@@ -121,7 +121,7 @@ pub enum SessionError {
     /// A marker added to a method whose markers are fixed.
     #[error(
         "a {method} calibration uses its layout's markers only: markers can be added to a \
-         best-fit session (a layout of four or more touched markers)"
+         best-fit or affine session (a layout of four or more touched markers)"
     )]
     FixedMarkers { method: &'static str },
     #[error(

@@ -246,3 +246,33 @@ async fn the_capture_screen_adds_the_advised_marker_and_a_stale_screen_is_told_w
     );
     server.stop().await.unwrap();
 }
+
+/// A frame check lists the station's check marker beside the session's markers: an added
+/// marker never takes its name.
+#[tokio::test]
+async fn an_added_marker_does_not_take_the_stations_check_marker_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
+    let browser = signed_in(&base).await;
+    let csrf = browser.csrf().await;
+    let saved = browser
+        .post(
+            "/stations/station-1/checks",
+            &[
+                ("csrf", csrf.as_str()),
+                ("marker", "A1"),
+                ("x", "300"),
+                ("y", "300"),
+                ("z", "0"),
+                ("tolerance", "0.5"),
+            ],
+        )
+        .await;
+    assert!(saved.html.contains("value=\"A1\""), "{}", saved.html);
+    let api = Api::of_browser(&browser).await;
+    let (id, _) = create_session(&api, "sim-1", "iso5-close", "check-name").await;
+    let added = add(&api, id, 600.0, 400.0).await;
+    assert_eq!(added.status, StatusCode::CREATED, "{}", added.json);
+    assert_eq!(names(&added.json)[5], "A2", "{}", added.json);
+    server.stop().await.unwrap();
+}
