@@ -27,6 +27,11 @@ pub const GAIN_OVER_A_TOUCH: f64 = 2.0;
 /// "compute", and each marker costs the operator a placement.
 pub const MAX_ADDED: usize = 12;
 
+/// The name of the `k`-th marker a session adds (from 1): A1, A2, …
+pub fn added_name(k: usize) -> String {
+    format!("A{k}")
+}
+
 /// Why a position cannot take a new marker.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlaceError {

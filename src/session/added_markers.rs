@@ -8,7 +8,7 @@
 use nalgebra::Vector2;
 
 use super::{Context, Edit, SessionError, Step};
-use crate::calib::new_marker::{MAX_ADDED, MIN_SPACING_MM, PlaceError, check_place};
+use crate::calib::new_marker::{MAX_ADDED, MIN_SPACING_MM, PlaceError, added_name, check_place};
 use crate::calib::{self, Method};
 use crate::layouts::Marker;
 
@@ -26,25 +26,14 @@ impl Context<'_> {
                 method: session.method.name(),
             });
         }
-        calib::check_number("x of the new marker (mm)", x_mm)?;
-        calib::check_number("y of the new marker (mm)", y_mm)?;
-        // Not a marker's name, nor the station's check marker's (a frame check of this
-        // frame lists both); of n + 2 names at least one is free.
-        let check = self.store.station_check_settings(&session.station).await?;
-        let taken = |n: &String| {
-            session.markers.iter().any(|m| &m.name == n)
-                || check.marker.as_ref().is_some_and(|c| &c.name == n)
-        };
-        let name = (1..=session.markers.len() + 2)
-            .map(|k| format!("A{k}"))
-            .find(|n| !taken(n))
-            .unwrap_or_default();
         if session.added_markers >= MAX_ADDED {
             return Err(SessionError::TooManyMarkers { limit: MAX_ADDED });
         }
-        let at = Vector2::new(x_mm, y_mm);
+        calib::check_number("x of the new marker (mm)", x_mm)?;
+        calib::check_number("y of the new marker (mm)", y_mm)?;
         let markers: Vec<Vector2<f64>> = session.markers.iter().map(|m| m.user_mm().xy()).collect();
-        match check_place(at, &markers, self.marker_area().await?) {
+        let (_, marker_area) = self.areas().await?;
+        match check_place(Vector2::new(x_mm, y_mm), &markers, marker_area) {
             Ok(()) => {}
             Err(PlaceError::Outside { area }) => {
                 return Err(SessionError::OutsideWorkArea { x_mm, y_mm, area });
@@ -59,6 +48,17 @@ impl Context<'_> {
                 });
             }
         }
+        // Not a marker's name, nor the station's check marker's (a frame check of this
+        // frame lists both); of n + 2 names at least one is free.
+        let check = self.store.station_check_settings(&session.station).await?;
+        let taken = |n: &String| {
+            session.markers.iter().any(|m| &m.name == n)
+                || check.marker.as_ref().is_some_and(|c| &c.name == n)
+        };
+        let name = (1..=session.markers.len() + 2)
+            .map(added_name)
+            .find(|n| !taken(n))
+            .unwrap_or_default();
         let marker = Marker {
             name,
             x: x_mm,

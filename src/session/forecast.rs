@@ -95,24 +95,21 @@ impl Context<'_> {
     /// The work area every map is drawn over, so that layouts compare on one table: the
     /// rectangle the markers of every layout (built in and custom) span, with a margin.
     pub(super) async fn work_area(&self) -> Result<WorkArea, SessionError> {
-        Ok(WorkArea::around(&self.layouts_markers().await?))
+        Ok(self.areas().await?.0)
     }
 
-    /// Where a marker may be added: the rectangle the markers of every layout span (the work
-    /// area without its margin, which the map shows only to say how a fit extrapolates).
-    pub(super) async fn marker_area(&self) -> Result<WorkArea, SessionError> {
-        let users = self.layouts_markers().await?;
-        Ok(WorkArea::spanned(&users).unwrap_or_else(|| WorkArea::around(&users)))
-    }
-
-    /// Every marker of every layout (built in and custom), user frame, mm.
-    async fn layouts_markers(&self) -> Result<Vec<Vector3<f64>>, SessionError> {
-        Ok(self
+    /// The work area, and where a marker may be added: the rectangle the markers of every
+    /// layout span (the work area without its margin, which the map shows only to say how a
+    /// fit extrapolates; the work area itself should no layout have a marker).
+    pub(super) async fn areas(&self) -> Result<(WorkArea, WorkArea), SessionError> {
+        let users: Vec<Vector3<f64>> = self
             .layouts()
             .await?
             .iter()
             .flat_map(|l| l.markers.iter().map(Marker::user_mm))
-            .collect())
+            .collect();
+        let work = WorkArea::around(&users);
+        Ok((work, WorkArea::spanned(&users).unwrap_or(work)))
     }
 
     /// The noise a forecast on `robot` starts from.

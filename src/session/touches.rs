@@ -144,12 +144,13 @@ impl Context<'_> {
                 added: session.is_added(i),
             })
             .collect();
+        let (work_area, marker_area) = self.areas().await?;
         let advice = advice::advise(
             session.method,
             &plan,
             expected.noise.sigma_mm,
             reference_rp_mm / prediction::RP_PER_SIGMA,
-            (self.work_area().await?, Some(self.marker_area().await?)),
+            (work_area, Some(marker_area)),
             target_mm,
         );
         // Markers the forecast cannot judge (no spread) get no advice, as they get no forecast.

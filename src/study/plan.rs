@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::{Layout, Marker, StudyError, reference, run_to_end, user_poses};
 use crate::calib::advice::{self, Action, PlannedMarker};
 use crate::calib::error_map::WorkArea;
+use crate::calib::new_marker;
 use crate::calib::touches::solve_touched;
 use crate::calib::{Limits, Method, Point, noise, prediction};
 use crate::iso9283::{RunKind, VerifyError};
@@ -121,9 +122,8 @@ pub async fn reach_target(
                     markers.iter().position(|m| &m.name == marker)
                 }
                 Action::AddMarker { x_mm, y_mm } => {
-                    let added = markers.len() - layout_markers + 1;
                     markers.push(Marker {
-                        name: format!("A{added}"),
+                        name: new_marker::added_name(markers.len() - layout_markers + 1),
                         user: Vector3::new(*x_mm, *y_mm, 0.0),
                     });
                     counts.push(0);

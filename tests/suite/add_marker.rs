@@ -8,15 +8,7 @@ use reqwest::StatusCode;
 use serde_json::{Value, json};
 
 use crate::common::api::{Api, assert_problem, capture_at, create_session, set_target};
-use crate::common::{self, field, signed_in};
-
-const FIVE: [(&str, [f64; 3]); 5] = [
-    ("P1", [0.0, 0.0, 0.0]),
-    ("P2", [200.0, 0.0, 0.0]),
-    ("P3", [200.0, 150.0, 0.0]),
-    ("P4", [0.0, 150.0, 0.0]),
-    ("P5", [100.0, 75.0, 0.0]),
-];
+use crate::common::{self, CLOSE_FIVE_MM, field, signed_in};
 
 async fn add(api: &Api, id: i64, x_mm: f64, y_mm: f64) -> common::api::Reply {
     api.post(
@@ -42,12 +34,12 @@ async fn the_advice_adds_a_marker_far_out_the_fit_uses_it_and_bad_places_are_ref
     let browser = signed_in(&base).await;
     let api = Api::of_browser(&browser).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-close", "added").await;
-    for (name, robot) in &FIVE[..3] {
+    for (name, robot) in &CLOSE_FIVE_MM[..3] {
         capture_at(&api, id, name, *robot).await;
     }
     // From the fourth touch: the layout's centre helps little, a marker at the far corner of
     // the table (where the wide layout's P3 lies) much more.
-    let view = capture_at(&api, id, "P4", FIVE[3].1).await;
+    let view = capture_at(&api, id, "P4", CLOSE_FIVE_MM[3].1).await;
     let advice = &view["advice"];
     assert_eq!(advice["action"], "add_marker", "{view}");
     let (x, y) = (
@@ -67,7 +59,7 @@ async fn the_advice_adds_a_marker_far_out_the_fit_uses_it_and_bad_places_are_ref
     );
 
     // The layout's own P5 can still be captured; the advice stays.
-    let view = capture_at(&api, id, "P5", FIVE[4].1).await;
+    let view = capture_at(&api, id, "P5", CLOSE_FIVE_MM[4].1).await;
     assert_eq!(view["advice"]["action"], "add_marker", "{view}");
 
     // Refused: off the table (the margin the heat map draws round the layouts is not on it),
@@ -160,7 +152,7 @@ async fn the_capture_screen_adds_the_advised_marker_and_a_stale_screen_is_told_w
     set_target(&api, 0.001).await;
     let id = tablet.start_session("iso5-close", "by-screen").await;
     tablet.action(id, "placement").await;
-    for (name, _) in &FIVE {
+    for (name, _) in &CLOSE_FIVE_MM {
         tablet.guide_and_capture(id, name, name).await;
     }
     let screen = tablet.get(&format!("/wizard/{id}/capture")).await;

@@ -8,15 +8,7 @@ use serde_json::{Value, json};
 use uframe::calib::{Limits, Method, Point, touches::solve_touched};
 
 use crate::common::api::{Api, assert_problem, capture_at, create_session, set_target};
-use crate::common::{self, signed_in};
-
-const FIVE: [(&str, [f64; 3]); 5] = [
-    ("P1", [0.0, 0.0, 0.0]),
-    ("P2", [200.0, 0.0, 0.0]),
-    ("P3", [200.0, 150.0, 0.0]),
-    ("P4", [0.0, 150.0, 0.0]),
-    ("P5", [100.0, 75.0, 0.0]),
-];
+use crate::common::{self, CLOSE_FIVE_MM, signed_in};
 
 async fn touch_again(api: &Api, id: i64, marker: &str, robot: [f64; 3]) -> common::api::Reply {
     api.post(
@@ -47,13 +39,13 @@ async fn touch_again_adds_a_touch_the_fit_uses_and_a_recapture_replaces_them_all
     let (server, base) = common::start_on_simulator(&common::db_path(&dir)).await;
     let api = Api::of_browser(&signed_in(&base).await).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-close", "touches").await;
-    for (name, robot) in &FIVE[..4] {
+    for (name, robot) in &CLOSE_FIVE_MM[..4] {
         capture_at(&api, id, name, *robot).await;
     }
     // Nothing to add to yet.
-    let refused = touch_again(&api, id, "P5", FIVE[4].1).await;
+    let refused = touch_again(&api, id, "P5", CLOSE_FIVE_MM[4].1).await;
     assert_problem(&refused, StatusCode::CONFLICT, "not_touched_yet");
-    capture_at(&api, id, "P5", FIVE[4].1).await;
+    capture_at(&api, id, "P5", CLOSE_FIVE_MM[4].1).await;
 
     // P1 again, 0.2 mm high: two touches, their mean in the view.
     let twice = touch_again(&api, id, "P1", [0.0, 0.0, 0.2]).await;
@@ -82,7 +74,10 @@ async fn touch_again_adds_a_touch_the_fit_uses_and_a_recapture_replaces_them_all
     assert_eq!(solved.status, StatusCode::OK, "{}", solved.json);
     let solution = &solved.json["solution"];
     // The frame is the least-squares fit over every touch in force (the replaced one out).
-    let mut touches: Vec<Point> = FIVE.iter().map(|(n, u)| Point::new(*n, *u, *u)).collect();
+    let mut touches: Vec<Point> = CLOSE_FIVE_MM
+        .iter()
+        .map(|(n, u)| Point::new(*n, *u, *u))
+        .collect();
     touches[0].robot.z = 0.05;
     touches.push(Point::new("P1", [0.0; 3], [0.0, 0.0, 0.25]));
     let expected = solve_touched(Method::BestFit, &touches, &Limits::default()).unwrap();
@@ -135,7 +130,7 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
     set_target(&api, 5.0).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-close", "reached").await;
     let mut view = Value::Null;
-    for (name, robot) in &FIVE[..3] {
+    for (name, robot) in &CLOSE_FIVE_MM[..3] {
         view = capture_at(&api, id, name, *robot).await;
     }
     assert_eq!(
@@ -143,7 +138,7 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
         Value::Null,
         "no advice before the fourth touch: {view}"
     );
-    let view = capture_at(&api, id, "P4", FIVE[3].1).await;
+    let view = capture_at(&api, id, "P4", CLOSE_FIVE_MM[3].1).await;
     let advice = &view["advice"];
     assert_eq!(advice["action"], "compute", "{view}");
     assert!(
@@ -171,7 +166,7 @@ async fn a_reached_target_computes_with_a_marker_untouched_and_a_missed_one_says
     set_target(&api, 0.001).await;
     let (id, _) = create_session(&api, "sim-1", "iso5-wide", "missed").await;
     let mut view = Value::Null;
-    for (name, [x, y, z]) in &FIVE[..4] {
+    for (name, [x, y, z]) in &CLOSE_FIVE_MM[..4] {
         view = capture_at(&api, id, name, [x * 3.0, y * 8.0 / 3.0, *z]).await;
     }
     let advice = &view["advice"];
@@ -209,7 +204,7 @@ async fn the_capture_screen_counts_touches_and_touches_again() {
     let browser = signed_in(&base).await;
     let id = browser.start_session("iso5-close", "screen-touches").await;
     browser.action(id, "placement").await;
-    for (name, _) in &FIVE[..2] {
+    for (name, _) in &CLOSE_FIVE_MM[..2] {
         browser.guide_and_capture(id, name, name).await;
     }
     let page = browser
@@ -277,7 +272,7 @@ async fn a_missed_target_keeps_the_screen_after_the_last_marker() {
         .await;
     browser.action(id, "placement").await;
     let mut last = None;
-    for (name, _) in &FIVE {
+    for (name, _) in &CLOSE_FIVE_MM {
         last = Some(browser.guide_and_capture(id, name, name).await);
     }
     let last = last.unwrap();

@@ -24,6 +24,16 @@ pub const ADMIN_PASSWORD: &str = "admin-test-password";
 /// The markers of the five-point layouts, in capture order.
 pub const FIVE: [&str; 5] = ["P1", "P2", "P3", "P4", "P5"];
 
+/// `iso5-close`'s markers at their user positions, mm: robot positions of an exact capture
+/// with the identity frame.
+pub const CLOSE_FIVE_MM: [(&str, [f64; 3]); 5] = [
+    ("P1", [0.0, 0.0, 0.0]),
+    ("P2", [200.0, 0.0, 0.0]),
+    ("P3", [200.0, 150.0, 0.0]),
+    ("P4", [0.0, 150.0, 0.0]),
+    ("P5", [100.0, 75.0, 0.0]),
+];
+
 pub struct TestServer {
     pub server: RunningServer,
     pub base: String,
